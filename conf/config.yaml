@@ -1,0 +1,30 @@
+# Primary config of `python -m mgmpc`. Every value is checked against mgmpc.config.Config.
+defaults:
+  - base_config
+  - controller: standard_n10
+  - scenario: paper
+  - solver: ipopt
+  - _self_
+
+guess:
+  # The previous solution advanced by one plant step: the candidate of the paper's recursive
+  # feasibility proof (Theorem 1) and the textbook MPC warm start. See reports/README.md.
+  strategy: shifted
+
+closed_loop:
+  steps: 50
+  dt: 0.2
+  fallback: previous_plan
+
+logging:
+  rerun: false
+  level: INFO
+
+hydra:
+  run:
+    dir: runs/single/${now:%Y-%m-%d_%H-%M-%S}_${controller.name}
+  sweep:
+    dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${controller.name}_${guess.strategy}
+  job:
+    chdir: false

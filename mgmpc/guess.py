@@ -1,0 +1,158 @@
+"""Initial guesses for each OCP solve (SPEC §4.3: the paper does not state fmincon's).
+
+- ``hold``: every predicted state is the current state (projected into each segment's space),
+  every input zero.
+- ``previous``: the previous solution as it is.
+- ``shifted``: the previous solution advanced by one plant step. The new node times
+  t_k + dt_plant fall between the old nodes of a non-uniform grid, so states are interpolated
+  linearly and inputs held (zero-order hold); values from another segment are mapped through the
+  projections (forward) or their pseudo-inverses (backward). Past the end of the old plan its last
+  state is held with zero input.
+
+- ``multistart``: one guess per homotopy class (pass above or below each obstacle: a straight
+  line to the target at ``speed``, pushed out of every obstacle it crosses to the chosen side),
+  plus the shifted previous solution; the loop solves from each and keeps the best successful.
+
+``previous`` and ``shifted`` fall back to ``hold`` when there is no previous solution.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from mgmpc.ocp import OCP, Plan
+from mgmpc.scenario import Scenario
+
+INFLATE = 1.1  # homotopy guesses keep 10 % clear of each obstacle's semi-axes
+
+
+def sample_plan(plan: Plan, ocp: OCP, t: float, target: int) -> np.ndarray:
+    """Joint (state, input) of ``plan`` at time ``t``, in the space of segment ``target``."""
+    h = ocp.horizon
+    end = plan.times[-1][-1]
+    if t >= end:
+        i = len(plan.times) - 1
+        m = h.segments[i].model
+        joint = np.concatenate([plan.states[i][-1], np.zeros(m.nu)])
+        return h.map_joint(joint, i, target)
+    i = next(i for i, ts in enumerate(plan.times) if t < ts[-1])
+    ts, xs, us = plan.times[i], plan.states[i], plan.inputs[i]
+    n = int(np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(us) - 1))
+    frac = (t - ts[n]) / (ts[n + 1] - ts[n])
+    state = xs[n] + frac * (xs[n + 1] - xs[n])
+    return h.map_joint(np.concatenate([state, us[n]]), i, target)
+
+
+def _node_spaces(ocp: OCP):
+    h = ocp.horizon
+    for k in range(h.n_nodes):
+        j = h.segment_of_node(k)
+        yield k, j, h.segments[j].model
+
+
+def hold(ocp: OCP, x: np.ndarray) -> np.ndarray:
+    """Current state everywhere (in each segment's space), zero inputs."""
+    h = ocp.horizon
+    plant_u = np.zeros(h.segments[0].model.nu)
+    states, inputs = [], []
+    for k, j, m in _node_spaces(ocp):
+        states.append(h.map_joint(np.concatenate([x, plant_u]), 0, j)[: m.nx])
+        if k < h.n_nodes - 1:
+            inputs.append(np.zeros(m.nu))
+    return ocp.pack(states, inputs)
+
+
+def shifted(ocp: OCP, plan: Plan, x: np.ndarray, delta: float) -> np.ndarray:
+    """Previous plan advanced by ``delta`` seconds, its first state replaced by the measured one."""
+    h = ocp.horizon
+    states, inputs = [], []
+    for k, j, m in _node_spaces(ocp):
+        joint = sample_plan(plan, ocp, h.times[k] + delta, j)
+        states.append(joint[: m.nx])
+        if k < h.n_nodes - 1:
+            inputs.append(joint[m.nx :])
+    states[0] = np.asarray(x, float)
+    return ocp.pack(states, inputs)
+
+
+def homotopy(ocp: OCP, scenario: Scenario, x: np.ndarray, sides, speed: float) -> np.ndarray:
+    """Guess passing obstacle ``i`` above (``sides[i] = +1``) or below (``-1``).
+
+    Positions run along the straight line to the target at ``speed`` (m/s); a position inside an
+    obstacle (inflated by ``INFLATE``) is moved vertically onto its outline on the chosen side.
+    Velocities are the finite differences of the positions, inputs zero.
+    """
+    h, plant = ocp.horizon, scenario.plant
+    ix, iy = plant.position
+    p0 = x[[ix, iy]]
+    goal = scenario.x_ref[[ix, iy]]
+    dist = float(np.linalg.norm(goal - p0))
+    direction = (goal - p0) / dist if dist > 0 else np.zeros(2)
+    pos = p0 + np.minimum(speed * h.times, dist)[:, None] * direction
+    for ob, side in zip(scenario.obstacles, sides, strict=True):
+        a, b = INFLATE * ob.a, INFLATE * ob.b
+        inside = ((pos[:, 0] - ob.x) / a) ** 2 + ((pos[:, 1] - ob.y) / b) ** 2 < 1
+        half = b * np.sqrt(np.clip(1 - ((pos[inside, 0] - ob.x) / a) ** 2, 0, None))
+        pos[inside, 1] = ob.y + side * half
+    pos[:, 1] = np.clip(pos[:, 1], plant.state_lower[iy], plant.state_upper[iy])
+    vel = np.zeros_like(pos)
+    vel[:-1] = np.diff(pos, axis=0) / np.diff(h.times)[:, None]
+    states, inputs = [], []
+    for k, j, m in _node_spaces(ocp):
+        xk = np.zeros(plant.nx)
+        xk[[ix, iy]] = pos[k]
+        # The velocity components are the states that the position components integrate.
+        for axis, ip in enumerate((ix, iy)):
+            iv = int(np.flatnonzero(plant.Ac[ip])[0]) if plant.Ac[ip].any() else None
+            if iv is not None:
+                xk[iv] = vel[k, axis]
+        joint = h.map_joint(np.concatenate([xk, np.zeros(plant.nu)]), 0, j)
+        states.append(joint[: m.nx])
+        if k < h.n_nodes - 1:
+            # A kinematic model's input is the velocity itself (its projection); a force is zero.
+            inputs.append(joint[m.nx :])
+    states[0] = np.asarray(x, float)
+    return ocp.pack(states, inputs)
+
+
+def initial_guesses(
+    strategy: str,
+    ocp: OCP,
+    scenario: Scenario,
+    x: np.ndarray,
+    previous: Plan | None,
+    delta: float,
+    speed: float = 2.0,
+) -> list[np.ndarray]:
+    """Initial guesses w0 of ``strategy`` for the solve at state ``x`` (one, or several).
+
+    Parameters
+    ----------
+    strategy : {"hold", "previous", "shifted", "multistart"}
+    ocp : OCP
+    scenario : Scenario
+        Obstacles and target, for the homotopy guesses.
+    x : ndarray
+        Current plant state.
+    previous : Plan or None
+        Last successful solution.
+    delta : float
+        Time since ``previous`` was computed (s).
+    speed : float
+        Nominal speed of the homotopy guesses (m/s).
+    """
+    if strategy == "multistart":
+        starts = [homotopy(ocp, scenario, x, sides, speed)
+                  for sides in itertools.product((1.0, -1.0), repeat=len(scenario.obstacles))]
+        if previous is not None:
+            starts.append(shifted(ocp, previous, x, delta))
+        return starts
+    if previous is None or strategy == "hold":
+        return [hold(ocp, x)]
+    if strategy == "previous":
+        return [previous.w.copy()]
+    if strategy == "shifted":
+        return [shifted(ocp, previous, x, delta)]
+    raise ValueError(f"guess.strategy: unknown '{strategy}'")

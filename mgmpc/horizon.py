@@ -1,0 +1,144 @@
+"""Segments of a (possibly non-uniform, multi-model) prediction horizon.
+
+Node numbering follows the paper: segment ``j`` spans nodes ``start[j] .. start[j+1]``. The node at
+a boundary (k = k_s) carries the *earlier* segment's state and input (x_ks, u_ks); the later
+segment's first state and input are their projection (z_ks, v_ks) = P (x_ks, u_ks).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mgmpc.models import LinearModel
+from mgmpc.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One horizon segment.
+
+    Attributes
+    ----------
+    model : LinearModel
+        Prediction model of the segment.
+    dt : float
+        Step of the segment (s).
+    steps : int
+        Number of steps.
+    Q, R : ndarray
+        Diagonals of the stage weights actually used (dt-scaled or explicit).
+    terminal_weight : ndarray or None
+        Diagonal of the terminal weight at the segment's last node, None for no terminal cost.
+    ci : bool
+        Whether the segment's last state must lie in the model's control-invariant set.
+    ref : ndarray
+        State reference in the segment's model space.
+    """
+
+    model: LinearModel
+    dt: float
+    steps: int
+    Q: np.ndarray
+    R: np.ndarray
+    terminal_weight: np.ndarray | None
+    ci: bool
+    ref: np.ndarray
+
+
+@dataclass(frozen=True)
+class Horizon:
+    """An ordered list of segments and the projections between consecutive ones."""
+
+    segments: tuple[Segment, ...]
+    projections: tuple[np.ndarray, ...]  # projections[j]: segment j (x, u) -> segment j+1 (z, v)
+    boundary_stage_cost: bool = True
+
+    @property
+    def start(self) -> np.ndarray:
+        """First node of every segment, and the last node of the horizon at the end."""
+        return np.concatenate([[0], np.cumsum([s.steps for s in self.segments])])
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.start[-1]) + 1
+
+    @property
+    def times(self) -> np.ndarray:
+        """Prediction time of every node (s)."""
+        dts = np.concatenate([np.full(s.steps, s.dt) for s in self.segments])
+        return np.concatenate([[0.0], np.cumsum(dts)])
+
+    def segment_of_node(self, k: int) -> int:
+        """Segment whose variables node ``k`` carries (a boundary node belongs to the earlier)."""
+        return 0 if k == 0 else int(np.searchsorted(self.start, k, side="left")) - 1
+
+    def segment_after_node(self, k: int) -> int:
+        """Segment of the step leaving node ``k`` (k < n_nodes - 1)."""
+        return int(np.searchsorted(self.start, k, side="right")) - 1
+
+    def is_boundary(self, k: int) -> bool:
+        return 0 < k < self.n_nodes - 1 and self.segment_of_node(k) != self.segment_after_node(k)
+
+    def map_joint(self, xu: np.ndarray, source: int, target: int) -> np.ndarray:
+        """Map a joint (state, input) vector from segment ``source``'s space to ``target``'s.
+
+        Forward through the projections, backward through their pseudo-inverses (the least-norm
+        lift: for the paper's P it restores positions and velocities and sets the force to zero).
+        """
+        xu = np.asarray(xu, float)
+        for j in range(source, target):
+            xu = self.projections[j] @ xu
+        for j in range(source - 1, target - 1, -1):
+            xu = np.linalg.pinv(self.projections[j]) @ xu
+        return xu
+
+    def describe(self) -> dict:
+        """Row descriptors used by the report (k_s, dt1, n_long, dt2, long_model)."""
+        first = self.segments[0]
+        rest = self.segments[1:]
+        return {
+            "k_s": first.steps,
+            "dt1": first.dt,
+            "n_long": sum(s.steps for s in rest) if rest else 0,
+            "dt2": rest[0].dt if rest else None,
+            "long_model": rest[0].model.name if rest else None,
+            "covered_s": float(self.times[-1]),
+        }
+
+
+def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
+    """Build the :class:`Horizon` of a validated ``controller`` config node.
+
+    Stage weights default to the model's base weights scaled by ``dt_j / dt_1`` (paper eq.
+    qadapt); a segment's explicit ``Q``/``R`` override them. Terminal weights are the model's base
+    weights, unscaled, as printed for V_s and V_f.
+    """
+    dt1 = controller_cfg.segments[0].dt
+    segments, projections = [], []
+    ref_joint = np.concatenate([scenario.x_ref, np.zeros(scenario.plant.nu)])
+    prev_name = None
+    for seg in controller_cfg.segments:
+        model = scenario.models[seg.model]
+        if prev_name is not None:
+            P = scenario.projection(prev_name, seg.model)
+            projections.append(P)
+            ref_joint = P @ ref_joint
+        scale = seg.dt / dt1 if controller_cfg.scale_weights else 1.0
+        Q = np.asarray(list(seg.Q), float) if seg.Q is not None else model.Q * scale
+        R = np.asarray(list(seg.R), float) if seg.R is not None else model.R * scale
+        segments.append(
+            Segment(
+                model=model,
+                dt=float(seg.dt),
+                steps=int(seg.steps),
+                Q=Q,
+                R=R,
+                terminal_weight=model.Q.copy() if seg.terminal_cost else None,
+                ci=seg.terminal_set == "ci",
+                ref=ref_joint[: model.nx].copy(),
+            )
+        )
+        prev_name = seg.model
+    return Horizon(tuple(segments), tuple(projections), bool(controller_cfg.boundary_stage_cost))

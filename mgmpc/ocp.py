@@ -1,0 +1,281 @@
+"""The optimal control problem (paper eq. mixedMPC_OCP) as one CasADi ``nlpsol``, built once.
+
+Decision variables and constraints are ordered stage by stage so that structure-exploiting
+solvers can detect the stages: w = [x_0, u_0, x_1, u_1, ..., x_K] and, per stage k, g holds the
+dynamics gap x_{k+1} - f(x_k, u_k), the initial constraint x_0 = p at k = 0, then the path
+constraints of node k (obstacles; projected bounds at a segment boundary). The current plant
+state enters as the parameter ``p``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from mgmpc.horizon import Horizon
+from mgmpc.scenario import Scenario
+from mgmpc.solvers import build_solver
+
+
+def quadratic_cost(x, u, Q, R, ref):
+    """(x - ref)' diag(Q) (x - ref) + u' diag(R) u, on NumPy or CasADi values."""
+    e = x - ref
+    if isinstance(x, np.ndarray):
+        return float(e @ (Q * e) + (u @ (R * u) if u is not None else 0.0))
+    cost = ca.dot(e, ca.DM(Q) * e)
+    return cost + ca.dot(u, ca.DM(R) * u) if u is not None else cost
+
+
+@dataclass
+class Plan:
+    """A solution of the OCP, per segment, each in its own model's space.
+
+    ``states[j]`` has ``steps_j + 1`` rows (a later segment's first row is the projection of the
+    boundary state), ``inputs[j]`` has ``steps_j`` rows, ``times[j]`` the node times.
+    """
+
+    times: list[np.ndarray]
+    states: list[np.ndarray]
+    inputs: list[np.ndarray]
+    w: np.ndarray
+
+
+@dataclass
+class SolveResult:
+    w: np.ndarray
+    objective: float
+    success: bool
+    status: str
+    return_code: str
+    iterations: int
+    solve_time: float  # s, perf_counter around the solver call alone
+    t_wall_total: float  # s, the solver's own figure
+    max_violation: float
+
+
+@dataclass
+class OCP:
+    """A built OCP: the solver, its bounds, and the layout to pack and unpack solutions."""
+
+    horizon: Horizon
+    solver: ca.Function
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    x_index: list[np.ndarray]  # indices of node k's state in w
+    u_index: list[np.ndarray]  # indices of node k's input in w (none at the last node)
+    g_labels: list[str]
+    cost_terms: ca.Function  # (w, p) -> objective share of every segment
+    constraints: ca.Function  # (w, p) -> g
+    equality: list[bool] = field(default_factory=list)
+
+    @property
+    def n_vars(self) -> int:
+        return int(self.lbx.size)
+
+    @property
+    def n_constraints(self) -> int:
+        return int(self.lbg.size)
+
+    def pack(self, states: list[np.ndarray], inputs: list[np.ndarray]) -> np.ndarray:
+        """Flatten node-wise states (n_nodes) and inputs (n_nodes - 1) into a vector w."""
+        w = np.zeros(self.n_vars)
+        for k, idx in enumerate(self.x_index):
+            w[idx] = states[k]
+        for k, idx in enumerate(self.u_index):
+            w[idx] = inputs[k]
+        return w
+
+    def node_values(self, w: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Node-wise states and inputs of w, each in the space of the node's own segment."""
+        return [w[i] for i in self.x_index], [w[i] for i in self.u_index]
+
+    def unpack(self, w: np.ndarray) -> Plan:
+        """Split w into per-segment trajectories (see :class:`Plan`)."""
+        h = self.horizon
+        xs, us = self.node_values(w)
+        times, states, inputs = [], [], []
+        for j, seg in enumerate(h.segments):
+            k0, k1 = int(h.start[j]), int(h.start[j + 1])
+            seg_states = [xs[k] for k in range(k0, k1 + 1)]
+            seg_inputs = [us[k] for k in range(k0, k1)]
+            if j > 0:  # the first node is the projection of the boundary (x_ks, u_ks)
+                zv = h.projections[j - 1] @ np.concatenate([xs[k0], us[k0]])
+                seg_states[0], seg_inputs[0] = zv[: seg.model.nx], zv[seg.model.nx :]
+            times.append(h.times[k0 : k1 + 1])
+            states.append(np.array(seg_states))
+            inputs.append(np.array(seg_inputs))
+        return Plan(times, states, inputs, np.asarray(w, float))
+
+    def solve(self, x_current: np.ndarray, w0: np.ndarray) -> SolveResult:
+        """Solve for the current plant state from initial guess ``w0``."""
+        t0 = time.perf_counter()
+        sol = self.solver(
+            x0=w0, p=x_current, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg
+        )
+        elapsed = time.perf_counter() - t0
+        stats = self.solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()
+        violation = max(
+            float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)),
+            float(np.max(np.maximum(self.lbx - w, w - self.ubx), initial=0.0)),
+        )
+        return SolveResult(
+            w=w,
+            objective=float(sol["f"]),
+            success=bool(stats.get("success", False)),
+            status=str(stats.get("return_status", "unknown")),
+            return_code=str(stats.get("unified_return_status", "unknown")),
+            iterations=int(stats.get("iter_count", -1)),
+            solve_time=elapsed,
+            t_wall_total=float(stats.get("t_wall_total", np.nan)),
+            max_violation=violation,
+        )
+
+
+def _implied(P_row: np.ndarray, lo: float, hi: float, src_lo: np.ndarray, src_hi: np.ndarray):
+    """Whether the bound lo <= P_row @ y <= hi already follows from the variable bounds of y,
+    for a row that picks one component (adding it again would duplicate an active constraint)."""
+    nz = np.flatnonzero(P_row)
+    if nz.size != 1 or P_row[nz[0]] != 1.0:
+        return False
+    return src_lo[nz[0]] >= lo and src_hi[nz[0]] <= hi
+
+
+def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
+    """Build the OCP of ``horizon`` on ``scenario`` with backend ``solver_cfg`` once.
+
+    Parameters
+    ----------
+    horizon : Horizon
+        Segments, weights, CI placement and projections.
+    scenario : Scenario
+        Obstacles and the plant (whose state is the parameter).
+    solver_cfg : DictConfig or mapping
+        ``name`` and ``options`` of the backend.
+
+    Returns
+    -------
+    OCP
+    """
+    h = horizon
+    K = h.n_nodes - 1
+    p = ca.SX.sym("x_current", scenario.plant.nx)
+    w, lbx, ubx, x_index, u_index = [], [], [], [], []
+    g, lbg, ubg, labels, equality = [], [], [], [], []
+    seg_cost = [ca.SX(0) for _ in h.segments]
+    n = 0
+
+    def add_var(sym, lo, hi, index_list):
+        nonlocal n
+        w.append(sym)
+        lbx.append(np.asarray(lo, float))
+        ubx.append(np.asarray(hi, float))
+        index_list.append(np.arange(n, n + sym.numel()))
+        n += sym.numel()
+
+    def add_con(expr, lo, hi, label):
+        size = expr.numel()
+        g.append(expr)
+        lo, hi = np.broadcast_to(lo, size).astype(float), np.broadcast_to(hi, size).astype(float)
+        lbg.append(lo)
+        ubg.append(hi)
+        labels.extend([label] * size if size == 1 else [f"{label}[{i}]" for i in range(size)])
+        equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=True))
+
+    # Variables, node by node: state bounds (CI at segment ends), input bounds (standstill).
+    states, inputs = [], []
+    for k in range(K + 1):
+        j = h.segment_of_node(k)
+        m = h.segments[j].model
+        x = ca.SX.sym(f"x_{k}", m.nx)
+        if k == 0:
+            lo, hi = np.full(m.nx, -np.inf), np.full(m.nx, np.inf)
+        else:
+            lo, hi = m.state_lower.copy(), m.state_upper.copy()
+            if k == h.start[j + 1] and h.segments[j].ci:
+                lo, hi = np.maximum(lo, m.ci_lower), np.minimum(hi, m.ci_upper)
+        add_var(x, lo, hi, x_index)
+        states.append(x)
+        if k < K:
+            u = ca.SX.sym(f"u_{k}", m.nu)
+            lo, hi = m.input_lower.copy(), m.input_upper.copy()
+            j_out = h.segment_after_node(k)
+            seg_out = h.segments[j_out]
+            last_input = k == h.start[j_out + 1] - 1
+            if last_input and seg_out.ci and seg_out.model.ci_input_zero and j_out == j:
+                lo, hi = np.zeros(m.nu), np.zeros(m.nu)
+            add_var(u, lo, hi, u_index)
+            inputs.append(u)
+
+    lbx_all, ubx_all = np.concatenate(lbx), np.concatenate(ubx)
+
+    def obstacle_constraints(k):
+        m = h.segments[h.segment_of_node(k)].model
+        px, py = states[k][m.position[0]], states[k][m.position[1]]
+        for i, ob in enumerate(scenario.obstacles):
+            add_con(ob.level(px, py), 1.0, np.inf, f"obstacle{i}[k={k}]")
+
+    # Constraints and cost, stage by stage.
+    for k in range(K):
+        j, j_out = h.segment_of_node(k), h.segment_after_node(k)
+        seg, seg_out = h.segments[j], h.segments[j_out]
+        m_out = seg_out.model
+        if j != j_out:  # boundary node k = k_s: (z_ks, v_ks) = P (x_ks, u_ks)
+            P = h.projections[j]
+            zv = ca.DM(P) @ ca.vertcat(states[k], inputs[k])
+            z, v = zv[: m_out.nx], zv[m_out.nx :]
+        else:
+            z, v = states[k], inputs[k]
+        f = m_out.function()
+        add_con(states[k + 1] - f(z, v, seg_out.dt), 0.0, 0.0, f"gap[k={k}]")
+        if k == 0:
+            add_con(states[0] - p, 0.0, 0.0, "init")
+        else:
+            obstacle_constraints(k)
+        if j != j_out:
+            if seg.terminal_weight is not None:
+                seg_cost[j] += quadratic_cost(states[k], None, seg.terminal_weight, None, seg.ref)
+            src = np.concatenate([x_index[k], u_index[k]])
+            tgt_lo = np.concatenate([m_out.state_lower, m_out.input_lower])
+            tgt_hi = np.concatenate([m_out.state_upper, m_out.input_upper])
+            if seg_out.ci and k == h.start[j_out + 1] - 1 and m_out.ci_input_zero:
+                tgt_lo[m_out.nx :] = tgt_hi[m_out.nx :] = 0.0
+            for r in range(P.shape[0]):
+                if np.isinf(tgt_lo[r]) and np.isinf(tgt_hi[r]):
+                    continue
+                if _implied(P[r], tgt_lo[r], tgt_hi[r], lbx_all[src], ubx_all[src]):
+                    continue
+                add_con(zv[r], tgt_lo[r], tgt_hi[r], f"projected_bound[k={k},row={r}]")
+            if h.boundary_stage_cost:
+                seg_cost[j_out] += quadratic_cost(z, v, seg_out.Q, seg_out.R, seg_out.ref)
+        else:
+            seg_cost[j] += quadratic_cost(z, v, seg.Q, seg.R, seg.ref)
+    obstacle_constraints(K)
+    last = h.segments[-1]
+    if last.terminal_weight is not None:
+        seg_cost[-1] += quadratic_cost(states[K], None, last.terminal_weight, None, last.ref)
+
+    w_all, g_all = ca.vertcat(*w), ca.vertcat(*g)
+    objective = sum(seg_cost[1:], seg_cost[0])
+    nlp = {"x": w_all, "p": p, "f": objective, "g": g_all}
+    solver = build_solver(solver_cfg["name"], nlp, dict(solver_cfg.get("options") or {}))
+    return OCP(
+        horizon=h,
+        solver=solver,
+        lbx=lbx_all,
+        ubx=ubx_all,
+        lbg=np.concatenate(lbg),
+        ubg=np.concatenate(ubg),
+        x_index=x_index,
+        u_index=u_index,
+        g_labels=labels,
+        cost_terms=ca.Function("cost_terms", [w_all, p], [ca.vertcat(*seg_cost)]),
+        constraints=ca.Function("constraints", [w_all, p], [g_all]),
+        equality=equality,
+    )
