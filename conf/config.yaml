@@ -5,6 +5,7 @@ defaults:
   - scenario: paper
   - solver: ipopt
   - _self_
+  - experiment: null   # e.g. experiment=table1 (conf/experiment/)
 
 guess:
   # The previous solution advanced by one plant step: the candidate of the paper's recursive

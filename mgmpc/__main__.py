@@ -74,8 +74,15 @@ def main(cfg: DictConfig) -> None:
         raise SystemExit(2) from None
     log.info(
         "%s [%s]: V*=%.1f (alt %.1f) side=%s reached=%s solve median %.1f ms, %d failures -> %s",
-        s["controller"], s["guess"], s["cost"], s["cost_alt"], s["side"], s["reached"],
-        s["solve_ms_median"], s["failures"], run_dir,
+        s["controller"],
+        s["guess"],
+        s["cost"],
+        s["cost_alt"],
+        s["side"],
+        s["reached"],
+        s["solve_ms_median"],
+        s["failures"],
+        run_dir,
     )
 
 

@@ -177,17 +177,23 @@ def _weights(key: str, diag: Any, n: int) -> None:
     _length(key, diag, n)
     arr = _finite(key, diag)
     if (arr < 0).any():
-        raise ConfigError(f"{key}: weight must be positive semi-definite (diagonal >= 0), got {list(arr)}")
+        raise ConfigError(
+            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {list(arr)}"
+        )
 
 
 def _validate_model(name: str, m: Any) -> None:
     key = f"scenario.models.{name}"
     if m.kind not in MODEL_KINDS:
-        raise ConfigError(f"{key}.kind: unknown model kind '{m.kind}', expected one of {MODEL_KINDS}")
+        raise ConfigError(
+            f"{key}.kind: unknown model kind '{m.kind}', expected one of {MODEL_KINDS}"
+        )
     nx, nu = len(m.state_names), len(m.input_names)
     if m.kind == "double_integrator":
         if (nx, nu) != (4, 2):
-            raise ConfigError(f"{key}: double_integrator has 4 states and 2 inputs, got {nx} and {nu}")
+            raise ConfigError(
+                f"{key}: double_integrator has 4 states and 2 inputs, got {nx} and {nu}"
+            )
         if not (math.isfinite(m.mass) and m.mass > 0):
             raise ConfigError(f"{key}.mass: must be finite and > 0, got {m.mass}")
     elif (nx, nu) != (2, 2):
@@ -215,7 +221,9 @@ def _validate_scenario(s: Any) -> None:
     for name, m in s.models.items():
         _validate_model(name, m)
     if s.plant_model not in s.models:
-        raise ConfigError(f"scenario.plant_model: unknown model '{s.plant_model}', have {list(s.models)}")
+        raise ConfigError(
+            f"scenario.plant_model: unknown model '{s.plant_model}', have {list(s.models)}"
+        )
     plant = s.models[s.plant_model]
     nx = len(plant.state_names)
     for key in ("x0", "x_ref"):
@@ -245,8 +253,10 @@ def _validate_scenario(s: Any) -> None:
             )
         P = _finite(f"{key}.matrix", p.matrix)
         if np.linalg.matrix_rank(P) < rows:
-            raise ConfigError(f"{key}.matrix: must be surjective (rank {rows}), got rank "
-                              f"{np.linalg.matrix_rank(P)}")
+            raise ConfigError(
+                f"{key}.matrix: must be surjective (rank {rows}), got rank "
+                f"{np.linalg.matrix_rank(P)}"
+            )
     if not 0 <= s.side_obstacle < max(len(s.obstacles), 1):
         raise ConfigError(f"scenario.side_obstacle: index {s.side_obstacle} out of range")
     for i, o in enumerate(s.obstacles):
@@ -258,7 +268,9 @@ def _validate_scenario(s: Any) -> None:
         for state_key in ("x0", "x_ref"):
             pos = np.asarray(s[state_key], float)[list(plant.position)]
             if ((pos[0] - o.x) / o.a) ** 2 + ((pos[1] - o.y) / o.b) ** 2 < 1:
-                raise ConfigError(f"scenario.{state_key}: position {list(pos)} lies inside {key}")
+                raise ConfigError(
+                    f"scenario.{state_key}: position {[float(v) for v in pos]} lies inside {key}"
+                )
     if not (math.isfinite(s.reach_tol) and s.reach_tol > 0):
         raise ConfigError(f"scenario.reach_tol: must be finite and > 0, got {s.reach_tol}")
 
@@ -289,7 +301,8 @@ def _validate_controller(c: Any, s: Any) -> None:
                 p.source == prev and p.target == seg.model for p in s.projections
             ):
                 raise ConfigError(
-                    f"{key}.model: no projection from '{prev}' to '{seg.model}' in scenario.projections"
+                    f"{key}.model: no projection from '{prev}' to '{seg.model}' "
+                    "in scenario.projections"
                 )
     if c.segments[0].model != s.plant_model:
         raise ConfigError(
@@ -316,7 +329,9 @@ def validate(cfg: DictConfig) -> None:
     _validate_scenario(cfg.scenario)
     _validate_controller(cfg.controller, cfg.scenario)
     if cfg.solver.name not in SOLVERS:
-        raise ConfigError(f"solver.name: unknown solver '{cfg.solver.name}', expected one of {sorted(SOLVERS)}")
+        raise ConfigError(
+            f"solver.name: unknown solver '{cfg.solver.name}', expected one of {sorted(SOLVERS)}"
+        )
     if cfg.guess.strategy not in GUESS_STRATEGIES:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
@@ -327,7 +342,9 @@ def validate(cfg: DictConfig) -> None:
     if not (math.isfinite(cl.dt) and cl.dt > 0):
         raise ConfigError(f"closed_loop.dt: must be finite and > 0, got {cl.dt}")
     if cl.fallback not in FALLBACKS:
-        raise ConfigError(f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}")
+        raise ConfigError(
+            f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}"
+        )
 
 
 def config_hash(cfg: DictConfig) -> str:

@@ -144,8 +144,10 @@ def initial_guesses(
         Nominal speed of the homotopy guesses (m/s).
     """
     if strategy == "multistart":
-        starts = [homotopy(ocp, scenario, x, sides, speed)
-                  for sides in itertools.product((1.0, -1.0), repeat=len(scenario.obstacles))]
+        starts = [
+            homotopy(ocp, scenario, x, sides, speed)
+            for sides in itertools.product((1.0, -1.0), repeat=len(scenario.obstacles))
+        ]
         if previous is not None:
             starts.append(shifted(ocp, previous, x, delta))
         return starts

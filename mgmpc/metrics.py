@@ -21,7 +21,7 @@ def stage_costs(X: np.ndarray, U: np.ndarray, model: LinearModel, ref: np.ndarra
 
 
 def side_passed(positions: np.ndarray, obstacle: Obstacle) -> str:
-    """'above' or 'below' the obstacle centre where the path first crosses its x; 'none' if never."""
+    """'above'/'below' the obstacle centre where the path first crosses its x; else 'none'."""
     px, py = positions[:, 0], positions[:, 1]
     crossing = np.flatnonzero((px[:-1] < obstacle.x) & (px[1:] >= obstacle.x))
     if crossing.size == 0:

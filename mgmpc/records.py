@@ -113,7 +113,11 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon) -> dict:
     positions = cl.X[:, list(plant.position)]
     target = scenario.x_ref[list(plant.position)]
     final_distance = float(np.linalg.norm(positions[-1] - target))
-    side = side_passed(positions, scenario.obstacles[scenario.side_obstacle]) if scenario.obstacles else "none"
+    side = (
+        side_passed(positions, scenario.obstacles[scenario.side_obstacle])
+        if scenario.obstacles
+        else "none"
+    )
     return {
         "cost": float(printed.sum()),
         "cost_alt": float(alternative.sum()),
@@ -144,7 +148,10 @@ def _git_sha() -> str:
         ).stdout.strip()
         dirty = subprocess.run(
             ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root, capture_output=True, text=True, check=True,
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
         ).stdout.strip()
         return sha + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):

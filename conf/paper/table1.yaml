@@ -4,10 +4,10 @@
 # costs, which equal standard MPC's (the path pattern SPEC §3 names).
 source: "Bruedigam, Prader, Wollherr, Leibold, ACC 2021, Table I and Section V-C"
 rows:
-  standard_n10:     {cost: 5.9e3, side: above, effort_pct: 100, solve_s: 0.27}
-  standard_n13:     {cost: 5.9e3, side: above, side_inferred: true}
-  standard_n16:     {cost: 5.9e3, side: above, side_inferred: true}
-  standard_n8_dt04: {cost: 6.0e3, side: above, side_inferred: true}
-  nush:             {cost: 5.9e3, side: above, side_inferred: true}
-  gran:             {cost: 5.6e3, side: below, effort_pct: 226}
-  proposed:         {cost: 5.6e3, side: below, effort_pct: 151, solve_s: 0.41}
+  standard_n10:     {cost: 5900.0, side: above, effort_pct: 100, solve_s: 0.27}
+  standard_n13:     {cost: 5900.0, side: above, side_inferred: true}
+  standard_n16:     {cost: 5900.0, side: above, side_inferred: true}
+  standard_n8_dt04: {cost: 6000.0, side: above, side_inferred: true}
+  nush:             {cost: 5900.0, side: above, side_inferred: true}
+  gran:             {cost: 5600.0, side: below, effort_pct: 226}
+  proposed:         {cost: 5600.0, side: below, effort_pct: 151, solve_s: 0.41}

@@ -1,0 +1,184 @@
+"""Tables of a sweep: Table I beside the paper's values, and path choice per initial guess.
+
+The report only reads run directories (``summary.json``) and the paper's reference data file.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from mgmpc.records import SUMMARY, read_summary
+
+log = logging.getLogger("mgmpc.report")
+
+BASELINE = "standard_n10"
+TABLE1_COLUMNS = [
+    "controller",
+    "k_s",
+    "dt1",
+    "n_long",
+    "dt2",
+    "long_model",
+    "n_vars",
+    "cost",
+    "paper_cost",
+    "cost_delta_pct",
+    "cost_alt",
+    "cost_alt_delta_pct",
+    "solve_ms_mean",
+    "solve_ms_median",
+    "solve_ms_p95",
+    "effort_pct",
+    "paper_effort_pct",
+    "iters_mean",
+    "failures",
+    "side",
+    "paper_side",
+    "reached",
+    "min_clearance",
+]
+
+
+class ReportError(ValueError):
+    """The sweep cannot be reported; the message is one line."""
+
+
+def load_paper(path: Path) -> dict:
+    """The paper's reference values: ``{row: {cost, side, effort_pct, ...}}``."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+        return dict(data["rows"])
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise ReportError(f"{path}: cannot read the paper's reference table ({exc})") from exc
+
+
+def collect(sweep_dir: Path) -> pd.DataFrame:
+    """One row per complete run below ``sweep_dir``; unreadable runs are skipped with a warning.
+
+    Raises
+    ------
+    ReportError
+        If the directory does not exist or holds no complete run.
+    """
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise ReportError(f"{sweep_dir}: sweep directory does not exist")
+    rows = []
+    for path in sorted(sweep_dir.rglob(SUMMARY)):
+        try:
+            s = read_summary(path.parent)
+        except ValueError as exc:
+            log.warning("skipping %s", exc)
+            continue
+        prov = s.pop("provenance", {}) or {}
+        s["git_sha"] = prov.get("git_sha")
+        s["timestamp"] = prov.get("timestamp")
+        s["host"] = prov.get("host")
+        s["run_dir"] = str(path.parent)
+        rows.append(s)
+    if not rows:
+        raise ReportError(f"{sweep_dir}: holds no complete run (no readable {SUMMARY})")
+    return pd.DataFrame(rows)
+
+
+def _pct(ours: float, ref: float | None) -> float:
+    if ref is None or not math.isfinite(ref) or ref == 0:
+        return math.nan
+    return 100.0 * (ours - ref) / ref
+
+
+def table1(runs: pd.DataFrame, paper: dict, guess: str) -> pd.DataFrame:
+    """Table I for the runs with initial-guess strategy ``guess``, in the paper's row order.
+
+    ``effort_pct`` is the mean solve time relative to ``standard_n10`` of the same strategy, as the
+    paper's 100 % / 151 % / 226 %; ``cost_delta_pct`` is (ours - paper) / paper.
+    """
+    sel = runs[runs["guess"] == guess].drop_duplicates("controller", keep="last")
+    if sel.empty:
+        raise ReportError(f"no runs with guess.strategy={guess} in the sweep")
+    order = [r for r in paper if r in set(sel["controller"])]
+    order += sorted(set(sel["controller"]) - set(order))
+    t = sel.set_index("controller").loc[order].reset_index()
+    ref = lambda key: [paper.get(c, {}).get(key) for c in t["controller"]]  # noqa: E731
+    t["paper_cost"] = ref("cost")
+    t["paper_side"] = ref("side")
+    t["paper_effort_pct"] = ref("effort_pct")
+    t["cost_delta_pct"] = [_pct(a, b) for a, b in zip(t["cost"], t["paper_cost"], strict=True)]
+    t["cost_alt_delta_pct"] = [
+        _pct(a, b) for a, b in zip(t["cost_alt"], t["paper_cost"], strict=True)
+    ]
+    base = t.loc[t["controller"] == BASELINE, "solve_ms_mean"]
+    t["effort_pct"] = 100.0 * t["solve_ms_mean"] / base.iloc[0] if len(base) else math.nan
+    return t[TABLE1_COLUMNS]
+
+
+def guess_table(runs: pd.DataFrame, paper: dict) -> pd.DataFrame:
+    """Side passed and V* per row (rows) and initial-guess strategy (columns)."""
+    runs = runs.drop_duplicates(["controller", "guess"], keep="last")
+    side = runs.pivot(index="controller", columns="guess", values="side")
+    cost = runs.pivot(index="controller", columns="guess", values="cost")
+    fails = runs.pivot(index="controller", columns="guess", values="failures")
+    order = [r for r in paper if r in side.index] + sorted(set(side.index) - set(paper))
+    cells = side.copy()
+    for g in side.columns:
+        cells[g] = [
+            f"{side.loc[c, g]} {cost.loc[c, g]:.0f}"
+            + (f" ({fails.loc[c, g]} fail)" if fails.loc[c, g] else "")
+            if isinstance(side.loc[c, g], str)
+            else ""
+            for c in side.index
+        ]
+    cells = cells.loc[order]
+    cells.insert(
+        0,
+        "paper",
+        [f"{paper[c]['side']} {paper[c]['cost']:.0f}" if c in paper else "" for c in order],
+    )
+    cells.columns.name = None
+    return cells.reset_index()
+
+
+def pattern_matches(runs: pd.DataFrame, paper: dict) -> pd.DataFrame:
+    """Per strategy: how many rows pass the side the paper reports, and which do not."""
+    out = []
+    for g, grp in runs.drop_duplicates(["controller", "guess"], keep="last").groupby("guess"):
+        rows = {c: s for c, s in zip(grp["controller"], grp["side"], strict=True) if c in paper}
+        wrong = sorted(c for c, s in rows.items() if s != paper[c]["side"])
+        out.append(
+            {
+                "guess": g,
+                "rows": len(rows),
+                "matching": len(rows) - len(wrong),
+                "mismatched": ", ".join(wrong) or "-",
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def fmt(df: pd.DataFrame) -> pd.DataFrame:
+    """Round for display: costs to 1, percentages and times to 1 decimal."""
+    out = df.copy()
+    for col in out.columns:
+        if out[col].dtype.kind == "f":
+            digits = (
+                0
+                if col in ("cost", "paper_cost", "cost_alt")
+                else 3
+                if col == "min_clearance"
+                else 2
+                if col in ("dt1", "dt2")
+                else 1
+            )
+            out[col] = out[col].round(digits)
+    return out
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """Markdown table of ``fmt(df)`` with missing values shown as a dash."""
+    shown = fmt(df)
+    return shown.astype(object).where(shown.notna(), "–").to_markdown(index=False)

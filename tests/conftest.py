@@ -1,0 +1,51 @@
+"""Shared fixtures: configs composed with Hydra's compose API, and built problems."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from mgmpc.config import register_configs, validate
+from mgmpc.horizon import build_horizon
+from mgmpc.ocp import build_ocp
+from mgmpc.scenario import build_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+CONF = ROOT / "conf"
+ROWS = [
+    "standard_n10",
+    "standard_n13",
+    "standard_n16",
+    "standard_n8_dt04",
+    "nush",
+    "gran",
+    "proposed",
+]
+
+register_configs()
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-golden", action="store_true", help="rewrite tests/golden/ files")
+
+
+@pytest.fixture
+def update_golden(request) -> bool:
+    return request.config.getoption("--update-golden")
+
+
+def make_cfg(*overrides: str):
+    """The composed config of ``conf/config.yaml`` with ``overrides`` (not validated)."""
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def make_problem(*overrides: str):
+    """(cfg, scenario, horizon, ocp) of a validated config."""
+    cfg = make_cfg(*overrides)
+    validate(cfg)
+    scenario = build_scenario(cfg.scenario)
+    horizon = build_horizon(cfg.controller, scenario)
+    return cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver)

@@ -1,0 +1,128 @@
+"""End to end through the real entry points: a small sweep, its report, and bad input."""
+
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+from conftest import ROOT
+
+SPEC_COLUMNS = [
+    "controller",
+    "k_s",
+    "dt1",
+    "n_long",
+    "dt2",
+    "long_model",
+    "n_vars",
+    "cost",
+    "paper_cost",
+    "cost_delta_pct",
+    "solve_ms_mean",
+    "solve_ms_median",
+    "solve_ms_p95",
+    "effort_pct",
+    "paper_effort_pct",
+    "iters_mean",
+    "failures",
+    "side",
+    "reached",
+]
+
+
+def run(*args, cwd=ROOT):
+    return subprocess.run(
+        [sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=300
+    )
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    proc = run(
+        "-m",
+        "mgmpc",
+        "-m",
+        "controller=standard_n10,gran,proposed",
+        "guess.strategy=shifted,hold",
+        "closed_loop.steps=6",
+        f"hydra.sweep.dir={root}",
+    )
+    assert proc.returncode == 0, proc.stderr
+    return root
+
+
+def test_sweep_writes_complete_run_directories(sweep):
+    summaries = sorted(sweep.rglob("summary.json"))
+    assert len(summaries) == 6
+    for path in summaries:
+        s = json.loads(path.read_text())
+        assert s["complete"] is True and s["n_steps"] == 6
+        assert {"git_sha", "packages", "python", "host", "timestamp"} <= set(s["provenance"])
+        assert len(s["config_hash"]) == 12
+        steps = pd.read_parquet(path.parent / "steps.parquet")
+        assert len(steps) == 6 and steps["success"].all()
+        preds = pd.read_parquet(path.parent / "predictions.parquet")
+        assert set(preds["step"]) == set(range(6))
+        assert (path.parent / ".hydra" / "config.yaml").is_file()
+
+
+def test_report_from_a_small_sweep(sweep, tmp_path):
+    out = tmp_path / "reports"
+    proc = run("-m", "mgmpc.report", str(sweep), "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    for name in (
+        "table1.md",
+        "table1.csv",
+        "table1.tex",
+        "trajectories.png",
+        "README.md",
+        "guesses.csv",
+    ):
+        assert (out / name).is_file(), name
+    t = pd.read_csv(out / "table1.csv")
+    assert list(t["controller"]) == ["standard_n10", "gran", "proposed"]
+    assert set(SPEC_COLUMNS) <= set(t.columns)
+    assert t.loc[0, "effort_pct"] == pytest.approx(100.0)
+    assert list(t["paper_cost"]) == [5900.0, 5600.0, 5600.0]
+    assert list(t["paper_effort_pct"].fillna(-1)) == [100, 226, 151]
+    assert list(t["n_vars"]) == [64, 88, 76]
+    readme = (out / "README.md").read_text()
+    assert "## Deviations from the paper" in readme and "`shifted`" in readme
+    assert len(pd.read_csv(out / "guesses.csv")) == 3
+
+
+def test_report_skips_a_corrupt_run_with_a_warning(sweep, tmp_path):
+    broken = tmp_path / "sweep"
+    subprocess.run(["cp", "-r", str(sweep), str(broken)], check=True)
+    victim = sorted(broken.rglob("summary.json"))[0]
+    victim.write_text(victim.read_text()[:40])  # truncated
+    proc = run("-m", "mgmpc.report", str(broken), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    assert str(victim) in proc.stderr and "skipping" in proc.stderr
+
+
+@pytest.mark.parametrize("target", ["does-not-exist", "empty"])
+def test_report_of_a_missing_or_empty_sweep_is_one_line(tmp_path, target):
+    (tmp_path / "empty").mkdir()
+    proc = run("-m", "mgmpc.report", str(tmp_path / target), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and proc.stderr.startswith("mgmpc.report: error: ")
+
+
+def test_bad_config_fails_before_any_work(tmp_path):
+    run_dir = tmp_path / "bad"
+    proc = run(
+        "-m",
+        "mgmpc",
+        "controller=gran",
+        "controller.segments.1.dt=-0.4",
+        f"hydra.run.dir={run_dir}",
+    )
+    assert proc.returncode == 2
+    assert (
+        proc.stderr == "mgmpc: error: controller.segments[1].dt: must be finite and > 0, got -0.4\n"
+    )
+    assert not (run_dir / "summary.json").exists()
+    assert not (run_dir / "steps.parquet").exists()

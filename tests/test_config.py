@@ -1,0 +1,110 @@
+"""Bad values are rejected before any solve with one line naming the key."""
+
+import pytest
+from conftest import ROWS, make_cfg
+from hydra.errors import ConfigCompositionException
+
+from mgmpc.config import ConfigError, config_hash, validate
+
+
+@pytest.mark.parametrize("row", ROWS)
+def test_every_row_validates(row):
+    validate(make_cfg(f"controller={row}"))
+
+
+BAD = [
+    ("controller.segments.0.dt=0", "controller.segments[0].dt: must be finite and > 0"),
+    ("controller.segments.0.dt=-0.2", "controller.segments[0].dt: must be finite and > 0"),
+    ("controller.segments.0.dt=nan", "controller.segments[0].dt: must be finite and > 0"),
+    ("controller.segments.0.steps=0", "controller.segments[0].steps: must be >= 1"),
+    (
+        "controller.segments.0.model=coarse",
+        "controller.segments[0].model: the first segment must use the plant model",
+    ),
+    ("controller.segments.0.model=bogus", "controller.segments[0].model: unknown model 'bogus'"),
+    (
+        "controller.segments.0.terminal_set=maybe",
+        "controller.segments[0].terminal_set: unknown 'maybe'",
+    ),
+    (
+        "controller.segments.0.Q=[1,0,-5,0]",
+        "controller.segments[0].Q: weight must be positive semi-definite",
+    ),
+    ("controller.segments.0.Q=[1,0]", "controller.segments[0].Q: expected 4 entries, got 2"),
+    ("solver.name=fmincon", "solver.name: unknown solver 'fmincon'"),
+    ("guess.strategy=psychic", "guess.strategy: unknown 'psychic'"),
+    ("closed_loop.steps=0", "closed_loop.steps: must be >= 1"),
+    ("closed_loop.dt=inf", "closed_loop.dt: must be finite and > 0"),
+    (
+        "scenario.models.detailed.input_lower=[4,-0.5]",
+        "scenario.models.detailed.input_lower[0]: lower bound 4.0 exceeds upper bound 3.0",
+    ),
+    (
+        "scenario.models.detailed.R=[0.1,-0.1]",
+        "scenario.models.detailed.R: weight must be positive semi-definite",
+    ),
+    ("scenario.models.detailed.mass=0", "scenario.models.detailed.mass: must be finite and > 0"),
+    ("scenario.obstacles.0.a=0", "scenario.obstacles[0].a: semi-axis must be > 0"),
+    ("scenario.obstacles.1.b=-1.4", "scenario.obstacles[1].b: semi-axis must be > 0"),
+    (
+        "scenario.x0=[10,0,0,0]",
+        "scenario.x0: position [10.0, 0.0] lies inside scenario.obstacles[0]",
+    ),
+    ("scenario.x0=[0,0,6,0]", "scenario.x0[2]: 6.0 lies outside the state bounds [-5.0, 5.0]"),
+    ("scenario.x_ref=[20,0,0]", "scenario.x_ref: expected 4 entries, got 3"),
+    ("scenario.x_ref=[20,0,7,0]", "scenario.x_ref[2]: 7.0 lies outside the state bounds"),
+    (
+        "scenario.models.detailed.ci_lower=[-inf,0,6,0]",
+        "scenario.models.detailed.ci_lower[2]: lower bound 6.0 exceeds upper bound 5.0",
+    ),
+    # looser than X: fine, X still applies
+    ("scenario.models.detailed.ci_upper=[inf,0,9,0]", None),
+    (
+        "scenario.models.detailed.ci_lower=[-inf,0,5.5,0] "
+        "scenario.models.detailed.ci_upper=[inf,0,6,0]",
+        "scenario.models.detailed.ci_lower[2]: control-invariant set [5.5, 6.0] does not meet",
+    ),
+    (
+        "scenario.projections.0.matrix=[[1.0,0.0,0.0,0.0,0.0,0.0]]",
+        "scenario.projections[0].matrix: expected shape (4, 6)",
+    ),
+    ("scenario.plant_model=coarse", "scenario.x0: expected 2 entries, got 4"),
+    (
+        "scenario.models.coarse.kind=spline",
+        "scenario.models.coarse.kind: unknown model kind 'spline'",
+    ),
+]
+
+
+@pytest.mark.parametrize("override, message", BAD, ids=[b[0] for b in BAD])
+def test_bad_value_is_one_line_naming_the_key(override, message):
+    cfg = make_cfg("controller=proposed", *override.split(" "))
+    if message is None:
+        validate(cfg)
+        return
+    with pytest.raises(ConfigError) as info:
+        validate(cfg)
+    text = str(info.value)
+    assert message in text
+    assert "\n" not in text
+
+
+@pytest.mark.parametrize(
+    "override, fragment",
+    [
+        ("controller=nonexistent", "controller/nonexistent"),
+        ("controller.segments.0.dtt=0.2", "dtt"),
+        ("controller.segments.0.steps=ten", "steps"),
+        ("solver.options=5", "options"),
+    ],
+)
+def test_composition_rejects_unknown_names_keys_and_types(override, fragment):
+    with pytest.raises(ConfigCompositionException) as info:
+        make_cfg(override)
+    assert fragment in str(info.value) + str(info.value.__cause__)
+
+
+def test_config_hash_changes_with_results_not_with_logging():
+    base = config_hash(make_cfg())
+    assert config_hash(make_cfg("logging.rerun=true")) == base
+    assert config_hash(make_cfg("controller.segments.0.steps=11")) != base

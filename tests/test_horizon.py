@@ -1,0 +1,74 @@
+import numpy as np
+import pytest
+from conftest import make_problem
+
+
+def test_projection_takes_positions_and_velocities():
+    _, _scenario, horizon, _ = make_problem("controller=proposed")
+    P = horizon.projections[0]
+    x, u = np.array([1.0, 2.0, 3.0, 4.0]), np.array([5.0, 6.0])
+    np.testing.assert_array_equal(P @ np.concatenate([x, u]), [1.0, 3.0, 2.0, 4.0])
+    # the lift back restores the detailed state and sets the force to zero
+    np.testing.assert_allclose(horizon.map_joint([1.0, 3.0, 2.0, 4.0], 1, 0), [1, 2, 3, 4, 0, 0])
+
+
+def test_coarse_reference_follows_from_projection():
+    _, _, horizon, _ = make_problem("controller=gran")
+    np.testing.assert_array_equal(horizon.segments[1].ref, [20.0, 0.0])
+
+
+def test_dt_scaled_weights_equal_the_printed_proposed_weights():
+    _, _, explicit, _ = make_problem("controller=proposed")
+    _, _, scaled, _ = make_problem(
+        "controller=proposed", "controller.segments.1.Q=null", "controller.segments.1.R=null"
+    )
+    for h in (explicit, scaled):
+        np.testing.assert_allclose(h.segments[1].Q, [2.0, 10.0])
+        np.testing.assert_allclose(h.segments[1].R, [0.02, 0.02])
+    np.testing.assert_allclose(explicit.segments[1].terminal_weight, [1.0, 5.0])  # unscaled V_f
+
+
+def test_nush_second_segment_weights_doubled_and_scaling_switch():
+    _, _, h, _ = make_problem("controller=nush")
+    np.testing.assert_allclose(h.segments[1].Q, [2, 0, 10, 0])
+    np.testing.assert_allclose(h.segments[1].R, [0.2, 0.2])
+    assert h.segments[0].terminal_weight is None
+    _, _, h_off, _ = make_problem("controller=nush", "controller.scale_weights=false")
+    np.testing.assert_allclose(h_off.segments[1].Q, [1, 0, 5, 0])
+
+
+def test_gran_weights_unscaled_with_equal_steps():
+    _, _, h, _ = make_problem("controller=gran")
+    np.testing.assert_allclose(h.segments[1].Q, [1.0, 5.0])
+
+
+@pytest.mark.parametrize(
+    "row, start, covered",
+    [
+        ("standard_n10", [0, 10], 2.0),
+        ("proposed", [0, 10, 13], 3.2),
+        ("gran", [0, 10, 16], 3.2),
+        ("nush", [0, 10, 13], 3.2),
+        ("standard_n8_dt04", [0, 8], 3.2),
+    ],
+)
+def test_node_grid(row, start, covered):
+    _, _, h, _ = make_problem(f"controller={row}")
+    np.testing.assert_array_equal(h.start, start)
+    assert h.times[-1] == pytest.approx(covered)
+    if len(start) == 3:
+        ks = start[1]
+        assert h.segment_of_node(ks) == 0 and h.segment_after_node(ks) == 1
+        assert h.is_boundary(ks) and not h.is_boundary(ks - 1)
+
+
+def test_three_segments_are_accepted():
+    _, _, h, ocp = make_problem(
+        "controller=proposed",
+        "controller.segments=[{model: detailed, dt: 0.2, steps: 10, terminal_set: ci},"
+        "{model: coarse, dt: 0.4, steps: 3}, {model: coarse, dt: 0.8, steps: 2, terminal_set: ci}]",
+    )
+    assert len(h.segments) == 3
+    assert h.times[-1] == pytest.approx(2.0 + 1.2 + 1.6)
+    plan = ocp.unpack(np.zeros(ocp.n_vars))
+    assert [len(s) for s in plan.states] == [11, 4, 3]
