@@ -17,7 +17,7 @@ import numpy as np
 
 from mgmpc.horizon import Horizon
 from mgmpc.scenario import Scenario
-from mgmpc.solvers import build_solver
+from mgmpc.solvers import Structure, build_solver
 
 
 def quadratic_cost(x, u, Q, R, ref):
@@ -264,7 +264,9 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
     w_all, g_all = ca.vertcat(*w), ca.vertcat(*g)
     objective = sum(seg_cost[1:], seg_cost[0])
     nlp = {"x": w_all, "p": p, "f": objective, "g": g_all}
-    solver = build_solver(solver_cfg["name"], nlp, dict(solver_cfg.get("options") or {}))
+    solver = build_solver(
+        solver_cfg["name"], nlp, dict(solver_cfg.get("options") or {}), Structure(equality)
+    )
     return OCP(
         horizon=h,
         solver=solver,

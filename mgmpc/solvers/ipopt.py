@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import casadi as ca
 
+from mgmpc.solvers.common import TIMED, Structure, nlpsol
+
+PLUGIN = "ipopt"
 # Silent and timed; everything else comes from conf/solver/ipopt.yaml.
-BASE_OPTIONS = {"print_time": False, "record_time": True, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+BASE_OPTIONS = {**TIMED, "ipopt.print_level": 0, "ipopt.sb": "yes"}
 
 
-def build(nlp: dict, options: dict) -> ca.Function:
-    """Return ``nlpsol('ocp', 'ipopt', nlp, ...)``; ``options`` are IPOPT's own option names."""
+def nlpsol_options(options: dict, structure: Structure | None = None) -> dict:
+    """CasADi options of the plugin; ``options`` are IPOPT's own option names."""
     opts = dict(BASE_OPTIONS)
     opts.update({f"ipopt.{k}": v for k, v in options.items()})
-    return ca.nlpsol("ocp", "ipopt", nlp, opts)
+    return opts
+
+
+def build(nlp, options: dict, structure: Structure | None = None) -> ca.Function:
+    """Return ``nlpsol('ocp', 'ipopt', nlp, ...)``."""
+    return nlpsol("ipopt", PLUGIN, nlp, nlpsol_options(options, structure))

@@ -1,0 +1,98 @@
+"""Code-generated NLP functions: CasADi writes C for every function the solver evaluates
+(objective, constraints, their derivatives, the Hessian of the Lagrangian), the system C
+compiler builds it once into a shared library, and the backend's solver loads it.
+
+The library is cached under ``.cache/mgmpc/codegen/<hash>/`` (git-ignored; ``MGMPC_CACHE_DIR``
+moves the root), ``<hash>`` being SHA-256 of the generated C source, the compiler command and
+flags, and the CasADi version: the same problem is compiled once, a changed one never reuses a
+stale library. The solver itself (fatrop by default) is the same as the plain backend's.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+from mgmpc.solvers import fatrop, ipopt, sqp
+from mgmpc.solvers.common import SolverBuildError, Structure, condense, nlpsol
+
+BACKENDS = {"fatrop": fatrop, "ipopt": ipopt, "sqp": sqp}
+DEFAULTS = {"backend": "fatrop", "backend_options": {}, "compiler": "gcc", "flags": ["-O2"]}
+SOURCE = "mgmpc_nlp.c"
+
+
+def cache_root() -> Path:
+    """``$MGMPC_CACHE_DIR/codegen``, else ``.cache/mgmpc/codegen`` in the repository (or cwd)."""
+    if os.environ.get("MGMPC_CACHE_DIR"):
+        return Path(os.environ["MGMPC_CACHE_DIR"]) / "codegen"
+    repo = Path(__file__).resolve().parents[2]
+    base = repo if (repo / "pyproject.toml").exists() else Path.cwd()
+    return base / ".cache" / "mgmpc" / "codegen"
+
+
+def generate_source(solver: ca.Function) -> str:
+    """C source of every function ``solver`` evaluates."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cwd = Path.cwd()
+        try:  # generate_dependencies writes into the working directory
+            os.chdir(tmp)
+            solver.generate_dependencies(SOURCE, {})
+            return (Path(tmp) / SOURCE).read_text()
+        except RuntimeError as exc:
+            raise SolverBuildError(
+                f"solver codegen: code generation failed: {condense(exc)}"
+            ) from None
+        finally:
+            os.chdir(cwd)
+
+
+def compile_library(source: str, compiler: str, flags: list[str]) -> Path:
+    """The cached shared library of ``source`` (compiled now if not cached)."""
+    if shutil.which(compiler) is None:
+        raise SolverBuildError(f"solver codegen: C compiler '{compiler}' not found on PATH")
+    key = "\0".join([source, compiler, *flags, ca.__version__])
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    out = cache_root() / digest
+    lib = out / "mgmpc_nlp.so"
+    if lib.exists():
+        return lib
+    out.mkdir(parents=True, exist_ok=True)
+    (out / SOURCE).write_text(source)
+    tmp = out / f".mgmpc_nlp.{os.getpid()}.so"  # atomic: concurrent runs never load half a file
+    cmd = [compiler, *flags, "-fPIC", "-shared", str(out / SOURCE), "-o", str(tmp), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip())
+        raise SolverBuildError(f"solver codegen: '{' '.join(cmd[:2])} ...' failed: {first[:200]}")
+    os.replace(tmp, lib)
+    return lib
+
+
+def build(nlp, options: dict, structure: Structure | None = None) -> ca.Function:
+    """Build ``backend`` on code-generated, compiled NLP functions."""
+    unknown = sorted(set(options) - set(DEFAULTS))
+    if unknown:
+        raise SolverBuildError(
+            f"solver codegen: unknown option(s) {unknown}, expected some of {sorted(DEFAULTS)}"
+        )
+    cfg = {**DEFAULTS, **options}
+    name = cfg["backend"]
+    if name not in BACKENDS:
+        raise SolverBuildError(
+            f"solver codegen: backend '{name}' cannot be code-generated, expected one of "
+            f"{sorted(BACKENDS)}"
+        )
+    module = BACKENDS[name]
+    symbolic = module.build(nlp, cfg["backend_options"], structure)  # validates its options too
+    lib = compile_library(generate_source(symbolic), cfg["compiler"], list(cfg["flags"]))
+    opts = module.nlpsol_options(cfg["backend_options"], structure)
+    solver = nlpsol("codegen", module.PLUGIN, str(lib), opts)
+    if module is fatrop:
+        fatrop.check_options(solver, "codegen", structure)
+    return solver
