@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -10,6 +11,10 @@ import numpy as np
 from mgmpc.guess import initial_guesses, sample_plan
 from mgmpc.ocp import OCP, Plan, SolveResult
 from mgmpc.scenario import Scenario
+
+# Set by the signal handler of ``mgmpc.__main__``. CasADi turns a KeyboardInterrupt raised during a
+# solve into a stopped solve and swallows it, so the loop checks this flag after every solve.
+STOP = threading.Event()
 
 
 @dataclass
@@ -33,6 +38,14 @@ class ClosedLoop:
     records: list[StepRecord]
     X: np.ndarray  # (steps + 1, nx): x_0 ... x_steps
     U: np.ndarray  # (steps, nu)
+
+
+class Interrupted(KeyboardInterrupt):
+    """The loop was interrupted (SIGINT); ``partial`` holds the steps completed so far."""
+
+    def __init__(self, partial: ClosedLoop):
+        super().__init__(f"interrupted after {len(partial.records)} steps")
+        self.partial = partial
 
 
 def run_closed_loop(
@@ -76,48 +89,62 @@ def run_closed_loop(
     Returns
     -------
     ClosedLoop
+
+    Raises
+    ------
+    Interrupted
+        On SIGINT (``KeyboardInterrupt``), with the steps completed so far.
     """
     plant = scenario.plant
     x = scenario.x0.copy()
     guess_plan, guess_step = None, 0  # last successful plan and its step
-    records, X, U = [], [x.copy()], []
-    for t in range(steps):
-        starts = initial_guesses(
-            guess, ocp, scenario, x, guess_plan, (t - guess_step) * dt, guess_speed
-        )
-        res = _best([ocp.solve(x, w0) for w0 in starts])
-        plan = ocp.unpack(res.w)
-        tau = (t - guess_step) * dt
-        if res.success:
-            u, used = plan.inputs[0][0], "none"
-            guess_plan, guess_step = plan, t
-        elif fallback == "solver_output":
-            u = np.clip(np.nan_to_num(plan.inputs[0][0]), plant.input_lower, plant.input_upper)
-            used = "solver_output"
-        elif guess_plan is not None and tau < guess_plan.times[0][-1]:
-            u, used = sample_plan(guess_plan, ocp, tau, 0)[plant.nx :], "previous_plan"
-        else:
-            u, used = plant.brake(x, dt), "brake"
-        x_next = plant.step(x, u, dt)
-        rec = StepRecord(
-            step=t,
-            t=t * dt,
-            x=x,
-            u=np.asarray(u, float),
-            x_next=x_next,
-            result=res,
-            plan=plan,
-            cost_terms=np.asarray(ocp.cost_terms(res.w, x)).ravel(),
-            fallback=used,
-            n_starts=len(starts),
-        )
-        records.append(rec)
-        if on_step is not None:
-            on_step(rec)
-        X.append(x_next)
-        U.append(rec.u)
-        x = x_next
-    return ClosedLoop(records, np.array(X), np.array(U))
+    records = []
+    try:
+        for t in range(steps):
+            starts = initial_guesses(
+                guess, ocp, scenario, x, guess_plan, (t - guess_step) * dt, guess_speed
+            )
+            res = _best([ocp.solve(x, w0) for w0 in starts])
+            if STOP.is_set():
+                raise KeyboardInterrupt
+            plan = ocp.unpack(res.w)
+            tau = (t - guess_step) * dt
+            if res.success:
+                u, used = plan.inputs[0][0], "none"
+                guess_plan, guess_step = plan, t
+            elif fallback == "solver_output":
+                u = np.clip(np.nan_to_num(plan.inputs[0][0]), plant.input_lower, plant.input_upper)
+                used = "solver_output"
+            elif guess_plan is not None and tau < guess_plan.times[0][-1]:
+                u, used = sample_plan(guess_plan, ocp, tau, 0)[plant.nx :], "previous_plan"
+            else:
+                u, used = plant.brake(x, dt), "brake"
+            x_next = plant.step(x, u, dt)
+            rec = StepRecord(
+                step=t,
+                t=t * dt,
+                x=x,
+                u=np.asarray(u, float),
+                x_next=x_next,
+                result=res,
+                plan=plan,
+                cost_terms=np.asarray(ocp.cost_terms(res.w, x)).ravel(),
+                fallback=used,
+                n_starts=len(starts),
+            )
+            records.append(rec)
+            if on_step is not None:
+                on_step(rec)
+            x = x_next
+    except KeyboardInterrupt:
+        raise Interrupted(_closed_loop(records, scenario)) from None
+    return _closed_loop(records, scenario)
+
+
+def _closed_loop(records: list[StepRecord], scenario: Scenario) -> ClosedLoop:
+    X = np.array([scenario.x0, *(r.x_next for r in records)])
+    U = np.array([r.u for r in records]).reshape(-1, scenario.plant.nu)
+    return ClosedLoop(records, X, U)
 
 
 def _best(results: list[SolveResult]) -> SolveResult:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from mgmpc.horizon import Horizon
 from mgmpc.loop import ClosedLoop
@@ -185,6 +187,14 @@ def write_run(run_dir: Path, steps: pd.DataFrame, predictions: pd.DataFrame, sum
     write_json(run_dir / SUMMARY, {**summary, "complete": True})
 
 
+def write_incomplete(run_dir: Path, steps: pd.DataFrame | None, info: dict) -> None:
+    """Record an interrupted run: the steps so far and a ``summary.json`` marked incomplete."""
+    run_dir = Path(run_dir)
+    if steps is not None:
+        write_parquet(run_dir / STEPS, steps)
+    write_json(run_dir / SUMMARY, {**info, "complete": False})
+
+
 def read_summary(run_dir: Path) -> dict:
     """The summary of a complete run; ``ValueError`` naming the file otherwise."""
     path = Path(run_dir) / SUMMARY
@@ -194,6 +204,11 @@ def read_summary(run_dir: Path) -> dict:
         raise ValueError(f"{path}: unreadable summary ({exc})") from exc
     if not isinstance(data, dict) or data.get("complete") is not True:
         raise ValueError(f"{path}: run is not marked complete")
-    if not (Path(run_dir) / STEPS).is_file():
-        raise ValueError(f"{Path(run_dir) / STEPS}: missing")
+    steps = Path(run_dir) / STEPS
+    try:
+        rows = pq.read_metadata(steps).num_rows
+    except (OSError, pa.ArrowException) as exc:
+        raise ValueError(f"{steps}: unreadable steps ({exc})") from exc
+    if rows != data.get("n_steps"):
+        raise ValueError(f"{steps}: holds {rows} steps, summary says {data.get('n_steps')}")
     return data

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 import sys
+import tempfile
 from pathlib import Path
 
 import yaml
@@ -53,8 +53,10 @@ def _writable(out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ReportError(f"{out}: cannot create the report directory ({exc.strerror})") from exc
-    if not os.access(out, os.W_OK):
-        raise ReportError(f"{out}: report directory is not writable")
+    try:  # a real write: permission bits alone say nothing for root or read-only mounts
+        tempfile.TemporaryFile(dir=out).close()
+    except OSError as exc:
+        raise ReportError(f"{out}: report directory is not writable ({exc.strerror})") from exc
 
 
 def _update_readme_block(readme: Path, t1) -> None:
@@ -124,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(levelname)s: %(message)s")
     try:
         build_report(args.sweep_dir, args.out, args.paper, args.guess or default_guess())
+    except OSError as exc:  # e.g. the disk filled up or a file became unwritable mid-way
+        print(f"mgmpc.report: error: {exc.filename or args.out}: {exc.strerror}", file=sys.stderr)
+        return 2
     except ReportError as exc:
         print(f"mgmpc.report: error: {exc}", file=sys.stderr)
         return 2
