@@ -7,9 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.report.tables import to_markdown
-
-INSIDE_TOL = 1e-6  # ellipse level below 1 - tol at a sample counts as inside the obstacle
+from mgmpc.report.tables import INSIDE_TOL, to_markdown
 
 SUMMARY_COLUMNS = [
     "controller",
@@ -31,7 +29,7 @@ SUMMARY_COLUMNS = [
     "failures",
     "side",
     "paper_side",
-    "reached",
+    "flags",
 ]
 
 

@@ -41,7 +41,9 @@ TABLE1_COLUMNS = [
     "paper_side",
     "reached",
     "min_clearance",
+    "flags",
 ]
+INSIDE_TOL = 1e-6  # an ellipse level below 1 - tol at a closed-loop sample is inside
 
 
 class ReportError(ValueError):
@@ -112,9 +114,22 @@ def table1(runs: pd.DataFrame, paper: dict, guess: str) -> pd.DataFrame:
     t["cost_alt_delta_pct"] = [
         _pct(a, b) for a, b in zip(t["cost_alt"], t["paper_cost"], strict=True)
     ]
+    t["flags"] = [flags(row) for _, row in t.iterrows()]
     base = t.loc[t["controller"] == BASELINE, "solve_ms_mean"]
     t["effort_pct"] = 100.0 * t["solve_ms_mean"] / base.iloc[0] if len(base) else math.nan
     return t[TABLE1_COLUMNS]
+
+
+def flags(run) -> str:
+    """What a reader must know before trusting a row: failures, fallbacks, collisions, misses."""
+    out = []
+    if run["failures"]:
+        out.append(f"{run['failures']} failed solves ({run['fallbacks']} fallbacks)")
+    if run["min_clearance"] < 1 - INSIDE_TOL:
+        out.append("entered an obstacle")
+    if not run["reached"]:
+        out.append(f"target missed by {run['final_distance']:.2f} m")
+    return "; ".join(out)
 
 
 def guess_table(runs: pd.DataFrame, paper: dict) -> pd.DataFrame:
