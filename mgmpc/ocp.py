@@ -72,6 +72,9 @@ class OCP:
     cost_terms: ca.Function  # (w, p) -> objective share of every segment
     constraints: ca.Function  # (w, p) -> g
     equality: list[bool] = field(default_factory=list)
+    _call_args: list | None = field(default=None, init=False, repr=False)
+    _slots: tuple = field(default=(), init=False, repr=False)
+    _outs: dict = field(default_factory=dict, init=False, repr=False)
 
     @property
     def n_vars(self) -> int:
@@ -112,12 +115,24 @@ class OCP:
         return Plan(times, states, inputs, np.asarray(w, float))
 
     def solve(self, x_current: np.ndarray, w0: np.ndarray) -> SolveResult:
-        """Solve for the current plant state from initial guess ``w0``."""
+        """Solve for the current plant state from initial guess ``w0``.
+
+        The bounds are converted to CasADi once (they are fixed when the OCP is built) and the
+        solver is called with positional arguments: the keyword interface of CasADi's Python
+        binding costs about 0.1 ms a call, 10 % of a fast backend's solve.
+        """
+        if self._call_args is None:
+            names = self.solver.name_in()
+            given = {"lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
+            self._call_args = [ca.DM(given[n]) if n in given else ca.DM() for n in names]
+            self._slots = (names.index("x0"), names.index("p"))
+            self._outs = {n: i for i, n in enumerate(self.solver.name_out())}
+        args = list(self._call_args)
         t0 = time.perf_counter()
-        sol = self.solver(
-            x0=w0, p=x_current, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg
-        )
+        args[self._slots[0]], args[self._slots[1]] = ca.DM(w0), ca.DM(x_current)
+        out = self.solver.call(args)
         elapsed = time.perf_counter() - t0
+        sol = {n: out[i] for n, i in self._outs.items()}
         stats = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
