@@ -8,6 +8,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mgmpc.certificate import DEFAULT_TOL, Certificate, candidate, check
 from mgmpc.guess import initial_guesses, sample_plan
 from mgmpc.ocp import OCP, Plan, SolveResult
 from mgmpc.scenario import Scenario
@@ -31,6 +32,8 @@ class StepRecord:
     plan: Plan  # what the solver returned (also when it failed)
     cost_terms: np.ndarray  # objective share of every segment
     fallback: str  # "none" when the solver's own first input was applied
+    # Theorem 1's candidate built from the previous step's solution; None when that solve failed
+    certificate: Certificate | None = None
 
 
 @dataclass
@@ -56,6 +59,7 @@ def run_closed_loop(
     guess: str = "shifted",
     fallback: str = "previous_plan",
     guess_speed: float = 2.0,
+    certificate_tol: float = DEFAULT_TOL,
     on_step: Callable[[StepRecord], None] | None = None,
 ) -> ClosedLoop:
     """Run ``steps`` plant steps of ``dt`` from ``scenario.x0`` under the MPC of ``ocp``.
@@ -83,6 +87,8 @@ def run_closed_loop(
         Input on a failed solve, see above.
     guess_speed : float
         Nominal speed of the homotopy guesses (m/s).
+    certificate_tol : float
+        Constraint violation up to which Theorem 1's candidate counts as feasible.
     on_step : callable, optional
         Called with every :class:`StepRecord` after the timed solve (logging, progress).
 
@@ -107,6 +113,10 @@ def run_closed_loop(
             res = _best([ocp.solve(x, w0) for w0 in starts])
             if STOP.is_set():
                 raise KeyboardInterrupt
+            cert = None
+            if records and records[-1].result.success:
+                w_cand = candidate(ocp, records[-1].plan, x, dt)
+                cert = check(ocp, w_cand, x, certificate_tol)
             plan = ocp.unpack(res.w)
             tau = (t - guess_step) * dt
             if res.success:
@@ -131,6 +141,7 @@ def run_closed_loop(
                 cost_terms=np.asarray(ocp.cost_terms(res.w, x)).ravel(),
                 fallback=used,
                 n_starts=len(starts),
+                certificate=cert,
             )
             records.append(rec)
             if on_step is not None:

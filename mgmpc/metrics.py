@@ -37,3 +37,33 @@ def min_clearance(positions: np.ndarray, obstacles) -> float:
     if not obstacles:
         return float("inf")
     return float(min(np.min(o.level(positions[:, 0], positions[:, 1])) for o in obstacles))
+
+
+def penetration(positions: np.ndarray, obstacles, dt: float, substeps: int = 20):
+    """Obstacle penetration of the closed loop between samples.
+
+    The plant's positions move on a straight line within a step (x+ = A x + B u moves p by
+    dt v), so each step is checked at ``substeps`` evenly spaced points. Depth is radial, in
+    metres: the distance from a point inside to the outline along the ray from the centre.
+
+    Returns
+    -------
+    max_depth : float
+        Deepest penetration (m), 0 if the path stays outside.
+    time_inside : float
+        Time spent inside any obstacle (s), counted in sub-steps.
+    """
+    if not obstacles or len(positions) < 2:
+        return 0.0, 0.0
+    s = np.linspace(0.0, 1.0, substeps, endpoint=False)
+    pts = positions[:-1, None, :] + s[None, :, None] * np.diff(positions, axis=0)[:, None, :]
+    pts = np.vstack([pts.reshape(-1, 2), positions[-1:]])
+    depth, inside = np.zeros(len(pts)), np.zeros(len(pts), bool)
+    for o in obstacles:
+        level = o.level(pts[:, 0], pts[:, 1])
+        radius = np.hypot(pts[:, 0] - o.x, pts[:, 1] - o.y)
+        hit = level < 1.0
+        d = np.zeros(len(pts))
+        d[hit] = radius[hit] * (1.0 / np.sqrt(np.maximum(level[hit], 1e-300)) - 1.0)
+        depth, inside = np.maximum(depth, d), inside | hit
+    return float(depth.max()), float(inside[:-1].sum() * dt / substeps)

@@ -23,7 +23,7 @@ import pyarrow.parquet as pq
 
 from mgmpc.horizon import Horizon
 from mgmpc.loop import ClosedLoop
-from mgmpc.metrics import min_clearance, side_passed, stage_costs
+from mgmpc.metrics import min_clearance, penetration, side_passed, stage_costs
 from mgmpc.scenario import Scenario
 
 SUMMARY = "summary.json"
@@ -77,6 +77,13 @@ def steps_frame(cl: ClosedLoop, scenario: Scenario) -> pd.DataFrame:
             "stage_cost": printed[r.step],
             "stage_cost_alt": alternative[r.step],
         }
+        c = r.certificate
+        row |= {
+            "candidate_feasible": None if c is None else c.feasible,
+            "candidate_violation": np.nan if c is None else c.violation,
+            "candidate_cost": np.nan if c is None else c.cost,
+            "candidate_worst": None if c is None else c.worst,
+        }
         row |= {f"objective_segment_{j}": c for j, c in enumerate(r.cost_terms)}
         rows.append(row)
     return pd.DataFrame(rows)
@@ -105,7 +112,7 @@ def predictions_frame(cl: ClosedLoop, horizon: Horizon) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon) -> dict:
+def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: float) -> dict:
     """Closed-loop figures of one run (V*, both bookkeepings, timing, failures, path)."""
     plant = scenario.plant
     printed, alternative = stage_costs(cl.X, cl.U, plant, scenario.x_ref)
@@ -115,6 +122,8 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon) -> dict:
     positions = cl.X[:, list(plant.position)]
     target = scenario.x_ref[list(plant.position)]
     final_distance = float(np.linalg.norm(positions[-1] - target))
+    depth, inside = penetration(positions, scenario.obstacles, plant_dt)
+    certs = [(r.certificate, r.result) for r in cl.records if r.certificate is not None]
     side = (
         side_passed(positions, scenario.obstacles[scenario.side_obstacle])
         if scenario.obstacles
@@ -137,6 +146,21 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon) -> dict:
         "reached": final_distance <= scenario.reach_tol,
         "final_distance": final_distance,
         "min_clearance": min_clearance(positions, scenario.obstacles),
+        "max_penetration_m": depth,
+        "time_inside_s": inside,
+        # Theorem 1: steps whose candidate (from the previous successful solve) was feasible
+        "certificate_held": int(sum(c.feasible for c, _ in certs)),
+        "certificate_checked": len(certs),
+        "certificate_max_violation": float(max((c.violation for c, _ in certs), default=0.0)),
+        # a feasible candidate should never beat a successful solve's (local) optimum
+        "candidate_below_optimum": int(
+            sum(
+                c.feasible
+                and r.success
+                and c.cost < r.objective - 1e-6 * max(1.0, abs(r.objective))
+                for c, r in certs
+            )
+        ),
         "n_steps": len(cl.records),
         **horizon.describe(),
     }

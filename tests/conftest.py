@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
+from hypothesis import HealthCheck, settings
 
 from mgmpc.config import register_configs, validate
 from mgmpc.horizon import build_horizon
@@ -25,6 +26,15 @@ ROWS = [
 ]
 
 register_configs()
+
+# A handful of examples by default; `pytest --hypothesis-profile=thorough` for hundreds.
+settings.register_profile(
+    "default", max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile(
+    "thorough", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.load_profile("default")
 
 
 def pytest_addoption(parser):

@@ -29,6 +29,8 @@ SUMMARY_COLUMNS = [
     "failures",
     "side",
     "paper_side",
+    "certificate",
+    "max_penetration_m",
     "flags",
 ]
 
@@ -36,6 +38,16 @@ SUMMARY_COLUMNS = [
 def _row(t: pd.DataFrame, name: str, col: str):
     sel = t.loc[t["controller"] == name, col]
     return sel.iloc[0] if len(sel) else math.nan
+
+
+def _certificate_finding(t1) -> str:
+    held = [f"{c} {h}" for c, h in zip(t1["controller"], t1["certificate"], strict=True)]
+    return (
+        "Measured: " + ", ".join(held) + ". The theory expects the proposed scheme (X_CI at "
+        "k_s) to hold at every checked step and gives no guarantee for the rows whose CI set "
+        "sits elsewhere (NUSH, gran); standard rows with Δt equal to the plant step hold by the "
+        "textbook shifted-sequence argument, standard_n8_dt04 does not (its step is 0.4 s)."
+    )
 
 
 def _dt04_finding(t1) -> str:
@@ -67,6 +79,7 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
     flagged = t1[t1["failures"] > 0]
     inside = t1[t1["min_clearance"] < 1 - INSIDE_TOL]
     full = patterns[patterns["matching"] == patterns["rows"]]["guess"].tolist()
+    deepest = t1.loc[t1["max_penetration_m"].idxmax()]
     ratio = _row(t1, "proposed", "solve_ms_mean") / _row(t1, "gran", "solve_ms_mean")
     n_runs, n_fail_runs = len(runs), int((runs["failures"] > 0).sum())
     lines = [
@@ -132,6 +145,21 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "standard MPC is closer to the alternative, which suggests its table counts l_s(x_0, u_0).",
         "5. **Boundary cost** (`controller.boundary_stage_cost`, default `true`): the printed "
         "objective counts both V_s(x_{k_s}) and l_f(z_{k_s}, v_{k_s}); mgmpc does the same.",
+        "",
+        "## Theorem 1 in the loop",
+        "",
+        "At every step after a successful solve mgmpc builds the candidate of the proof of "
+        "Theorem 1 from the previous solution (detailed inputs shifted one plant step, then "
+        "inputs that keep or drive the state into the CI set, u_{k_s} = 0, coarse inputs that "
+        "stay in Z_CI, states rolled out from the measured state) and checks every OCP "
+        "constraint on it (tolerance `closed_loop.certificate_tol`). `certificate` counts the "
+        "steps where it was feasible out of those checked. " + _certificate_finding(t1),
+        "",
+        "`max_penetration_m` is the deepest radial penetration of an obstacle by the applied "
+        "closed-loop path between samples (each 0.2 s step checked at 20 points on the straight "
+        "line the plant's position follows); the OCP only constrains the samples, which lie on "
+        "the outlines, so chords cut slightly into the convex obstacles. Largest: "
+        f"{deepest['max_penetration_m']:.3f} m ({deepest['controller']}).",
         "",
         "Further readings that the paper leaves implicit:",
         "",

@@ -41,6 +41,9 @@ TABLE1_COLUMNS = [
     "paper_side",
     "reached",
     "min_clearance",
+    "max_penetration_m",
+    "time_inside_s",
+    "certificate",
     "flags",
 ]
 INSIDE_TOL = 1e-6  # an ellipse level below 1 - tol at a closed-loop sample is inside
@@ -115,6 +118,9 @@ def table1(runs: pd.DataFrame, paper: dict, guess: str) -> pd.DataFrame:
         _pct(a, b) for a, b in zip(t["cost_alt"], t["paper_cost"], strict=True)
     ]
     t["flags"] = [flags(row) for _, row in t.iterrows()]
+    t["certificate"] = [
+        f"{h}/{c}" for h, c in zip(t["certificate_held"], t["certificate_checked"], strict=True)
+    ]
     base = t.loc[t["controller"] == BASELINE, "solve_ms_mean"]
     t["effort_pct"] = 100.0 * t["solve_ms_mean"] / base.iloc[0] if len(base) else math.nan
     return t[TABLE1_COLUMNS]
