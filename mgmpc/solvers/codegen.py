@@ -92,7 +92,4 @@ def build(nlp, options: dict, structure: Structure | None = None) -> ca.Function
     symbolic = module.build(nlp, cfg["backend_options"], structure)  # validates its options too
     lib = compile_library(generate_source(symbolic), cfg["compiler"], list(cfg["flags"]))
     opts = module.nlpsol_options(cfg["backend_options"], structure)
-    solver = nlpsol("codegen", module.PLUGIN, str(lib), opts)
-    if module is fatrop:
-        fatrop.check_options(solver, "codegen", structure)
-    return solver
+    return nlpsol("codegen", module.PLUGIN, str(lib), opts)

@@ -11,8 +11,10 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from mgmpc.config import ConfigError
 
-# Every backend is silent and records its own wall time (stats()["t_wall_total"]).
-TIMED = {"print_time": False, "record_time": True}
+# Every backend is silent and records its own wall time (stats()["t_wall_total"]). None computes
+# lam_p, the parameter sensitivity of the optimum: nothing uses it, and CasADi evaluates it after
+# the solver's timer stops (an extra ~5 % of a fast backend's solve-call time).
+TIMED = {"print_time": False, "record_time": True, "calc_lam_p": False}
 
 
 class SolverBuildError(ConfigError):

@@ -31,20 +31,25 @@ def nlpsol_options(options: dict, structure: Structure | None = None) -> dict:
     return opts
 
 
-def check_options(solver: ca.Function, backend: str, structure: Structure | None) -> None:
-    """fatrop reads its own options only when first called: call once on a neutral problem so a
-    bad option fails at build time, not at the first closed-loop step."""
-    eq = np.asarray(structure.equality if structure else [], bool)
-    ng = solver.size1_in("lbg")
-    if eq.size != ng:
-        eq = np.zeros(ng, bool)
+def check_options(opts: dict, backend: str) -> None:
+    """fatrop reads its own options only when first called: solve a three-variable OCP with the
+    same options once, so a bad option fails at build time, not at the first closed-loop step.
+
+    (The OCP's own solver is never called here: after a first call on other bounds, CasADi 3.8.2's
+    fatrop interface falls back to fatrop's defaults for later calls.)
+    """
+    x = ca.SX.sym("w", 3)  # x_0, u_0, x_1 with x_1 = x_0 + u_0
+    probe_opts = {
+        **TIMED,
+        "structure_detection": "auto",
+        "equality": [True],
+        "fatrop": {**opts.get("fatrop", {}), "print_level": 0},
+    }
     try:
-        solver(
-            x0=np.zeros(solver.size1_in("x0")),
-            p=np.zeros(solver.size1_in("p")),
-            lbg=np.where(eq, 0.0, -np.inf),
-            ubg=np.where(eq, 0.0, np.inf),
+        probe = ca.nlpsol(
+            "probe", PLUGIN, {"x": x, "f": ca.sumsqr(x), "g": x[2] - x[0] - x[1]}, probe_opts
         )
+        probe(x0=np.zeros(3), lbg=0.0, ubg=0.0)
     except RuntimeError as exc:
         msg = condense(exc)
         if "option" in msg.lower():
@@ -53,6 +58,6 @@ def check_options(solver: ca.Function, backend: str, structure: Structure | None
 
 def build(nlp, options: dict, structure: Structure | None = None) -> ca.Function:
     """Return ``nlpsol('ocp', 'fatrop', nlp, ...)``."""
-    solver = nlpsol("fatrop", PLUGIN, nlp, nlpsol_options(options, structure))
-    check_options(solver, "fatrop", structure)
-    return solver
+    opts = nlpsol_options(options, structure)
+    check_options(opts, "fatrop")
+    return nlpsol("fatrop", PLUGIN, nlp, opts)

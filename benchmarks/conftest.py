@@ -1,0 +1,108 @@
+"""Shared set-up of the benchmark suite (pytest-benchmark; run with `make bench`).
+
+Every problem is built once per session and per backend (as in a run: never per step). The
+single-solve benchmarks replay the OCPs of a reference closed loop (IPOPT, default initial guess):
+the plant state *and* the initial guess of each recorded solve, so every backend solves the
+identical problems. Per-round measurements go into ``benchmark.extra_info`` for the report
+(``python -m mgmpc.report.bench``).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from mgmpc.config import register_configs, validate
+from mgmpc.horizon import build_horizon
+from mgmpc.loop import run_closed_loop
+from mgmpc.metrics import side_passed, stage_costs
+from mgmpc.ocp import build_ocp
+from mgmpc.scenario import build_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+CONF = ROOT / "conf"
+ROWS = [
+    "standard_n10",
+    "standard_n13",
+    "standard_n16",
+    "standard_n8_dt04",
+    "nush",
+    "gran",
+    "proposed",
+]
+BACKENDS = ["ipopt", "fatrop", "sqp", "codegen"]
+STEPS = 50  # closed-loop steps, as in the paper
+DT = 0.2
+REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)
+LOOP_ROUNDS = 5  # repeated closed loops per row x backend
+SOLVE_ROUNDS = 10
+
+register_configs()
+_PROBLEMS: dict[tuple, tuple] = {}
+
+
+def problem(row: str, backend: str, *overrides: str):
+    """(cfg, scenario, horizon, ocp), built once per session."""
+    key = (row, backend, *overrides)
+    if key not in _PROBLEMS:
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            cfg = compose(
+                "config", overrides=[f"controller={row}", f"solver={backend}", *overrides]
+            )
+        validate(cfg)
+        scenario = build_scenario(cfg.scenario)
+        horizon = build_horizon(cfg.controller, scenario)
+        _PROBLEMS[key] = (cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver))
+    return _PROBLEMS[key]
+
+
+_REPLAYS: dict[str, list] = {}
+
+
+def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(state, initial guess) of every REPLAY_EVERY-th solve of the IPOPT reference loop."""
+    if row not in _REPLAYS:
+        _, scenario, _, ocp = problem(row, "ipopt")
+        calls = []
+        solve = ocp.solve
+
+        def recording(x, w0):
+            calls.append((np.array(x, float), np.array(w0, float)))
+            return solve(x, w0)
+
+        ocp.solve = recording
+        try:
+            run_closed_loop(ocp, scenario, STEPS, DT)
+        finally:
+            del ocp.solve
+        _REPLAYS[row] = calls[::REPLAY_EVERY]
+    return _REPLAYS[row]
+
+
+def loop_round(ocp, scenario, steps: int = STEPS) -> dict:
+    """One timed closed loop and what the report needs of it."""
+    t0 = time.perf_counter()
+    cl = run_closed_loop(ocp, scenario, steps, DT)
+    wall = time.perf_counter() - t0
+    res = [r.result for r in cl.records]
+    solve = np.array([r.solve_time for r in res])
+    t_wall = np.array([r.t_wall_total for r in res])
+    positions = cl.X[:, list(scenario.plant.position)]
+    return {
+        "wall_s": wall,
+        "solve_s": solve.tolist(),
+        "t_wall_total_s": t_wall.tolist(),
+        "iterations": [int(r.iterations) for r in res],
+        "failures": int(sum(not r.success for r in res)),
+        "cost": float(stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref)[0].sum()),
+        "side": side_passed(positions, scenario.obstacles[scenario.side_obstacle]),
+    }
+
+
+@pytest.fixture(params=BACKENDS)
+def backend(request) -> str:
+    return request.param

@@ -1,0 +1,534 @@
+"""``python -m mgmpc.report.bench [bench.json]``: reports/bench.md and reports/scaling.png.
+
+Reads one pytest-benchmark JSON file of the suite in ``benchmarks/`` (``make bench`` writes
+``reports/bench/latest.json``) and renders, per solver backend: per-step solve times of every
+Table I row, agreement with IPOPT, the paper's computational comparison (effort relative to
+standard_n10 with bootstrap 95 % intervals over the repeated closed loops, proposed/gran ratio),
+its split into fewer variables and fewer iterations, the targets of issue 4, and the
+horizon-scaling study.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_JSON = ROOT / "reports" / "bench" / "latest.json"
+ROWS = [
+    "standard_n10",
+    "standard_n13",
+    "standard_n16",
+    "standard_n8_dt04",
+    "nush",
+    "gran",
+    "proposed",
+]
+BACKENDS = ["ipopt", "fatrop", "sqp", "codegen"]
+STRUCTURED = ("fatrop", "codegen")  # backends whose per-step time should grow linearly
+PAPER_EFFORT = {"standard_n10": 100.0, "proposed": 151.0, "gran": 226.0}
+PAPER_RATIO = 151.0 / 226.0
+AGREE_REL = 5e-3  # V* within 0.5 %
+N_BOOT = 4000
+
+
+# --- loading -------------------------------------------------------------------------------------
+
+
+def load(path: Path) -> dict:
+    data = json.loads(Path(path).read_text())
+    out: dict = {"solve": {}, "loop": {}, "scaling": {}, "peers": {}, "effort": {}, "meta": {}}
+    for b in data["benchmarks"]:
+        info, group = b["extra_info"], b["group"] or ""
+        kind = group.split(":", 1)[0]
+        if kind == "solve":
+            out["solve"][(info["row"], info["backend"])] = {**info, "stats": b["stats"]}
+        elif kind == "loop":
+            out["loop"][(info["row"], info["backend"])] = info
+        elif kind == "scaling":
+            out["scaling"][(info["backend"], info["k_s"])] = info
+        elif kind == "effort":
+            out["effort"][info["backend"]] = info
+        elif kind == "peers":
+            out["peers"][info["name"]] = {**info, "stats": b["stats"]}
+    mi = data.get("machine_info", {})
+    out["meta"] = {
+        "datetime": data.get("datetime", ""),
+        "commit": (data.get("commit_info") or {}).get("id", "")[:10],
+        "dirty": (data.get("commit_info") or {}).get("dirty", False),
+        "cpu": (mi.get("cpu") or {}).get("brand_raw", mi.get("processor", "")),
+        "cores": (mi.get("cpu") or {}).get("count", ""),
+        "python": mi.get("python_version", ""),
+    }
+    return out
+
+
+def _present(keys, order) -> list[str]:
+    have = set(keys)
+    return [k for k in order if k in have] + sorted(have - set(order))
+
+
+# --- statistics ----------------------------------------------------------------------------------
+
+
+def loop_stats(info: dict) -> dict:
+    """Per-step figures of the repeated closed loops of one row x backend."""
+    rounds = info["rounds"]
+    solve = np.concatenate([r["solve_s"] for r in rounds])
+    t_wall = np.concatenate([r["t_wall_total_s"] for r in rounds])
+    iters = np.concatenate([r["iterations"] for r in rounds])
+    wall = sum(r["wall_s"] for r in rounds)
+    return {
+        "median_ms": 1e3 * float(np.median(solve)),
+        "mean_ms": 1e3 * float(np.mean(solve)),
+        "per_round_mean": np.array([np.mean(r["solve_s"]) for r in rounds]),
+        "iters": float(np.mean(iters)),
+        "ms_per_iter": 1e3 * float(np.sum(solve) / max(np.sum(iters), 1)),
+        "overhead_call": float(1 - np.sum(t_wall) / np.sum(solve)),
+        "overhead_loop": float(1 - np.sum(t_wall) / wall),
+        "loop_ms_per_step": 1e3 * wall / solve.size,
+        "cost": float(np.median([r["cost"] for r in rounds])),
+        "side": rounds[0]["side"],
+        "failures": int(rounds[0]["failures"]),
+        "n_vars": int(info["n_vars"]),
+        "rounds": len(rounds),
+    }
+
+
+def bootstrap_ratio(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
+    """95 % percentile interval of mean(a)/mean(b), resampling the loops of each independently."""
+    ia = rng.integers(0, a.size, (n, a.size))
+    ib = rng.integers(0, b.size, (n, b.size))
+    ratios = a[ia].mean(axis=1) / b[ib].mean(axis=1)
+    lo, hi = np.percentile(ratios, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def fit_exponent(n_vars, times) -> float:
+    """Slope of log(time) over log(n_vars) (least squares)."""
+    return float(np.polyfit(np.log(n_vars), np.log(times), 1)[0])
+
+
+# --- tables --------------------------------------------------------------------------------------
+
+
+def _md(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
+    return df.to_markdown(floatfmt=floatfmt)
+
+
+def per_step_table(stats: dict, rows, backends) -> pd.DataFrame:
+    t = pd.DataFrame(index=rows, columns=backends, dtype=float)
+    for (row, be), s in stats.items():
+        t.loc[row, be] = s["median_ms"]
+    t.index.name = "median solve ms / step"
+    return t
+
+
+def agreement_table(stats: dict, rows, backends) -> pd.DataFrame:
+    recs = []
+    for row in rows:
+        ref = stats.get((row, "ipopt"))
+        for be in backends:
+            s = stats.get((row, be))
+            if s is None:
+                continue
+            d = (s["cost"] - ref["cost"]) / ref["cost"] if ref else math.nan
+            same = ref is not None and s["side"] == ref["side"]
+            recs.append(
+                {
+                    "row": row,
+                    "backend": be,
+                    "n_vars": s["n_vars"],
+                    "V*": f"{s['cost']:.1f}",
+                    "dV_vs_ipopt_pct": f"{100 * d:+.3f}",
+                    "side": s["side"],
+                    "agrees": bool(same and abs(d) <= AGREE_REL),
+                    "iters_mean": s["iters"],
+                    "ms_per_iter": s["ms_per_iter"],
+                    "failures": s["failures"],
+                    "overhead_call_pct": 100 * s["overhead_call"],
+                    "overhead_loop_pct": 100 * s["overhead_loop"],
+                }
+            )
+    return pd.DataFrame(recs)
+
+
+def single_solve_table(solve: dict, rows, backends) -> tuple[pd.DataFrame, pd.DataFrame]:
+    t = pd.DataFrame(index=rows, columns=backends, dtype=float)
+    agree = pd.DataFrame(index=rows, columns=backends, dtype=object)
+    for (row, be), s in solve.items():
+        t.loc[row, be] = 1e3 * s["stats"]["median"] / s["n_cases"]
+        ref = solve.get((row, "ipopt"))
+        if ref is None:
+            continue
+        obj, ref_obj = np.array(s["objective"]), np.array(ref["objective"])
+        both = np.array(s["success"]) & np.array(ref["success"])
+        rel = np.abs(obj - ref_obj) / np.maximum(np.abs(ref_obj), 1e-9)
+        same = int(np.sum(rel[both] <= AGREE_REL))
+        agree.loc[row, be] = (
+            f"{same}/{int(both.sum())} ({int(np.sum(~np.array(s['success'])))} failed)"
+        )
+    t.index.name = "median ms / solve"
+    agree.index.name = "same optimum as IPOPT"
+    return t, agree
+
+
+def effort_inputs(data: dict, stats: dict) -> tuple[dict, bool]:
+    """Per (row, backend): per-round mean solve time per step, iterations, n_vars.
+
+    From the interleaved effort benchmark when present (rounds paired across rows), else from
+    the per-row closed-loop benchmarks (rounds independent).
+    """
+    if data["effort"]:
+        out = {}
+        for be, info in data["effort"].items():
+            for row, n in info["n_vars"].items():
+                per_round = np.array([r[row]["mean_solve_s"] for r in info["rounds"]])
+                iters = float(np.mean([r[row]["iterations_mean"] for r in info["rounds"]]))
+                out[(row, be)] = {"per_round_mean": per_round, "iters": iters, "n_vars": n}
+        return out, True
+    return stats, False
+
+
+def bootstrap_paired(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
+    """95 % percentile interval of mean(a)/mean(b), resampling rounds (pairs) jointly."""
+    idx = rng.integers(0, a.size, (n, a.size))
+    ratios = a[idx].mean(axis=1) / b[idx].mean(axis=1)
+    lo, hi = np.percentile(ratios, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.DataFrame, dict]:
+    rng = np.random.default_rng(seed)
+    boot = bootstrap_paired if paired else bootstrap_ratio
+    table = pd.DataFrame(index=rows, columns=backends, dtype=object)
+    ratios = {}
+    for be in backends:
+        ref = src.get(("standard_n10", be))
+        if ref is None:
+            continue
+        for row in rows:
+            s = src.get((row, be))
+            if s is None:
+                continue
+            r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
+            lo, hi = boot(s["per_round_mean"], ref["per_round_mean"], rng)
+            table.loc[row, be] = f"{100 * r:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+        p, g = src.get(("proposed", be)), src.get(("gran", be))
+        if p and g:
+            r = p["per_round_mean"].mean() / g["per_round_mean"].mean()
+            lo, hi = boot(p["per_round_mean"], g["per_round_mean"], rng)
+            iter_ratio = p["iters"] / g["iters"]
+            ms_iter = tuple(1e3 * x["per_round_mean"].mean() / x["iters"] for x in (p, g))
+            ratios[be] = {
+                "ratio": r,
+                "ci": (lo, hi),
+                "iter_ratio": iter_ratio,
+                "per_iter_ratio": r / iter_ratio,
+                "var_ratio": p["n_vars"] / g["n_vars"],
+                "iters": (p["iters"], g["iters"]),
+                "ms_per_iter": ms_iter,
+                "n_vars": (p["n_vars"], g["n_vars"]),
+            }
+    table["paper (fmincon)"] = [f"{PAPER_EFFORT[r]:.0f}" if r in PAPER_EFFORT else "" for r in rows]
+    table.index.name = "effort % of standard_n10 [95 % CI]"
+    return table, ratios
+
+
+def _share(part: float, total: float) -> float:
+    """Share of log(total) explained by log(part): the split of a multiplicative ratio."""
+    return (
+        math.log(part) / math.log(total) if total > 0 and abs(math.log(total)) > 1e-12 else math.nan
+    )
+
+
+def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
+    recs = [
+        {
+            "backend": be,
+            "k_s": k,
+            "n_vars": s["n_vars"],
+            "median_ms": 1e3 * s["median_solve_s"],
+            "iters_mean": s["iterations_mean"],
+            "failures": s["failures"],
+        }
+        for (be, k), s in scal.items()
+    ]
+    df = pd.DataFrame(recs).sort_values(["backend", "k_s"])
+    df["ms_per_iter"] = df["median_ms"] / df["iters_mean"]
+    exps = {
+        be: fit_exponent(g["n_vars"].to_numpy(float), g["median_ms"].to_numpy(float))
+        for be, g in df.groupby("backend")
+        if len(g) >= 2
+    }
+    return df, exps
+
+
+def per_iteration_exponents(df: pd.DataFrame) -> dict:
+    """Fitted exponent of the time per iteration (median per-step time / mean iterations)."""
+    return {
+        be: fit_exponent(g["n_vars"].to_numpy(float), g["ms_per_iter"].to_numpy(float))
+        for be, g in df.groupby("backend")
+        if len(g) >= 2
+    }
+
+
+def scaling_plot(df: pd.DataFrame, exps: dict, out: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for be in _present(df["backend"].unique(), BACKENDS):
+        g = df[df["backend"] == be]
+        ax.loglog(
+            g["n_vars"], g["median_ms"], "o-", label=f"{be} (slope {exps.get(be, math.nan):.2f})"
+        )
+    n = np.array([df["n_vars"].min(), df["n_vars"].max()], float)
+    base = df[df["n_vars"] == df["n_vars"].min()]["median_ms"].min()
+    ax.loglog(n, base * n / n[0], "k:", lw=1, label="linear reference")
+    ax.set_xlabel("decision variables")
+    ax.set_ylabel("median solve time per step (ms)")
+    ax.set_title("proposed row, k_s = 10 ... 160, coarse tail 0.3 k_s")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+# --- rendering -----------------------------------------------------------------------------------
+
+
+def render(data: dict, json_name: str, out_dir: Path) -> str:
+    stats = {k: loop_stats(v) for k, v in data["loop"].items()}
+    rows = _present({r for r, _ in stats} | {r for r, _ in data["solve"]}, ROWS)
+    backends = _present({b for _, b in stats} | {b for _, b in data["solve"]}, BACKENDS)
+    m = data["meta"]
+    dirty = " + local changes" if m["dirty"] else ""
+    L = [
+        "# Solver backends and benchmarks",
+        "",
+        f"Generated by `make bench` (`python -m mgmpc.report.bench {json_name}`) from "
+        f"pytest-benchmark data of {m['datetime'][:19]} (commit {m['commit']}{dirty}) "
+        f"on {m['cpu']} ({m['cores']} cores), Python {m['python']}. Other processes shared the "
+        "machine: absolute times are noisy, ratios within one run are what to compare.",
+        "",
+        "Per-step figures come from the closed-loop benchmark (every row × backend: "
+        f"{next(iter(stats.values()))['rounds'] if stats else 0} repeated 50-step closed loops, "
+        "default initial guess). *Solve time* is `perf_counter` around the solver call; "
+        "`t_wall_total` is the solver's own figure.",
+        "",
+    ]
+    if stats:
+        L += [
+            "## Per-step solve time (closed loop)",
+            "",
+            _md(per_step_table(stats, rows, backends)),
+            "",
+        ]
+        ag = agreement_table(stats, rows, backends)
+        n_bad = int((~ag["agrees"]).sum())
+        verdict = (
+            "Every backend agrees with IPOPT on every row."
+            if n_bad == 0
+            else f"{n_bad} row × backend pairs do NOT agree (see the table)."
+        )
+        L += [
+            "## Agreement with IPOPT",
+            "",
+            "`agrees`: same side of the circular obstacle and V* within 0.5 % of IPOPT's. "
+            + verdict
+            + " "
+            "`overhead_call_pct` = 1 − Σ t_wall_total / Σ solve time (Python and CasADi call "
+            "overhead around the solver); `overhead_loop_pct` = 1 − Σ t_wall_total / loop wall "
+            "time (also initial guess, unpacking, plant step, records).",
+            "",
+            ag.to_markdown(index=False, floatfmt=".3g"),
+            "",
+        ]
+    if data["solve"]:
+        t, agree = single_solve_table(data["solve"], rows, backends)
+        n = next(iter(data["solve"].values()))["n_cases"]
+        L += [
+            "## Single OCP solve on identical problems",
+            "",
+            f"{n} OCPs per row (state and initial guess of every 5th solve of the IPOPT reference "
+            "closed loop), each solved by every backend; pytest-benchmark median of the batch / "
+            f"{n}. Second table: problems where the backend's optimum equals IPOPT's within 0.5 % "
+            "(of those both solved).",
+            "",
+            _md(t),
+            "",
+            _md(agree),
+            "",
+        ]
+    if stats or data["effort"]:
+        src, paired = effort_inputs(data, stats)
+        n_rounds = len(next(iter(src.values()))["per_round_mean"])
+        eff, ratios = effort(src, rows, backends, paired)
+        how = (
+            f"{n_rounds} rounds per backend, each running every row's 50-step closed loop in a "
+            "rotated order; the bootstrap resamples rounds, keeping the rows of a round paired"
+            if paired
+            else f"{n_rounds} closed loops per row, resampled independently"
+        )
+        L += [
+            "## The paper's computational comparison",
+            "",
+            "Mean solve time per closed-loop step relative to standard_n10 of the same backend, %, "
+            f"with a bootstrap 95 % interval ({how}; {N_BOOT} resamples; the interval reflects "
+            "run-to-run timing noise on this machine, not a population of machines). "
+            "Paper (fmincon): 151 % / 226 %, ratio 0.67.",
+            "",
+            _md(eff.fillna("")),
+            "",
+            "| backend | proposed / gran | 95 % CI | paper | iterations / step (proposed, gran) | "
+            "ms / iteration (proposed, gran) | n_vars (proposed, gran) | "
+            "share of the log-ratio from fewer iterations | from cheaper iterations |",
+            "|:--|--:|:--|--:|:--|:--|:--|--:|--:|",
+        ]
+        for be, r in ratios.items():
+            s_it = _share(r["iter_ratio"], r["ratio"])
+            s_var = _share(r["per_iter_ratio"], r["ratio"])
+            L.append(
+                f"| {be} | {r['ratio']:.2f} | [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] | "
+                f"{PAPER_RATIO:.2f} | "
+                f"{r['iters'][0]:.1f}, {r['iters'][1]:.1f} | {r['ms_per_iter'][0]:.3f}, "
+                f"{r['ms_per_iter'][1]:.3f} | {r['n_vars'][0]}, {r['n_vars'][1]} | "
+                f"{100 * s_it:.0f} % | {100 * s_var:.0f} % |"
+            )
+        L += [
+            "",
+            "Reading: proposed/gran time = (iterations ratio) × (time-per-iteration ratio). The "
+            "time-per-iteration ratio is what fewer decision variables (and constraints) buy; the "
+            "iterations ratio is what a better-conditioned problem buys. The last two columns "
+            "split log(time ratio) between the two (they add up to 100 %; a negative share means "
+            "that factor works against the saving). Decision-variable ratio proposed/gran: "
+            + ", ".join(f"{be} {r['var_ratio']:.2f}" for be, r in list(ratios.items())[:1])
+            + ".",
+            "",
+        ]
+    L += _targets(stats, data)
+    if data["scaling"]:
+        df, exps = scaling(data["scaling"])
+        first = next(iter(data["scaling"].values()))
+        sc_rounds, sc_steps = first.get("rounds", "?"), first.get("steps", "?")
+        scaling_plot(df, exps, out_dir / "scaling.png")
+        wide = df.pivot(index=["k_s", "n_vars"], columns="backend", values="median_ms")
+        wide = wide[_present(wide.columns, BACKENDS)].reset_index()
+        wide[["k_s", "n_vars"]] = wide[["k_s", "n_vars"]].astype(int).astype(str)
+        iters = df.pivot(index=["k_s"], columns="backend", values="iters_mean")
+        iters = iters[_present(iters.columns, BACKENDS)].reset_index()
+        iters["k_s"] = iters["k_s"].astype(int)
+        it_exps = per_iteration_exponents(df)
+        L += [
+            "## Horizon scaling",
+            "",
+            "proposed row with k_s ∈ {10, 20, 40, 80, 160} detailed steps and 0.3·k_s coarse "
+            f"steps of 0.4 s; median per-step solve time (ms) over {sc_rounds} closed loops of "
+            f"{sc_steps} steps. "
+            "`n_vars` is per k_s (same layout for every backend). Fitted exponent: slope of "
+            "log(time) over log(n_vars).",
+            "",
+            wide.to_markdown(index=False, floatfmt=".3g"),
+            "",
+            "Mean iterations per step:",
+            "",
+            iters.to_markdown(index=False, floatfmt=".1f"),
+            "",
+            "| backend | fitted exponent, time per step | time per iteration | failed solves |",
+            "|:--|--:|--:|--:|",
+            *[
+                f"| {be} | {exps[be]:.2f} | {it_exps[be]:.2f} | "
+                f"{int(df[df['backend'] == be]['failures'].sum())} |"
+                for be in _present(exps, BACKENDS)
+            ],
+            "",
+            "![scaling](scaling.png)",
+            "",
+        ]
+    return "\n".join(L) + "\n"
+
+
+def _targets(stats: dict, data: dict) -> list[str]:
+    L = ["## Targets (issue 4)", "", "| target | measured | met |", "|:--|:--|:--|"]
+    if ("proposed", "ipopt") in stats:
+        cands = {be: s["median_ms"] for (row, be), s in stats.items() if row == "proposed"}
+        fast = min(cands, key=cands.get)
+        r = cands[fast] / cands["ipopt"]
+        L.append(
+            f"| fastest backend per-step median ≤ 0.15 × IPOPT's on proposed | {fast}: "
+            f"{cands[fast]:.3f} ms vs {cands['ipopt']:.3f} ms = {r:.2f} × | "
+            f"{'yes' if r <= 0.15 else 'no'} |"
+        )
+        s = stats[("proposed", fast)]
+        L.append(
+            f"| Python overhead per step < 10 % for the fastest ({fast}, proposed) | around the "
+            f"solver call {100 * s['overhead_call']:.1f} %; whole loop step "
+            f"{100 * s['overhead_loop']:.1f} % | {'yes' if s['overhead_call'] < 0.10 else 'no'} "
+            f"(call){'' if s['overhead_loop'] < 0.10 else ', no (loop)'} |"
+        )
+    peer = data["peers"].get("do-mpc")
+    if peer and ("standard_n10", "ipopt") in stats:
+        cands = {be: s["median_ms"] for (row, be), s in stats.items() if row == "standard_n10"}
+        fast = min(cands, key=cands.get)
+        dm = 1e3 * peer["median_solve_s"]
+        L.append(
+            f"| fastest on standard_n10 ≤ 0.10 × do-mpc {peer.get('version', '')} (defaults) | "
+            f"{fast}: {cands[fast]:.3f} ms vs do-mpc {dm:.3f} ms = {cands[fast] / dm:.3f} × | "
+            f"{'yes' if cands[fast] / dm <= 0.10 else 'no'} |"
+        )
+        ref = stats[("standard_n10", "ipopt")]
+        L.append(
+            f"| (do-mpc check: same OCP) | do-mpc V* {peer['cost']:.1f}, side {peer['side']}, "
+            f"{peer.get('iterations_mean', math.nan):.1f} IPOPT iterations / step; mgmpc IPOPT "
+            f"V* {ref['cost']:.1f}, side {ref['side']}, {ref['iters']:.1f} iterations / step; "
+            "do-mpc time is `make_step` (its per-step call) | – |"
+        )
+    else:
+        L.append(
+            "| fastest on standard_n10 ≤ 0.10 × do-mpc | not measured (install the `peers` "
+            "extra; the benchmark is skipped without do-mpc) | – |"
+        )
+    if data["scaling"]:
+        _, exps = scaling(data["scaling"])
+        for be in STRUCTURED:
+            if be in exps:
+                L.append(
+                    f"| structured backend ({be}) per-step time exponent ≤ 1.2 up to k_s = 160 | "
+                    f"{exps[be]:.2f} | {'yes' if exps[be] <= 1.2 else 'no'} |"
+                )
+    return [*L, ""]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mgmpc.report.bench", description=__doc__)
+    ap.add_argument("json", nargs="?", type=Path, default=DEFAULT_JSON)
+    ap.add_argument("--out", type=Path, default=ROOT / "reports")
+    args = ap.parse_args(argv)
+    if not args.json.exists():
+        print(
+            f"mgmpc.report.bench: error: {args.json} not found (run `make bench`)", file=sys.stderr
+        )
+        return 2
+    data = load(args.json)
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        name = args.json.resolve().relative_to(ROOT)
+    except ValueError:
+        name = args.json
+    text = render(data, str(name), args.out)
+    (args.out / "bench.md").write_text(text)
+    print(f"wrote {args.out / 'bench.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
