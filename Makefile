@@ -8,7 +8,12 @@ SWEEP_ROOT := runs/table1
 # Latest sweep directory (by modification time), for `make report`.
 LATEST = $(shell ls -dt $(SWEEP_ROOT)/*/ 2>/dev/null | head -n 1)
 
-.PHONY: install reproduce test test-all run report lint bench clean
+RERUN := $(VENV)/bin/rerun
+# `make view` opens $(RUN)/run.rrd when RUN is given, else the latest sweep merged into one file.
+RUN ?=
+VIEWER_ARGS ?=
+
+.PHONY: install reproduce test test-all run report view merge-rrd lint bench clean
 
 install: $(STAMP)
 
@@ -37,6 +42,21 @@ run: $(STAMP)
 ## Rebuild reports/ from the latest sweep.
 report: $(STAMP)
 	$(PY) -m mgmpc.report $(LATEST)
+
+## Open the latest sweep in the Rerun viewer, every run merged (one run: make view RUN=<run dir>).
+## Without a display: make view VIEWER_ARGS=--web-viewer (browser viewer on http://localhost:9090).
+view: $(STAMP)
+	@$(if $(RUN),,$(MAKE) --no-print-directory -s merge-rrd)
+	@f="$(if $(RUN),$(RUN)/run.rrd,$(LATEST)sweep.rrd)"; \
+	test -f "$$f" || { echo "make view: $$f not found" >&2; exit 1; }; \
+	echo "$(RERUN) $(VIEWER_ARGS) $$f"; $(RERUN) $(VIEWER_ARGS) "$$f"
+
+## Merge every run.rrd of the latest sweep into <sweep>/sweep.rrd (what `make view` opens).
+merge-rrd: $(STAMP)
+	@d="$(LATEST)"; test -n "$$d" || { echo "make: no sweep under $(SWEEP_ROOT)/" >&2; exit 1; }; \
+	set -- "$${d}"*/run.rrd; test -f "$$1" || { echo "make: no run.rrd under $$d" >&2; exit 1; }; \
+	RUST_LOG=warn $(RERUN) rrd merge -o "$${d}sweep.rrd.tmp" "$$@" && mv "$${d}sweep.rrd.tmp" "$${d}sweep.rrd" && \
+	echo "merged $$# runs into $${d}sweep.rrd"
 
 lint: $(STAMP)
 	$(PY) -m ruff check mgmpc tests

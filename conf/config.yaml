@@ -18,7 +18,7 @@ closed_loop:
   fallback: previous_plan
 
 logging:
-  rerun: false
+  rerun: true     # run.rrd in every run directory; also off with RERUN=off (README)
   level: INFO
 
 hydra:

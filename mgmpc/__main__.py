@@ -16,6 +16,7 @@ from mgmpc.horizon import build_horizon
 from mgmpc.loop import run_closed_loop
 from mgmpc.ocp import build_ocp
 from mgmpc.records import predictions_frame, provenance, steps_frame, summarize, write_run
+from mgmpc.rerun_log import RunLog
 from mgmpc.scenario import build_scenario
 
 log = logging.getLogger("mgmpc")
@@ -36,6 +37,7 @@ def run(cfg: DictConfig, run_dir: Path) -> dict:
     horizon = build_horizon(cfg.controller, scenario)
     ocp = build_ocp(horizon, scenario, cfg.solver)
     build_s = time.perf_counter() - wall0
+    rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
     cl = run_closed_loop(
         ocp,
         scenario,
@@ -44,7 +46,9 @@ def run(cfg: DictConfig, run_dir: Path) -> dict:
         guess=cfg.guess.strategy,
         fallback=cfg.closed_loop.fallback,
         guess_speed=cfg.guess.speed,
+        on_step=rlog.on_step,
     )
+    rlog.finish()  # run.rrd before summary.json, which marks the record complete
     summary = {
         "controller": cfg.controller.name,
         "label": cfg.controller.label,

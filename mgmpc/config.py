@@ -126,7 +126,7 @@ class ClosedLoopConf:
 
 @dataclass
 class LoggingConf:
-    rerun: bool = False
+    rerun: bool = True  # write run.rrd (mgmpc.rerun_log); the RERUN=off env var also disables
     level: str = "INFO"
 
 

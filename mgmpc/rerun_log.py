@@ -1,0 +1,384 @@
+"""The Rerun recording of one run: ``run.rrd`` in the run directory.
+
+One :class:`RunLog` per run owns a private ``rr.RecordingStream`` (never the global one: a Hydra
+multirun with the basic launcher runs every job in one process, and their recordings must not mix).
+Data flows one way: :func:`run_closed_loop` hands every :class:`~mgmpc.loop.StepRecord` to
+:meth:`RunLog.on_step` *after* the timed solve, so logging never counts in solve time.
+
+The stream is written to a hidden temporary file next to ``run.rrd`` and renamed onto it by
+:meth:`RunLog.finish`; a run that crashes leaves no complete-looking ``run.rrd`` (its temporary file
+is removed when the log is garbage-collected or the interpreter exits).
+
+Entity layout (what the tests and the blueprint rely on):
+
+- ``world/obstacles/<name>``, ``world/corridor``, ``world/start``, ``world/target`` (static)
+- ``world/robot``, ``world/path``, ``world/input`` (applied input as an arrow)
+- ``world/prediction/segment_<j>`` (line plus a marker at every predicted sample)
+- ``world/ci_set`` (positions where a segment's control-invariant set applies)
+- ``metrics/stage_cost``, ``metrics/cost_cumulative``, ``solver/solve_ms``,
+  ``solver/iterations``, ``solver/success``, ``objective/segment_<j>`` (one scalar per step)
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import uuid
+import weakref
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from omegaconf import DictConfig, OmegaConf
+
+from mgmpc.config import config_hash
+from mgmpc.horizon import Horizon
+from mgmpc.loop import StepRecord
+from mgmpc.metrics import stage_costs
+from mgmpc.scenario import Scenario
+
+RRD = "run.rrd"
+APP_ID = "mgmpc"  # one application for every run, so merged sweeps share one blueprint
+INPUT_SCALE = 0.5  # m of arrow per N (or m/s) of applied input
+# Segment colours: detailed first segment warm, coarse/later segments cold and clearly apart.
+SEGMENT_COLORS = [(235, 120, 20), (30, 110, 230), (40, 170, 80), (150, 70, 200)]
+OBSTACLE_COLOR = (200, 40, 40)
+_OFF = {"0", "off", "false", "no"}
+# Time series (entity -> legend name), one value per closed-loop step.
+SERIES = {
+    "metrics/stage_cost": "l_s(x_k+1, u_k)",
+    "metrics/cost_cumulative": "V* so far",
+    "solver/solve_ms": "solve time (ms)",
+    "solver/iterations": "iterations",
+    "solver/success": "success",
+}
+_PER_STEP = (
+    "metrics/stage_cost",
+    "solver/solve_ms",
+    "solver/iterations",
+    "solver/success",
+)  # rest derived
+
+
+def enabled(cfg: DictConfig) -> bool:
+    """Whether a run of ``cfg`` records: ``logging.rerun`` is true and ``RERUN`` is not ``off``.
+
+    Parameters
+    ----------
+    cfg : DictConfig
+        The run's composed config.
+
+    Returns
+    -------
+    bool
+    """
+    return bool(cfg.logging.rerun) and os.environ.get("RERUN", "").strip().lower() not in _OFF
+
+
+def recording_name(cfg: DictConfig) -> str:
+    """Name shown in the viewer's recording list: row, initial guess and short config hash."""
+    return f"{cfg.controller.name} [{cfg.guess.strategy}] {config_hash(cfg)[:8]}"
+
+
+def _flat(node, prefix: str = "") -> dict[str, str]:
+    """Dotted keys -> printable values of a (resolved) config container."""
+    if isinstance(node, dict):
+        items = node.items()
+    elif isinstance(node, list) and any(isinstance(v, dict | list) for v in node):
+        items = ((str(i), v) for i, v in enumerate(node))
+    else:
+        return {prefix: str(node)}
+    out = {}
+    for k, v in items:
+        out |= _flat(v, f"{prefix}.{k}" if prefix else str(k))
+    return out
+
+
+def _ellipse(a: float, b: float, x: float, y: float, n: int = 72) -> np.ndarray:
+    phi = np.linspace(0.0, 2.0 * np.pi, n + 1)  # closed: last point repeats the first
+    return np.column_stack([x + a * np.cos(phi), y + b * np.sin(phi)])
+
+
+def _discard(rec: rr.RecordingStream, tmp: Path) -> None:
+    """Close the stream and delete its temporary file (a run that never finished)."""
+    rec.disconnect()
+    tmp.unlink(missing_ok=True)
+
+
+def blueprint(horizon: Horizon) -> rrb.Blueprint:
+    """Default layout: the 2-D map large, the time series stacked beside it, timeline ``step``.
+
+    Parameters
+    ----------
+    horizon : Horizon
+        Decides how many objective shares are plotted.
+
+    Returns
+    -------
+    rrb.Blueprint
+    """
+    series = [
+        rrb.TimeSeriesView(origin="/metrics/stage_cost", name="stage cost l_s"),
+        rrb.TimeSeriesView(origin="/metrics/cost_cumulative", name="cumulative V*"),
+        rrb.TimeSeriesView(origin="/solver/solve_ms", name="solve time (ms)"),
+        rrb.TimeSeriesView(origin="/solver/iterations", name="iterations"),
+        rrb.TimeSeriesView(origin="/solver/success", name="solver success (0/1)"),
+        rrb.TimeSeriesView(
+            origin="/objective", name=f"objective share, {len(horizon.segments)} segment(s)"
+        ),
+    ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin="/world", name="map (p_x, p_y)"),
+            rrb.Vertical(*series),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline="step"),
+        collapse_panels=False,
+    )
+
+
+class RunLog:
+    """The recording of one closed loop; a disabled log ignores every call.
+
+    Parameters
+    ----------
+    cfg : DictConfig
+        The run's composed config (name, properties, ``logging.rerun``).
+    scenario : Scenario
+        Obstacles, start, target and the plant used for stage cost and bounds.
+    horizon : Horizon
+        Segments of the prediction (colours, CI sets, objective shares).
+    run_dir : Path
+        Where ``run.rrd`` goes.
+    plant_dt : float
+        Plant step (s), for the ``time`` timeline.
+    """
+
+    def __init__(
+        self,
+        cfg: DictConfig,
+        scenario: Scenario,
+        horizon: Horizon,
+        run_dir: Path,
+        plant_dt: float,
+    ) -> None:
+        self.path = Path(run_dir) / RRD
+        self.enabled = enabled(cfg)
+        self._scenario, self._horizon, self._dt = scenario, horizon, float(plant_dt)
+        self._path_xy: list[np.ndarray] = []
+        self._steps: list[int] = []
+        self._series: dict[str, list[float]] = {k: [] for k in _PER_STEP}
+        self._shares: list[np.ndarray] = []
+        self._last: StepRecord | None = None
+        if not self.enabled:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{RRD}.", suffix=".tmp")
+        os.close(fd)
+        self._tmp = Path(tmp)
+        # default_enabled=True: the RERUN env var was already honoured by `enabled`.
+        self.rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
+        self._finalizer = weakref.finalize(self, _discard, self.rec, self._tmp)
+        self.rec.set_log_time_enabled(False)  # wall-clock stamps would only clutter the timelines
+        self.rec.save(self._tmp, default_blueprint=blueprint(horizon))
+        self.rec.send_recording_name(recording_name(cfg))
+        self._properties(cfg)
+        self._static()
+
+    # --- static content ---------------------------------------------------------------------
+
+    def _properties(self, cfg: DictConfig) -> None:
+        data = OmegaConf.to_container(cfg, resolve=True)
+        data.pop("hydra", None)
+        self.rec.send_property(
+            "run",
+            rr.AnyValues(
+                controller=cfg.controller.name,
+                guess=cfg.guess.strategy,
+                config_hash=config_hash(cfg),
+                **{k: str(v) for k, v in self._horizon.describe().items()},
+            ),
+        )
+        # Every leaf of the composed config, dotted keys as in a Hydra override.
+        self.rec.send_property("config", rr.AnyValues(**_flat(data)))
+
+    def _static(self) -> None:
+        s, rec = self._scenario, self.rec
+        for i, ob in enumerate(s.obstacles):
+            name = ob.name or f"obstacle_{i}"
+            rec.log(
+                f"world/obstacles/{name}",
+                rr.LineStrips2D(
+                    [_ellipse(ob.a, ob.b, ob.x, ob.y)],
+                    colors=[OBSTACLE_COLOR],
+                    radii=[0.05],
+                    labels=[name],
+                    show_labels=True,
+                ),
+                static=True,
+            )
+        plant = s.plant
+        px, py = plant.position
+        start, target = s.x0[[px, py]], s.x_ref[[px, py]]
+        x_lo, x_hi = min(start[0], target[0]) - 2.0, max(start[0], target[0]) + 2.0
+        y_lo, y_hi = plant.state_lower[py], plant.state_upper[py]
+        rec.log(
+            "world/corridor",
+            rr.LineStrips2D(
+                [[[x_lo, y_lo], [x_hi, y_lo]], [[x_lo, y_hi], [x_hi, y_hi]]],
+                colors=[(120, 120, 120)],
+                radii=[0.04],
+                labels=[f"p_y = {y_lo:g}", f"p_y = {y_hi:g}"],
+                show_labels=True,
+            ),
+            static=True,
+        )
+        rec.log(
+            "world/start",
+            rr.Points2D([start], radii=[0.25], colors=[(90, 90, 90)], labels=["start"]),
+            static=True,
+        )
+        rec.log(
+            "world/target",
+            rr.Points2D([target], radii=[0.25], colors=[(20, 160, 60)], labels=["target"]),
+            static=True,
+        )
+        self._style()
+
+    def _style(self) -> None:
+        """Colours, sizes and labels, logged once as static so a step only sends coordinates."""
+        rec = self.rec
+        dark = (20, 20, 20)
+        rec.log(
+            "world/robot",
+            rr.Points2D.from_fields(radii=[0.2], colors=[dark], draw_order=40),
+            static=True,
+        )
+        rec.log(
+            "world/path",
+            rr.LineStrips2D.from_fields(radii=[0.04], colors=[dark], draw_order=20),
+            static=True,
+        )
+        rec.log(
+            "world/input",
+            rr.Arrows2D.from_fields(
+                radii=[0.05],
+                colors=[(200, 0, 120)],
+                labels=[f"applied input ({INPUT_SCALE:g} m per unit)"],
+                draw_order=45,
+            ),
+            static=True,
+        )
+        ci_labels = []
+        for j, seg in enumerate(self._horizon.segments):
+            color = SEGMENT_COLORS[j % len(SEGMENT_COLORS)]
+            label = f"segment {j}: {seg.model.name}, {seg.steps} x {seg.dt:g} s"
+            rec.log(
+                f"world/prediction/segment_{j}",
+                rr.LineStrips2D.from_fields(
+                    colors=[color], radii=[0.03], labels=[label], draw_order=30
+                ),
+                rr.Points2D.from_fields(colors=[color], radii=[0.09], draw_order=31),
+                static=True,
+            )
+            rec.log(
+                f"objective/segment_{j}",
+                rr.SeriesLines(colors=[color], names=[f"segment {j} ({seg.model.name})"]),
+                static=True,
+            )
+            if seg.ci:
+                ci_labels.append(f"CI set, end of segment {j}")
+        if ci_labels:
+            rec.log(
+                "world/ci_set",
+                rr.Points2D.from_fields(
+                    radii=[0.18], colors=[(250, 200, 0)], labels=ci_labels, draw_order=35
+                ),
+                static=True,
+            )
+        for path, name in SERIES.items():
+            rec.log(path, rr.SeriesLines(names=[name]), static=True)
+
+    # --- per step -----------------------------------------------------------------------------
+
+    def _set_step(self, step: int) -> None:
+        self.rec.set_time("step", sequence=step)
+        self.rec.set_time("time", duration=step * self._dt)
+
+    def _robot(self, xy: np.ndarray) -> None:
+        self._path_xy.append(xy)
+        self.rec.log("world/robot", rr.Points2D([xy]))
+        self.rec.log("world/path", rr.LineStrips2D([np.array(self._path_xy)]))
+
+    def on_step(self, r: StepRecord) -> None:
+        """Log one closed-loop step; pass as ``run_closed_loop(..., on_step=log.on_step)``.
+
+        Parameters
+        ----------
+        r : StepRecord
+            The step just taken (called after the timed solve).
+        """
+        if not self.enabled:
+            return
+        s, h, rec = self._scenario, self._horizon, self.rec
+        plant = s.plant
+        xy = r.x[list(plant.position)]
+        self._set_step(r.step)
+        self._robot(xy)
+        rec.log("world/input", rr.Arrows2D(origins=[xy], vectors=[INPUT_SCALE * r.u[:2]]))
+        ci_xy = []
+        for j, seg in enumerate(h.segments):
+            seg_xy = r.plan.states[j][:, list(seg.model.position)]
+            # Line and sample markers on one entity: the markers show the non-uniform spacing.
+            rec.log(f"world/prediction/segment_{j}", rr.LineStrips2D([seg_xy]), rr.Points2D(seg_xy))
+            if seg.ci:
+                ci_xy.append(seg_xy[-1])
+        if ci_xy:
+            rec.log("world/ci_set", rr.Points2D(ci_xy))
+        # Scalars are buffered and sent as columns by finish(): one call per series, not per step.
+        X = np.array([r.x, r.x_next])
+        stage = float(stage_costs(X, r.u[None, :], plant, s.x_ref)[0][0])
+        res = r.result
+        self._steps.append(r.step)
+        self._series["metrics/stage_cost"].append(stage)
+        self._series["solver/solve_ms"].append(1e3 * res.solve_time)
+        self._series["solver/iterations"].append(float(res.iterations))
+        self._series["solver/success"].append(float(res.success))
+        self._shares.append(np.asarray(r.cost_terms, float))
+        self._last = r
+
+    def _send_series(self) -> None:
+        steps = np.asarray(self._steps, dtype=np.int64)
+        index = [
+            rr.TimeColumn("step", sequence=steps),
+            rr.TimeColumn("time", duration=steps * self._dt),
+        ]
+        series = {k: np.asarray(v, float) for k, v in self._series.items()}
+        series["metrics/cost_cumulative"] = np.cumsum(series["metrics/stage_cost"])
+        shares = np.array(self._shares).reshape(len(steps), -1)
+        for j in range(shares.shape[1]):
+            series[f"objective/segment_{j}"] = shares[:, j]
+        for path, values in series.items():
+            self.rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
+
+    def finish(self) -> Path | None:
+        """Log the final state, close the stream and rename it onto ``run.rrd``.
+
+        Returns
+        -------
+        Path or None
+            The written ``run.rrd``, or None when logging is disabled.
+        """
+        if not self.enabled:
+            return None
+        if self._last is not None:  # where the last applied input took the robot
+            self._set_step(self._last.step + 1)
+            self._robot(self._last.x_next[list(self._scenario.plant.position)])
+            self._send_series()
+        self.rec.flush()
+        self.rec.disconnect()  # closes the file sink and writes the footer
+        self._finalizer.detach()
+        os.replace(self._tmp, self.path)
+        return self.path
