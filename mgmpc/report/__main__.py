@@ -11,7 +11,7 @@ from pathlib import Path
 import yaml
 
 from mgmpc.records import write_json
-from mgmpc.report.figures import trajectories
+from mgmpc.report.figures import guess_paths, trajectories
 from mgmpc.report.readme import render_readme
 from mgmpc.report.tables import (
     ReportError,
@@ -105,6 +105,7 @@ def build_report(sweep_dir: Path, out: Path, paper_path: Path, guess: str) -> di
     trajectories(
         t1, sel, obstacles, target, y_bound, out / "trajectories.png", f"initial guess '{guess}'"
     )
+    guess_paths(runs, obstacles, target, y_bound, out / "guesses.png")
     (out / "README.md").write_text(render_readme(t1, gt, pm, runs, guess, sweep_dir))
     write_json(out / "report.json", {"sweep": str(sweep_dir), "guess": guess, "n_runs": len(runs)})
     if out.resolve() == (ROOT / "reports").resolve():

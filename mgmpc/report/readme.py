@@ -102,7 +102,8 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "",
         "## Path choice and V* per initial-guess strategy",
         "",
-        "Each cell: side of the circular obstacle passed, V*, and failed solves if any.",
+        "Each cell: side of the circular obstacle passed, V*, and failed solves if any. "
+        "Paths per strategy: [guesses.png](guesses.png).",
         "",
         to_markdown(guesses),
         "",

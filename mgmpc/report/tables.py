@@ -181,21 +181,25 @@ def pattern_matches(runs: pd.DataFrame, paper: dict) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+# Display precision per column (default 1 decimal).
+DIGITS = {
+    "cost": 0,
+    "paper_cost": 0,
+    "cost_alt": 0,
+    "min_clearance": 3,
+    "max_penetration_m": 3,
+    "time_inside_s": 2,
+    "dt1": 2,
+    "dt2": 2,
+}
+
+
 def fmt(df: pd.DataFrame) -> pd.DataFrame:
-    """Round for display: costs to 1, percentages and times to 1 decimal."""
+    """Round float columns for display (``DIGITS``, else 1 decimal)."""
     out = df.copy()
     for col in out.columns:
         if out[col].dtype.kind == "f":
-            digits = (
-                0
-                if col in ("cost", "paper_cost", "cost_alt")
-                else 3
-                if col == "min_clearance"
-                else 2
-                if col in ("dt1", "dt2")
-                else 1
-            )
-            out[col] = out[col].round(digits)
+            out[col] = out[col].round(DIGITS.get(col, 1))
     return out
 
 
