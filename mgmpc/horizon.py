@@ -8,6 +8,7 @@ segment's first state and input are their projection (z_ks, v_ks) = P (x_ks, u_k
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -55,20 +56,26 @@ class Horizon:
     projections: tuple[np.ndarray, ...]  # projections[j]: segment j (x, u) -> segment j+1 (z, v)
     boundary_stage_cost: bool = True
 
-    @property
+    # The layout is fixed once built; the closed loop asks for it thousands of times per run
+    # (initial guesses), so it is computed once and returned read-only.
+    @cached_property
     def start(self) -> np.ndarray:
         """First node of every segment, and the last node of the horizon at the end."""
-        return np.concatenate([[0], np.cumsum([s.steps for s in self.segments])])
+        return _frozen(np.concatenate([[0], np.cumsum([s.steps for s in self.segments])]))
 
-    @property
+    @cached_property
     def n_nodes(self) -> int:
         return int(self.start[-1]) + 1
 
-    @property
+    @cached_property
     def times(self) -> np.ndarray:
         """Prediction time of every node (s)."""
         dts = np.concatenate([np.full(s.steps, s.dt) for s in self.segments])
-        return np.concatenate([[0.0], np.cumsum(dts)])
+        return _frozen(np.concatenate([[0.0], np.cumsum(dts)]))
+
+    @cached_property
+    def _lifts(self) -> tuple[np.ndarray, ...]:
+        return tuple(_frozen(np.linalg.pinv(P)) for P in self.projections)
 
     def segment_of_node(self, k: int) -> int:
         """Segment whose variables node ``k`` carries (a boundary node belongs to the earlier)."""
@@ -91,7 +98,7 @@ class Horizon:
         for j in range(source, target):
             xu = self.projections[j] @ xu
         for j in range(source - 1, target - 1, -1):
-            xu = np.linalg.pinv(self.projections[j]) @ xu
+            xu = self._lifts[j] @ xu
         return xu
 
     def describe(self) -> dict:
@@ -142,3 +149,8 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
         )
         prev_name = seg.model
     return Horizon(tuple(segments), tuple(projections), bool(controller_cfg.boundary_stage_cost))
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
