@@ -53,12 +53,8 @@ SERIES = {
     "solver/iterations": "iterations",
     "solver/success": "success",
 }
-_PER_STEP = (
-    "metrics/stage_cost",
-    "solver/solve_ms",
-    "solver/iterations",
-    "solver/success",
-)  # rest derived
+# Buffered per step; the cumulative V* and the objective shares are derived in finish().
+_PER_STEP = ("metrics/stage_cost", "solver/solve_ms", "solver/iterations", "solver/success")
 
 
 def enabled(cfg: DictConfig) -> bool:
@@ -106,13 +102,11 @@ def _discard(rec: rr.RecordingStream, tmp: Path) -> None:
     tmp.unlink(missing_ok=True)
 
 
-def blueprint(horizon: Horizon) -> rrb.Blueprint:
+def blueprint() -> rrb.Blueprint:
     """Default layout: the 2-D map large, the time series stacked beside it, timeline ``step``.
 
-    Parameters
-    ----------
-    horizon : Horizon
-        Decides how many objective shares are plotted.
+    The viewer keeps one blueprint per application, shared by every run of a merged sweep, so
+    nothing in it depends on one run's horizon.
 
     Returns
     -------
@@ -124,9 +118,7 @@ def blueprint(horizon: Horizon) -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="/solver/solve_ms", name="solve time (ms)"),
         rrb.TimeSeriesView(origin="/solver/iterations", name="iterations"),
         rrb.TimeSeriesView(origin="/solver/success", name="solver success (0/1)"),
-        rrb.TimeSeriesView(
-            origin="/objective", name=f"objective share, {len(horizon.segments)} segment(s)"
-        ),
+        rrb.TimeSeriesView(origin="/objective", name="objective share per segment"),
     ]
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -182,7 +174,7 @@ class RunLog:
         self.rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
         self._finalizer = weakref.finalize(self, _discard, self.rec, self._tmp)
         self.rec.set_log_time_enabled(False)  # wall-clock stamps would only clutter the timelines
-        self.rec.save(self._tmp, default_blueprint=blueprint(horizon))
+        self.rec.save(self._tmp, default_blueprint=blueprint())
         self.rec.send_recording_name(recording_name(cfg))
         self._properties(cfg)
         self._static()
@@ -308,6 +300,8 @@ class RunLog:
         self.rec.set_time("time", duration=step * self._dt)
 
     def _robot(self, xy: np.ndarray) -> None:
+        # The whole path each step (quadratic in steps, ~1 300 points for 50): a latest-at query
+        # then shows exactly the path up to the selected step.
         self._path_xy.append(xy)
         self.rec.log("world/robot", rr.Points2D([xy]))
         self.rec.log("world/path", rr.LineStrips2D([np.array(self._path_xy)]))

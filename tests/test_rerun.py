@@ -178,3 +178,26 @@ def test_unfinished_log_leaves_no_run_rrd(tmp_path):
     del log
     gc.collect()
     assert not list(tmp_path.iterdir())
+
+
+def test_recording_carries_the_default_blueprint(proposed_run):
+    run_dir, _, _ = proposed_run
+    reader = RrdReader(run_dir / RRD)
+    (bp,) = reader.blueprints()
+    assert bp.application_id == reader.recordings()[0].application_id == "mgmpc"
+    views, shares, timeline = {}, None, None
+    for chunk in reader.stream(store=bp).to_chunks():
+        rb = chunk.to_record_batch()
+        cols = rb.schema.names
+        if "ViewBlueprint:class_identifier" in cols:
+            kind = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            origin = rb.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views.setdefault(kind, set()).add(origin)
+        if "ContainerBlueprint:col_shares" in cols:
+            shares = rb.column("ContainerBlueprint:col_shares").to_pylist()[0]
+        if "TimePanelBlueprint:timeline" in cols:
+            timeline = rb.column("TimePanelBlueprint:timeline").to_pylist()[0][0]
+    assert views["2D"] == {"/world"}
+    assert views["TimeSeries"] == {f"/{p}" for p in SERIES} | {"/objective"}
+    assert shares == [3.0, 2.0]  # the map takes the larger column
+    assert timeline == "step"
