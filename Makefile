@@ -13,7 +13,7 @@ RERUN := $(VENV)/bin/rerun
 RUN ?=
 VIEWER_ARGS ?=
 
-.PHONY: install reproduce test test-all run report view merge-rrd lint bench clean
+.PHONY: install reproduce test test-all run report view merge-rrd lint bench bench-compare clean
 
 install: $(STAMP)
 
@@ -58,9 +58,28 @@ merge-rrd: $(STAMP)
 	RUST_LOG=warn $(RERUN) rrd merge -o "$${d}sweep.rrd.tmp" "$$@" && mv "$${d}sweep.rrd.tmp" "$${d}sweep.rrd" && \
 	echo "merged $$# runs into $${d}sweep.rrd"
 
+## Benchmarks (pytest-benchmark, benchmarks/): single OCP solves and 50-step closed loops per
+## Table I row x backend, horizon scaling; saves the run and renders reports/bench.md.
+BENCH_DIR  := reports/bench
+# Every backend but IPOPT is single-threaded; IPOPT's OpenBLAS is pinned to one thread too (its
+# default two threads on this shared 2-core machine slowed it by up to 2x under load).
+BENCH_ENV  := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+BENCH_OPTS := -q -p no:cacheprovider -o addopts=--strict-markers --benchmark-only \
+	--benchmark-storage=file://$(BENCH_DIR)/storage --benchmark-sort=fullname \
+	--benchmark-columns=min,median,mean,max,rounds
+bench: $(STAMP)
+	$(BENCH_ENV) $(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-autosave \
+		--benchmark-json=$(BENCH_DIR)/latest.json
+	$(PY) -m mgmpc.report.bench $(BENCH_DIR)/latest.json
+
+## Re-run the benchmarks against the last saved run; fails on a median regression over 10 %.
+bench-compare: $(STAMP)
+	$(BENCH_ENV) $(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-compare \
+		--benchmark-compare-fail=median:10%
+
 lint: $(STAMP)
-	$(PY) -m ruff check mgmpc tests
-	$(PY) -m ruff format --check mgmpc tests
+	$(PY) -m ruff check mgmpc tests benchmarks
+	$(PY) -m ruff format --check mgmpc tests benchmarks
 
 clean:
 	rm -rf runs outputs multirun .pytest_cache .ruff_cache .hypothesis .benchmarks

@@ -106,3 +106,13 @@ def loop_round(ocp, scenario, steps: int = STEPS) -> dict:
 @pytest.fixture(params=BACKENDS)
 def backend(request) -> str:
     return request.param
+
+
+def pytest_benchmark_update_machine_info(config, machine_info):
+    """Record the machine's load when the run ends: other processes share these 2 cores."""
+    import os
+
+    machine_info["loadavg_1_5_15"] = list(os.getloadavg())
+    machine_info["threads_env"] = {
+        k: os.environ.get(k, "") for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+    }

@@ -67,41 +67,41 @@ def build_do_mpc(do_mpc, scenario, horizon):
     return mpc
 
 
+def do_mpc_loop(do_mpc, scenario, horizon, steps: int = STEPS) -> dict:
+    """One closed loop of a freshly built do-mpc controller (no warm start across loops)."""
+    plant = scenario.plant
+    mpc = build_do_mpc(do_mpc, scenario, horizon)
+    x = scenario.x0.copy()
+    mpc.x0 = x
+    mpc.set_initial_guess()
+    X, U, step_s, iters = [x], [], [], []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        u = np.asarray(mpc.make_step(x.reshape(-1, 1))).ravel()
+        step_s.append(time.perf_counter() - t0)
+        iters.append(int(mpc.solver_stats.get("iter_count", -1)))
+        x = plant.step(x, u, DT)
+        X.append(x)
+        U.append(u)
+    X, U = np.array(X), np.array(U)
+    positions = X[:, list(plant.position)]
+    return {
+        "step_s": step_s,
+        "iterations": iters,
+        "cost": float(stage_costs(X, U, plant, scenario.x_ref)[0].sum()),
+        "side": side_passed(positions, scenario.obstacles[scenario.side_obstacle]),
+    }
+
+
 def test_do_mpc_standard_n10(benchmark):
     do_mpc = _do_mpc()
     _, scenario, horizon, ocp = problem("standard_n10", "ipopt")
-    plant = scenario.plant
     rounds: list[dict] = []
-
-    def closed_loop():
-        mpc = build_do_mpc(do_mpc, scenario, horizon)  # fresh: no warm start across rounds
-        x = scenario.x0.copy()
-        mpc.x0 = x
-        mpc.set_initial_guess()
-        X, U, step_s, iters = [x], [], [], []
-        for _ in range(STEPS):
-            t0 = time.perf_counter()
-            u = np.asarray(mpc.make_step(x.reshape(-1, 1))).ravel()
-            step_s.append(time.perf_counter() - t0)
-            iters.append(int(mpc.solver_stats.get("iter_count", -1)))
-            x = plant.step(x, u, DT)
-            X.append(x)
-            U.append(u)
-        X, U = np.array(X), np.array(U)
-        rounds.append(
-            {
-                "step_s": step_s,
-                "iterations": iters,
-                "cost": float(stage_costs(X, U, plant, scenario.x_ref)[0].sum()),
-                "side": side_passed(
-                    X[:, list(plant.position)], scenario.obstacles[scenario.side_obstacle]
-                ),
-            }
-        )
-
     benchmark.group = "peers:standard_n10"
     benchmark.extra_info.update(name="do-mpc", version=do_mpc.__version__, row="standard_n10")
-    benchmark.pedantic(closed_loop, rounds=ROUNDS, iterations=1)
+    benchmark.pedantic(
+        lambda: rounds.append(do_mpc_loop(do_mpc, scenario, horizon)), rounds=ROUNDS, iterations=1
+    )
     steps = np.concatenate([r["step_s"] for r in rounds])
     benchmark.extra_info["median_solve_s"] = float(np.median(steps))
     benchmark.extra_info["iterations_mean"] = float(np.mean([r["iterations"] for r in rounds]))
