@@ -108,11 +108,14 @@ def backend(request) -> str:
     return request.param
 
 
-def pytest_benchmark_update_machine_info(config, machine_info):
-    """Record the machine's load when the run ends: other processes share these 2 cores."""
+def pytest_benchmark_update_json(config, benchmarks, output_json):
+    """Record the machine's load at the end of the run and the BLAS thread settings: other
+    processes share these 2 cores. (Kept out of machine_info, which bench-compare checks.)"""
     import os
 
-    machine_info["loadavg_1_5_15"] = list(os.getloadavg())
-    machine_info["threads_env"] = {
-        k: os.environ.get(k, "") for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+    output_json["run_conditions"] = {
+        "loadavg_1_5_15": list(os.getloadavg()),
+        "threads_env": {
+            k: os.environ.get(k, "") for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+        },
     }

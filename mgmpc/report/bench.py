@@ -79,8 +79,8 @@ def load(path: Path) -> dict:
         "cpu": (mi.get("cpu") or {}).get("brand_raw", mi.get("processor", "")),
         "cores": (mi.get("cpu") or {}).get("count", ""),
         "python": mi.get("python_version", ""),
-        "load": mi.get("loadavg_1_5_15"),
-        "threads": mi.get("threads_env") or {},
+        "load": (data.get("run_conditions") or {}).get("loadavg_1_5_15"),
+        "threads": (data.get("run_conditions") or {}).get("threads_env") or {},
     }
     return out
 
@@ -264,6 +264,48 @@ def _share(part: float, total: float) -> float:
     )
 
 
+def _change(ratio: float, less: str, more: str) -> str:
+    return f"{100 * abs(1 - ratio):.0f} % {less if ratio < 1 else more}"
+
+
+def explain(ratios: dict) -> list[str]:
+    """The proposed/gran ratio in words: how much fewer variables and iterations each buy."""
+    if not ratios:
+        return []
+    any_r = next(iter(ratios.values()))
+    nv, vr = any_r["n_vars"], any_r["var_ratio"]
+    L = [
+        f"**Where the saving comes from.** proposed has {nv[0]} decision variables, gran "
+        f"{nv[1]} ({100 * (1 - vr):.0f} % fewer; the coarse tail covers 1.2 s in 3 steps of "
+        "0.4 s instead of 6 of 0.2 s, and has half the obstacle constraints).",
+        "",
+    ]
+    for be, r in ratios.items():
+        it, per = r["iter_ratio"], r["per_iter_ratio"]
+        L.append(
+            f"- {be}: {r['ratio']:.2f} [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] = iterations "
+            f"{r['iters'][0]:.1f} / {r['iters'][1]:.1f} ({_change(it, 'fewer', 'more')}) × "
+            f"time per iteration ({_change(per, 'less', 'more')})."
+        )
+    fewer_it = [be for be, r in ratios.items() if r["iter_ratio"] < 1]
+    cheaper = [be for be, r in ratios.items() if r["per_iter_ratio"] < 1]
+    best = min(r["ratio"] for r in ratios.values())
+    L += [
+        "",
+        "Measured: the smaller problem makes an iteration cheaper with "
+        + (", ".join(cheaper) or "no backend")
+        + "; proposed needs fewer iterations than gran with "
+        + (", ".join(fewer_it) or "no backend")
+        + f". So the saving here (at most {100 * (1 - best):.0f} %, the paper: 33 %) comes mostly "
+        "from the smaller problem. A hypothesis, not measured: if fmincon's cost per iteration "
+        "grew with the cube of the problem size (dense quasi-Newton Hessian, dense factorisation), "
+        f"the size alone would give {vr:.2f}³ = {vr**3:.2f}, close to the paper's "
+        f"{PAPER_RATIO:.2f}; the sparse, structure-exploiting solvers here grow about linearly "
+        "per iteration (see the scaling study) and pay a fixed cost per iteration on top.",
+    ]
+    return L
+
+
 def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
     recs = [
         {
@@ -436,9 +478,9 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "time-per-iteration ratio is what fewer decision variables (and constraints) buy; the "
             "iterations ratio is what a better-conditioned problem buys. The last two columns "
             "split log(time ratio) between the two (they add up to 100 %; a negative share means "
-            "that factor works against the saving). Decision-variable ratio proposed/gran: "
-            + ", ".join(f"{be} {r['var_ratio']:.2f}" for be, r in list(ratios.items())[:1])
-            + ".",
+            "that factor works against the saving).",
+            "",
+            *explain(ratios),
             "",
         ]
     L += _targets(stats, data)
@@ -476,6 +518,20 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
                 f"{int(df[df['backend'] == be]['failures'].sum())} |"
                 for be in _present(exps, BACKENDS)
             ],
+            "",
+            *[
+                f"- {be}: iterations per step {g['iters_mean'].iloc[0]:.1f} at k_s = "
+                f"{int(g['k_s'].iloc[0])} → {g['iters_mean'].iloc[-1]:.1f} at k_s = "
+                f"{int(g['k_s'].iloc[-1])}; time per iteration grows with exponent "
+                f"{it_exps[be]:.2f}."
+                for be, g in df.groupby("backend")
+                if be in STRUCTURED and be in it_exps
+            ],
+            "",
+            "So the structured backends' cost per iteration grows at most linearly (Riccati "
+            "recursion, plus a fixed cost that dominates short horizons); what makes the "
+            "per-step time grow faster is the growing iteration count of fatrop on long "
+            "horizons, which IPOPT (run with `mu_strategy: adaptive`) does not show.",
             "",
             "![scaling](scaling.png)",
             "",
