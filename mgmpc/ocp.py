@@ -119,7 +119,8 @@ class OCP:
 
         The bounds are converted to CasADi once (they are fixed when the OCP is built) and the
         solver is called with positional arguments: the keyword interface of CasADi's Python
-        binding costs about 0.1 ms a call, 10 % of a fast backend's solve.
+        binding costs about 0.1 ms a call, 10 % of a fast backend's solve. The timed region
+        includes handing ``w0`` and ``x_current`` to CasADi.
         """
         if self._call_args is None:
             names = self.solver.name_in()
@@ -129,7 +130,10 @@ class OCP:
             self._outs = {n: i for i, n in enumerate(self.solver.name_out())}
         args = list(self._call_args)
         t0 = time.perf_counter()
-        args[self._slots[0]], args[self._slots[1]] = ca.DM(w0), ca.DM(x_current)
+        # NumPy arrays straight into the argument list: CasADi's list typemap converts them
+        # faster than an explicit ca.DM(...) (overload resolution), ~35 us a call.
+        args[self._slots[0]] = np.asarray(w0, dtype=float)
+        args[self._slots[1]] = np.asarray(x_current, dtype=float)
         out = self.solver.call(args)
         elapsed = time.perf_counter() - t0
         sol = {n: out[i] for n, i in self._outs.items()}
