@@ -13,7 +13,7 @@ RERUN := $(VENV)/bin/rerun
 RUN ?=
 VIEWER_ARGS ?=
 
-.PHONY: install reproduce test test-all run report view merge-rrd lint bench bench-compare clean
+.PHONY: install reproduce test test-all run report view merge-rrd sweep resume lint bench bench-compare clean
 
 install: $(STAMP)
 
@@ -76,6 +76,26 @@ bench: $(STAMP)
 bench-compare: $(STAMP)
 	$(BENCH_ENV) $(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-compare \
 		--benchmark-compare-fail=median:10%
+
+## A preset of conf/experiment/ and its report in reports/$(EXP)/:
+##   make sweep EXP=montecarlo [JOBS=2] [SWEEP_DIR=runs/montecarlo/<stamp>] [ARGS='k=v ...']
+## Re-running with the SWEEP_DIR of an interrupted sweep finishes only its missing runs.
+EXP  ?= table1
+JOBS ?=
+ARGS ?=
+ifeq ($(SWEEP_DIR),)
+SWEEP_DIR := runs/$(EXP)/$(shell date +%Y-%m-%d_%H-%M-%S)
+endif
+sweep: $(STAMP)
+	$(PY) -m mgmpc -m experiment=$(EXP) hydra.sweep.dir=$(SWEEP_DIR) \
+		hydra.callbacks.aggregate.out=reports/$(EXP) \
+		$(if $(JOBS),hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)) $(ARGS)
+
+## Resume the latest sweep of a preset: make resume EXP=montecarlo
+resume: $(STAMP)
+	@d=$$(ls -dt runs/$(EXP)/*/ 2>/dev/null | head -n 1); \
+	test -n "$$d" || { echo "make resume: no sweep under runs/$(EXP)/" >&2; exit 1; }; \
+	$(MAKE) --no-print-directory sweep EXP=$(EXP) SWEEP_DIR=$${d%/} JOBS=$(JOBS) ARGS="$(ARGS)"
 
 lint: $(STAMP)
 	$(PY) -m ruff check mgmpc tests benchmarks

@@ -16,6 +16,7 @@ closed_loop:
   steps: 50
   dt: 0.2
   fallback: previous_plan
+  certificate_tol: 1.0e-6
 
 logging:
   rerun: true     # run.rrd in every run directory; also off with RERUN=off (README)
@@ -29,3 +30,12 @@ hydra:
     subdir: ${hydra.job.num}_${controller.name}_${guess.strategy}
   job:
     chdir: false
+  callbacks:
+    sweep_check:
+      _target_: mgmpc.callbacks.SweepCheck
+    sweep_progress:   # bar with ETA over the jobs; quiet without a terminal or under CI
+      _target_: mgmpc.callbacks.SweepProgress
+    aggregate:        # results.parquet, tables, plots into ${hydra.sweep.dir}/report (or out)
+      _target_: mgmpc.callbacks.Aggregate
+      enabled: true
+      out: null

@@ -3,63 +3,123 @@
 from __future__ import annotations
 
 import logging
+import os
+import re
+import signal
 import sys
 import time
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import HydraException
+from hydra.types import RunMode
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
+from mgmpc.callbacks import EMPTY_SWEEPS
 from mgmpc.config import ConfigError, config_hash, register_configs, validate
 from mgmpc.horizon import build_horizon
-from mgmpc.loop import run_closed_loop
+from mgmpc.loop import STOP, Interrupted, run_closed_loop
 from mgmpc.ocp import build_ocp
-from mgmpc.records import predictions_frame, provenance, steps_frame, summarize, write_run
+from mgmpc.perturb import perturb
+from mgmpc.progress import Progress
+from mgmpc.records import SUMMARY as SUMMARY_FILE
+from mgmpc.records import (
+    predictions_frame,
+    provenance,
+    steps_frame,
+    summarize,
+    write_incomplete,
+    write_json,
+    write_run,
+)
 from mgmpc.rerun_log import RunLog
+from mgmpc.resume import code_version, completed
 from mgmpc.scenario import build_scenario
 
 log = logging.getLogger("mgmpc")
 register_configs()
 
 
-def run(cfg: DictConfig, run_dir: Path) -> dict:
+def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
     """Validate ``cfg``, run its closed loop, write the record to ``run_dir``; return the summary.
+
+    A complete record of the same config hash and code version already in ``run_dir`` is
+    returned as it is (``skipped: true``), anything else there is removed first
+    (:mod:`mgmpc.resume`). With ``scenario.perturbation.enabled``, a draw that fails validation
+    is recorded as ``status: rejected`` with its reason instead of raising. ``progress`` draws a
+    bar over the closed-loop steps (:mod:`mgmpc.progress`).
 
     Raises
     ------
     ConfigError
         Before any work, if a value is invalid.
+    Interrupted
+        On SIGINT/SIGTERM, after writing the steps so far with ``summary.json`` marked incomplete.
     """
     validate(cfg)
+    identity = {
+        "controller": cfg.controller.name,
+        "guess": cfg.guess.strategy,
+        "config_hash": config_hash(cfg),
+        "code_version": code_version(),
+    }
+    done = completed(run_dir, identity["config_hash"], identity["code_version"])
+    if done is not None:
+        return {**done, "skipped": True}
+    cfg, drawn = perturb(cfg)
+    if drawn is not None:
+        identity["perturbation"] = drawn
+        try:
+            validate(cfg)
+        except ConfigError as exc:  # e.g. the target drawn inside an obstacle: counted, not run
+            rejected = {**identity, "status": "rejected", "reason": str(exc), "n_steps": 0}
+            write_json(
+                run_dir / SUMMARY_FILE, {**rejected, "provenance": provenance(), "complete": True}
+            )
+            return rejected
     wall0 = time.perf_counter()
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
     ocp = build_ocp(horizon, scenario, cfg.solver)
     build_s = time.perf_counter() - wall0
     rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
-    cl = run_closed_loop(
-        ocp,
-        scenario,
-        steps=cfg.closed_loop.steps,
-        dt=cfg.closed_loop.dt,
-        guess=cfg.guess.strategy,
-        fallback=cfg.closed_loop.fallback,
-        guess_speed=cfg.guess.speed,
-        on_step=rlog.on_step,
-    )
+    bar = Progress(cfg.closed_loop.steps, cfg.controller.name, enabled=None if progress else False)
+
+    def on_step(rec):
+        rlog.on_step(rec)
+        bar.update()
+
+    try:
+        cl = run_closed_loop(
+            ocp,
+            scenario,
+            steps=cfg.closed_loop.steps,
+            dt=cfg.closed_loop.dt,
+            guess=cfg.guess.strategy,
+            fallback=cfg.closed_loop.fallback,
+            guess_speed=cfg.guess.speed,
+            certificate_tol=cfg.closed_loop.certificate_tol,
+            on_step=on_step,
+        )
+    except Interrupted as exc:
+        bar.close()
+        steps = steps_frame(exc.partial, scenario) if exc.partial.records else None
+        info = {**identity, "status": "interrupted", "n_steps": len(exc.partial.records)}
+        write_incomplete(run_dir, steps, {**info, "provenance": provenance()})
+        raise
+    bar.close()
     rlog.finish()  # run.rrd before summary.json, which marks the record complete
     summary = {
-        "controller": cfg.controller.name,
+        **identity,
         "label": cfg.controller.label,
         "scenario": cfg.scenario.name,
         "solver": cfg.solver.name,
-        "guess": cfg.guess.strategy,
-        "config_hash": config_hash(cfg),
         "n_vars": ocp.n_vars,
         "n_constraints": ocp.n_constraints,
         "plant_dt": cfg.closed_loop.dt,
-        **summarize(cl, scenario, horizon),
+        **summarize(cl, scenario, horizon, cfg.closed_loop.dt),
         "build_s": build_s,
         "wall_s": time.perf_counter() - wall0,
         "provenance": provenance(),
@@ -70,12 +130,19 @@ def run(cfg: DictConfig, run_dir: Path) -> dict:
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    hc = HydraConfig.get()
+    run_dir = Path(hc.runtime.output_dir)
     try:
-        s = run(cfg, run_dir)
+        # the bar of a single run only: a sweep has its own (mgmpc.callbacks.SweepProgress)
+        s = run(cfg, run_dir, progress=hc.mode == RunMode.RUN)
     except ConfigError as exc:
+        # Exit here rather than in cli(): Hydra would first print its "Error executing job" line.
         print(f"mgmpc: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
+    if s.get("skipped") or s.get("status") == "rejected":
+        why = "complete record found, skipped" if s.get("skipped") else f"rejected: {s['reason']}"
+        log.info("%s [%s]: %s -> %s", s["controller"], s["guess"], why, run_dir)
+        return
     log.info(
         "%s [%s]: V*=%.1f (alt %.1f) side=%s reached=%s solve median %.1f ms, %d failures -> %s",
         s["controller"],
@@ -90,5 +157,59 @@ def main(cfg: DictConfig) -> None:
     )
 
 
+def one_line(exc: BaseException) -> str:
+    """Hydra's/OmegaConf's multi-line error text as one line: message, key, available options."""
+    parts = [str(exc)]
+    if exc.__cause__ is not None and str(exc.__cause__) not in parts[0]:
+        parts.append(str(exc.__cause__))
+    kept, options = [], []
+    for line in "\n".join(parts).splitlines():
+        text = line.strip()
+        if not text or text.startswith(("reference_type=", "object_type=", "provider=")):
+            continue
+        if text.startswith("Config search path"):
+            continue
+        if line.startswith("\t") and kept and kept[-1].startswith("Available options"):
+            options.append(text)
+            continue
+        if options:
+            kept[-1] += " " + ", ".join(options)
+            options = []
+        kept.append(re.sub(r"^full_key: (.*)$", r"(key: \1)", text))
+    if options:
+        kept[-1] += " " + ", ".join(options)
+    return " ".join(kept)
+
+
+def _interrupt(signum, frame):
+    """SIGINT, and SIGTERM (e.g. a cluster's time limit), end a run like Ctrl-C."""
+    STOP.set()
+    raise KeyboardInterrupt
+
+
+def cli() -> None:
+    """``python -m mgmpc``: Hydra's app, every failure a one-line error and exit status 2.
+
+    Set ``HYDRA_FULL_ERROR=1`` for Hydra's own reporting with a traceback.
+    """
+    full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises instead of printing; formatted below
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        main()
+        if EMPTY_SWEEPS:
+            raise HydraException(EMPTY_SWEEPS[0])
+    except KeyboardInterrupt as exc:
+        what = str(exc) or "interrupted before the first step"
+        print(f"mgmpc: {what}; the run's record is marked incomplete", file=sys.stderr)
+        raise SystemExit(130) from None
+    except (HydraException, OmegaConfBaseException) as exc:
+        if full_error:
+            raise
+        print(f"mgmpc: error: {one_line(exc)}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 if __name__ == "__main__":
-    main()
+    cli()

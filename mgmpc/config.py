@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,7 +56,7 @@ class ProjectionConf:
 
     source: str = MISSING
     target: str = MISSING
-    matrix: list[list[float]] = MISSING
+    matrix: list[Any] = MISSING  # rows; checked numerically in validate() (ints allowed)
 
 
 @dataclass
@@ -70,6 +71,26 @@ class ObstacleConf:
 
 
 @dataclass
+class PerturbationConf:
+    """Seeded random variant of the scenario (Monte-Carlo studies); off by default.
+
+    Draw ``index`` of stream ``seed`` shifts every obstacle centre uniformly by at most
+    ``obstacle_dx``/``obstacle_dy`` (m), scales its semi-axes by one factor uniform in
+    [1 - ``radius_rel``, 1 + ``radius_rel``], and shifts the start position by at most
+    ``start_dx``/``start_dy`` (m). See :mod:`mgmpc.perturb`.
+    """
+
+    enabled: bool = False
+    seed: int = 2021
+    index: int = 0
+    obstacle_dx: float = 1.0
+    obstacle_dy: float = 0.5  # the circle's y* = -0.1 then lies in [-0.6, 0.4]
+    radius_rel: float = 0.2
+    start_dx: float = 1.0
+    start_dy: float = 2.0
+
+
+@dataclass
 class ScenarioConf:
     name: str = MISSING
     plant_model: str = "detailed"
@@ -80,6 +101,7 @@ class ScenarioConf:
     obstacles: list[ObstacleConf] = field(default_factory=list)
     side_obstacle: int = 0  # which obstacle decides "above"/"below" in the report
     reach_tol: float = 0.5  # m; final distance to the target that counts as reached
+    perturbation: PerturbationConf = field(default_factory=PerturbationConf)
 
 
 @dataclass
@@ -103,6 +125,9 @@ class ControllerConf:
     scale_weights: bool = True  # Q_j = Q dt_j/dt_1 (paper eq. qadapt)
     # Count l_{j+1}(Proj(x_ks, u_ks)) at a segment boundary besides V_j(x_ks) (printed objective).
     boundary_stage_cost: bool = True
+    # Free numbers for interpolations in controller files (e.g. conf/controller/h_gran.yaml
+    # derives its segments from k_s, n_long, dt2 so a sweep varies one horizon for all rows).
+    params: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -122,6 +147,7 @@ class ClosedLoopConf:
     steps: int = 50
     dt: float = 0.2
     fallback: str = "previous_plan"
+    certificate_tol: float = 1.0e-6  # Theorem 1's candidate is feasible up to this violation
 
 
 @dataclass
@@ -140,9 +166,46 @@ class Config:
     logging: LoggingConf = field(default_factory=LoggingConf)
 
 
+def steps_covering(dt: float, *terms: float) -> int:
+    """Steps of length ``dt`` covering ``sum(n_i * dt_i)`` for ``terms = (n_1, dt_1, ...)``.
+
+    The ``mgmpc.steps`` resolver: e.g. ``${mgmpc.steps:0.2,${controller.params.k_s},0.2}``.
+
+    Raises
+    ------
+    ConfigError
+        If the covered time is not a whole number of steps of ``dt``.
+    """
+    covered = sum(float(n) * float(d) for n, d in zip(terms[::2], terms[1::2], strict=True))
+    steps = round(covered / float(dt))
+    if abs(steps * float(dt) - covered) > 1e-9 * max(1.0, covered):
+        raise ConfigError(f"mgmpc.steps: {covered} s is not a whole number of {dt} s steps")
+    return int(steps)
+
+
+def register_resolvers() -> None:
+    """The ``mgmpc.steps`` resolver (:func:`steps_covering`), and one warning filter.
+
+    Idempotent. Called by :func:`register_configs` and at import of :mod:`mgmpc.callbacks`:
+    joblib workers receive the task function of ``python -m mgmpc`` by value (it lives in
+    ``__main__``), so they never run this module's callers, but they do import the callbacks.
+    """
+    OmegaConf.register_new_resolver("mgmpc.steps", steps_covering, replace=True)
+    # conf/hydra/launcher/{joblib,submitit_*}.yaml keep the plugins' names on purpose (the
+    # documented interface) and so are validated against the plugins' schemas; Hydra 1.3 warns
+    # that this matching by name is deprecated. The validation is what we want: silence it.
+    warnings.filterwarnings(
+        "ignore", message=r"\s*'hydra/launcher/\w+' is validated against ConfigStore schema"
+    )
+
+
 def register_configs() -> None:
-    """Register :class:`Config` as ``base_config`` (the schema of ``conf/config.yaml``)."""
+    """Register :class:`Config` as ``base_config`` (the schema of ``conf/config.yaml``).
+
+    Also registers the resolvers (:func:`register_resolvers`).
+    """
     ConfigStore.instance().store(name="base_config", node=Config)
+    register_resolvers()
 
 
 # --- semantic validation -------------------------------------------------------------------------
@@ -245,13 +308,20 @@ def _validate_scenario(s: Any) -> None:
         src, tgt = s.models[p.source], s.models[p.target]
         rows = len(tgt.state_names) + len(tgt.input_names)
         cols = len(src.state_names) + len(src.input_names)
-        shape = (len(p.matrix), *{len(r) for r in p.matrix})
+        try:
+            shape = (len(p.matrix), *{len(r) for r in p.matrix})
+        except TypeError:
+            raise ConfigError(f"{key}.matrix: must be a list of rows") from None
         if shape != (rows, cols):
             raise ConfigError(
                 f"{key}.matrix: expected shape ({rows}, {cols}) mapping {p.source} (x, u) onto "
                 f"{p.target} (z, v), got {shape}"
             )
-        P = _finite(f"{key}.matrix", p.matrix)
+        try:
+            P = np.asarray([list(r) for r in p.matrix], dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key}.matrix: entries must be numbers") from None
+        _finite(f"{key}.matrix", P)
         if np.linalg.matrix_rank(P) < rows:
             raise ConfigError(
                 f"{key}.matrix: must be surjective (rank {rows}), got rank "
@@ -341,6 +411,10 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(f"closed_loop.steps: must be >= 1, got {cl.steps}")
     if not (math.isfinite(cl.dt) and cl.dt > 0):
         raise ConfigError(f"closed_loop.dt: must be finite and > 0, got {cl.dt}")
+    if not (math.isfinite(cl.certificate_tol) and cl.certificate_tol >= 0):
+        raise ConfigError(
+            f"closed_loop.certificate_tol: must be finite and >= 0, got {cl.certificate_tol}"
+        )
     if cl.fallback not in FALLBACKS:
         raise ConfigError(
             f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}"
@@ -352,5 +426,10 @@ def config_hash(cfg: DictConfig) -> str:
     data = OmegaConf.to_container(cfg, resolve=True)
     data.pop("logging", None)
     data.pop("hydra", None)
+    # Defaults that cannot change a result stay out, so hashes of older records still match.
+    if not data.get("scenario", {}).get("perturbation", {}).get("enabled", False):
+        data.get("scenario", {}).pop("perturbation", None)
+    if not data.get("controller", {}).get("params"):
+        data.get("controller", {}).pop("params", None)
     blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:12]

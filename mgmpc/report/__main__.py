@@ -113,6 +113,38 @@ def build_report(sweep_dir: Path, out: Path, paper_path: Path, guess: str) -> di
     return {"table1": t1, "guesses": gt, "patterns": pm, "runs": runs}
 
 
+def table1_shaped(runs, paper: dict, guess: str) -> bool:
+    """Whether a sweep is (part of) Table I: rows of the paper, swept over nothing but the row
+    and the initial guess, with runs of ``guess``. Other sweeps get only the aggregation."""
+    from mgmpc.report.aggregate import swept_keys
+
+    ok = runs[runs["status"] != "rejected"]
+    return (
+        set(swept_keys(runs)) <= {"controller", "guess.strategy"}
+        and set(ok["controller"]) <= set(paper)
+        and (ok["guess"] == guess).any()
+    )
+
+
+def report_sweep(
+    sweep_dir: Path, out: Path, paper_path: Path | None = None, guess: str | None = None
+) -> dict:
+    """The report of any sweep: the aggregation (mgmpc.report.aggregate) always, Table I, the
+    guesses and Fig. 2 (:func:`build_report`) when the sweep is Table I-shaped."""
+    from mgmpc.report.aggregate import aggregate
+
+    paper_path = paper_path or ROOT / "conf" / "paper" / "table1.yaml"
+    paper = load_paper(paper_path)
+    _writable(out)
+    result = aggregate(sweep_dir, out, paper)
+    guess = guess or default_guess()
+    if table1_shaped(result["runs"], paper, guess):
+        result |= build_report(sweep_dir, out, paper_path, guess)
+    else:
+        log.info("not a Table I sweep (swept: %s): aggregation only", result["keys"])
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mgmpc.report", description=__doc__)
     parser.add_argument("sweep_dir", type=Path, help="sweep directory (searched recursively)")
@@ -126,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(levelname)s: %(message)s")
     try:
-        build_report(args.sweep_dir, args.out, args.paper, args.guess or default_guess())
+        report_sweep(args.sweep_dir, args.out, args.paper, args.guess)
     except OSError as exc:  # e.g. the disk filled up or a file became unwritable mid-way
         print(f"mgmpc.report: error: {exc.filename or args.out}: {exc.strerror}", file=sys.stderr)
         return 2

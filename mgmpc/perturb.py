@@ -1,0 +1,95 @@
+"""Seeded random scenarios for Monte-Carlo studies (``scenario.perturbation``).
+
+A draw depends only on ``(seed, index)``: scenario ``index`` is the same on every machine, in
+every launcher and after every restart, whatever else the sweep runs. The perturbed values are
+written into a copy of the config *before* validation, so a draw whose start or target lies
+inside an obstacle is rejected by the ordinary checks of :func:`mgmpc.config.validate`, with
+their one-line reason, instead of reaching the solver.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from mgmpc.config import ConfigError
+
+RANGES = ("obstacle_dx", "obstacle_dy", "radius_rel", "start_dx", "start_dy")
+
+
+def _check(p) -> None:
+    for key in RANGES:
+        v = p[key]
+        if not (math.isfinite(v) and v >= 0):
+            raise ConfigError(f"scenario.perturbation.{key}: must be finite and >= 0, got {v}")
+    if p.radius_rel >= 1:
+        raise ConfigError(f"scenario.perturbation.radius_rel: must be < 1, got {p.radius_rel}")
+    if p.index < 0:
+        raise ConfigError(f"scenario.perturbation.index: must be >= 0, got {p.index}")
+
+
+def draw(p, n_obstacles: int) -> dict:
+    """The random offsets of draw ``p.index`` of stream ``p.seed``.
+
+    Parameters
+    ----------
+    p : DictConfig
+        The ``scenario.perturbation`` node.
+    n_obstacles : int
+        Number of obstacles of the scenario.
+
+    Returns
+    -------
+    dict
+        ``obstacles``: per obstacle ``(dx, dy, scale)``; ``start``: ``(dx, dy)``.
+    """
+    # SeedSequence over (seed, index): independent streams per scenario, no dependence on order.
+    rng = np.random.default_rng([int(p.seed), int(p.index)])
+    u = rng.uniform(-1.0, 1.0, size=(n_obstacles, 3))
+    s = rng.uniform(-1.0, 1.0, size=2)
+    return {
+        "obstacles": [
+            (float(p.obstacle_dx * a), float(p.obstacle_dy * b), float(1.0 + p.radius_rel * c))
+            for a, b, c in u
+        ],
+        "start": (float(p.start_dx * s[0]), float(p.start_dy * s[1])),
+    }
+
+
+def perturb(cfg: DictConfig) -> tuple[DictConfig, dict | None]:
+    """A copy of ``cfg`` with draw ``scenario.perturbation.index`` applied, and what was drawn.
+
+    Returns ``(cfg, None)`` unchanged when the perturbation is disabled. The returned config is
+    not validated: the caller validates it and treats a :class:`ConfigError` as a rejected draw.
+
+    Raises
+    ------
+    ConfigError
+        If a perturbation range itself is invalid.
+    """
+    p = cfg.scenario.perturbation
+    if not p.enabled:
+        return cfg, None
+    _check(p)
+    sc = cfg.scenario
+    d = draw(p, len(sc.obstacles))
+    out = OmegaConf.to_container(cfg, resolve=True)
+    scen = out["scenario"]
+    for o, (dx, dy, scale) in zip(scen["obstacles"], d["obstacles"], strict=True):
+        o["x"] += dx
+        o["y"] += dy
+        o["a"] *= scale
+        o["b"] *= scale
+    ix, iy = sc.models[sc.plant_model].position
+    scen["x0"][ix] += d["start"][0]
+    scen["x0"][iy] += d["start"][1]
+    new = OmegaConf.merge(cfg, {"scenario": scen})  # lists are replaced whole
+    info = {
+        "index": int(p.index),
+        "seed": int(p.seed),
+        "obstacles": [{k: o[k] for k in ("name", "x", "y", "a", "b")} for o in scen["obstacles"]],
+        "x0": list(scen["x0"]),
+    }
+    return new, info

@@ -1,0 +1,666 @@
+"""Aggregation of any sweep: one tidy ``results.parquet``, tables and plots chosen by its shape.
+
+- ``results.parquet``: one row per run (rejected Monte-Carlo draws included, ``status``
+  column), the summary's figures, the overrides of the run (``ov.<key>``), its whole resolved
+  config flattened (``cfg.<dotted key>``) and provenance (``prov.*``).
+- ``summary.{md,csv}``: one row per group of runs (the swept keys other than a Monte-Carlo
+  index).
+- ``pareto.png``: closed-loop cost against computational effort across the groups, the
+  Pareto-efficient ones marked.
+- ``heatmap_<metric>.png``: for sweeps over two or more keys besides the controller, every pair
+  of them (median over the others), one panel per controller.
+- ``montecarlo.{png,csv,md}``: when the sweep runs ``scenario.perturbation.index``, the
+  distribution of V*(proposed)/V*(standard_n10) and of the solve-time ratio proposed/gran,
+  bootstrap 95 % confidence intervals, rejected draws, and the share of scenarios where the
+  long horizon changes the path choice.
+- ``sweep.md``: all of it in words, with the launcher and whether solve times were measured
+  under contention.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from itertools import combinations
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import yaml
+from omegaconf import OmegaConf
+
+from mgmpc.records import SUMMARY, read_summary, write_parquet
+from mgmpc.report.tables import ReportError
+
+log = logging.getLogger("mgmpc.report")
+
+INDEX_KEY = "scenario.perturbation.index"
+BASELINE = "standard_n10"
+PROPOSED = "proposed"
+GRAN = "gran"
+N_BOOT = 2000
+METRICS = {
+    "cost": "V* (closed-loop cost)",
+    "solve_ms_mean": "mean solve time (ms)",
+}
+
+
+# --- reading ---------------------------------------------------------------------------------
+
+
+def _flatten(data, prefix: str, out: dict) -> None:
+    if isinstance(data, dict):
+        for k, v in data.items():
+            _flatten(v, f"{prefix}.{k}" if prefix else str(k), out)
+    elif isinstance(data, list) and any(isinstance(v, dict | list) for v in data):
+        for i, v in enumerate(data):
+            _flatten(v, f"{prefix}.{i}", out)
+    elif isinstance(data, list):
+        out[prefix] = json.dumps(data)  # a vector stays one cell: Parquet needs one type
+    else:
+        out[prefix] = data
+
+
+def _overrides(run_dir: Path) -> dict:
+    path = run_dir / ".hydra" / "overrides.yaml"
+    if not path.exists():
+        return {}
+    out = {}
+    for item in yaml.safe_load(path.read_text()) or []:
+        key, _, value = str(item).partition("=")
+        out[key.lstrip("+~")] = value
+    return out
+
+
+def _config(run_dir: Path) -> dict:
+    path = run_dir / ".hydra" / "config.yaml"
+    if not path.exists():
+        return {}
+    from mgmpc.config import register_configs
+
+    register_configs()  # the mgmpc.steps resolver of the horizon controllers
+    cfg = OmegaConf.load(path)
+    try:
+        return OmegaConf.to_container(cfg, resolve=True)
+    except Exception:  # an interpolation only Hydra can resolve: keep the text
+        return OmegaConf.to_container(cfg, resolve=False)
+
+
+def load_runs(sweep_dir: Path) -> pd.DataFrame:
+    """One row per complete or rejected run below ``sweep_dir`` (see the module docstring).
+
+    Incomplete and damaged runs are skipped with a warning, as in :func:`tables.collect`.
+
+    Raises
+    ------
+    ReportError
+        If the directory does not exist or holds no complete run.
+    """
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise ReportError(f"{sweep_dir}: sweep directory does not exist")
+    rows = []
+    for path in sorted(sweep_dir.rglob(SUMMARY)):
+        run_dir = path.parent
+        try:
+            raw = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            log.warning("skipping %s: unreadable summary (%s)", path, exc)
+            continue
+        if isinstance(raw, dict) and raw.get("status") == "rejected" and raw.get("complete"):
+            s = raw
+        else:
+            try:
+                s = read_summary(run_dir)
+            except ValueError as exc:
+                log.warning("skipping %s", exc)
+                continue
+            s.setdefault("status", "ok")
+        row: dict = {}
+        prov = s.pop("provenance", {}) or {}
+        drawn = s.pop("perturbation", None)
+        for k, v in s.items():
+            row[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        if drawn:
+            for i, o in enumerate(drawn.get("obstacles", [])):
+                for k in ("x", "y", "a", "b"):
+                    row[f"mc.obstacle{i}.{k}"] = o[k]
+            row["mc.x0"] = json.dumps(drawn.get("x0"))
+        for k, v in prov.items():
+            if k == "packages":
+                for pkg, ver in (v or {}).items():
+                    row[f"prov.pkg.{pkg}"] = ver
+            else:
+                row[f"prov.{k}"] = v
+        for k, v in _overrides(run_dir).items():
+            row[f"ov.{k}"] = v
+        flat: dict = {}
+        _flatten(_config(run_dir), "", flat)
+        row |= {f"cfg.{k}": v for k, v in flat.items()}
+        row["job"] = run_dir.name
+        head = run_dir.name.split("_", 1)[0]
+        row["job_num"] = int(head) if head.isdigit() else -1
+        row["run_dir"] = str(run_dir)
+        rows.append(row)
+    if not rows:
+        raise ReportError(f"{sweep_dir}: holds no complete run (no readable {SUMMARY})")
+    df = pd.DataFrame(rows).sort_values(["job_num", "run_dir"], kind="stable")
+    df = df.reset_index(drop=True)
+    for col in df.columns:  # mixed None/str/number columns break Parquet: make them text
+        if df[col].dtype == object:
+            kinds = {type(v) for v in df[col] if v is not None and v == v}
+            if len(kinds) > 1:
+                df[col] = [None if v is None else str(v) for v in df[col]]
+    return df
+
+
+def sweep_meta(sweep_dir: Path) -> dict:
+    """Launcher, parallelism and experiment of the sweep, from its ``multirun.yaml``."""
+    path = Path(sweep_dir) / "multirun.yaml"
+    meta = {"launcher": "unknown", "n_jobs": None, "experiment": None, "contended": False}
+    if not path.exists():
+        return meta
+    hydra = (yaml.safe_load(path.read_text()) or {}).get("hydra", {})
+    launcher = hydra.get("launcher", {}) or {}
+    target = str(launcher.get("_target_", ""))
+    name = target.rsplit(".", 1)[-1] or "unknown"
+    n_jobs = launcher.get("n_jobs")
+    if "Slurm" in name or "Local" in name:
+        n_jobs = launcher.get("array_parallelism", n_jobs)
+    meta |= {
+        "launcher": name,
+        "n_jobs": n_jobs,
+        "experiment": (hydra.get("runtime", {}).get("choices", {}) or {}).get("experiment"),
+    }
+    # Jobs of a parallel launcher share the cores: their solve times are contended.
+    meta["contended"] = name != "BasicLauncher" and n_jobs not in (1, None)
+    if name == "LocalLauncher":
+        meta["contended"] = True  # submitit_local starts every job at once
+    return meta
+
+
+def swept_keys(runs: pd.DataFrame) -> list[str]:
+    """Override keys that take more than one value across the runs, in override order."""
+    keys = [c for c in runs.columns if c.startswith("ov.")]
+    return [c[3:] for c in keys if runs[c].astype(str).nunique(dropna=False) > 1]
+
+
+# --- statistics ------------------------------------------------------------------------------
+
+
+def bootstrap_ci(
+    values, stat=np.mean, n: int = N_BOOT, seed: int = 0, level: float = 0.95
+) -> tuple[float, float, float]:
+    """``(stat(values), low, high)``: percentile bootstrap confidence interval.
+
+    Parameters
+    ----------
+    values : array_like
+        Finite samples (NaN are dropped).
+    stat : callable
+        Statistic of a sample, vectorised over axis 1 (``np.mean``, ``np.median``).
+    n : int
+        Bootstrap resamples.
+    seed : int
+        Seed of the resampling, so reports are reproducible.
+    level : float
+        Confidence level.
+    """
+    x = np.asarray(values, float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    boots = stat(x[rng.integers(0, x.size, size=(n, x.size))], axis=1)
+    lo, hi = np.percentile(boots, [50 * (1 - level), 50 * (1 + level)])
+    return float(stat(x)), float(lo), float(hi)
+
+
+def _short(key: str) -> str:
+    return key.rsplit(".", 1)[-1]
+
+
+def _label(row, keys) -> str:
+    return ", ".join(f"{_short(k)}={row[k]}" for k in keys)
+
+
+def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """One row per combination of ``keys`` over the runs that were solved."""
+    ok = runs[runs["status"] != "rejected"].copy()
+    cols = [f"ov.{k}" for k in keys]
+    ok = ok.drop(columns=[k for k in keys if k in ok]).rename(
+        columns=dict(zip(cols, keys, strict=True))
+    )
+    if not keys:
+        ok["all"] = "all"
+        keys = ["all"]
+    agg = []
+    for vals, grp in ok.groupby(keys, sort=False, dropna=False):
+        vals = vals if isinstance(vals, tuple) else (vals,)
+        sides = grp["side"].value_counts()
+        row = dict(zip(keys, vals, strict=True))
+        row |= {
+            "runs": len(grp),
+            "cost_mean": grp["cost"].mean(),
+            "cost_median": grp["cost"].median(),
+            "solve_ms_mean": grp["solve_ms_mean"].mean(),
+            "solve_ms_median": grp["solve_ms_median"].median(),
+            "iters_mean": grp["iters_mean"].mean(),
+            "n_vars": grp["n_vars"].median(),
+            "covered_s": grp["covered_s"].median() if "covered_s" in grp else math.nan,
+            "failures": int(grp["failures"].sum()),
+            "runs_with_failures": int((grp["failures"] > 0).sum()),
+            "collisions": int((grp["min_clearance"] < 1 - 1e-6).sum()),
+            "reached_pct": 100.0 * grp["reached"].astype(bool).mean(),
+            "side": " ".join(f"{k} {v}" for k, v in sides.items()),
+            "certificate": f"{int(grp['certificate_held'].sum())}/"
+            f"{int(grp['certificate_checked'].sum())}",
+        }
+        agg.append(row)
+    t = pd.DataFrame(agg)
+    base = t[t[keys[0]] == BASELINE] if keys[0] == "controller" else t.iloc[:0]
+    if len(base) == 1:
+        t.insert(t.columns.get_loc("solve_ms_median") + 1, "effort_pct", math.nan)
+        t["effort_pct"] = 100.0 * t["solve_ms_mean"] / float(base["solve_ms_mean"].iloc[0])
+    return t
+
+
+def pareto_front(cost, effort) -> np.ndarray:
+    """Boolean mask of the points no other point beats in both cost and effort."""
+    c, e = np.asarray(cost, float), np.asarray(effort, float)
+    keep = np.ones(c.size, bool)
+    for i in range(c.size):
+        better = (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
+        keep[i] = not better.any()
+    return keep
+
+
+def montecarlo(runs: pd.DataFrame) -> dict:
+    """Paired per-scenario ratios and path changes of a Monte-Carlo sweep, with bootstrap CIs."""
+    ctrl = "ov.controller" if "ov.controller" in runs else "controller"
+    idx = runs[f"ov.{INDEX_KEY}"].astype(int)
+    runs = runs.assign(_index=idx, _ctrl=runs[ctrl].astype(str))
+    rejected = sorted(set(runs.loc[runs["status"] == "rejected", "_index"]))
+    ok = runs[runs["status"] != "rejected"]
+    wide = ok.pivot_table(
+        index="_index",
+        columns="_ctrl",
+        values=["cost", "solve_ms_mean", "failures", "min_clearance", "reached"],
+        aggfunc="first",
+    )
+    side = ok.pivot_table(index="_index", columns="_ctrl", values="side", aggfunc="first")
+    out: dict = {
+        "scenarios_drawn": int(runs["_index"].nunique()),
+        "rejected": len(rejected),
+        "rejected_reasons": sorted(
+            set(runs.loc[runs["status"] == "rejected", "reason"].astype(str))
+        )
+        if rejected
+        else [],
+        "controllers": sorted(set(ok["_ctrl"])),
+    }
+    have = set(ok["_ctrl"])
+    per: dict[str, pd.Series] = {}
+    passed = side.isin(["above", "below"])  # "none": stopped before the circle (no target)
+
+    def changed(a: str, b: str) -> pd.Series:
+        # only scenarios where both passed the circle: a deadlock is no choice of path
+        both = passed[a] & passed[b]
+        return (side[a] != side[b]).astype(float).where(both)
+
+    def reached_more(a: str, b: str) -> pd.Series:
+        r = ok.pivot_table(index="_index", columns="_ctrl", values="reached", aggfunc="first")
+        return r[a].astype(float) - r[b].astype(float)
+
+    if {PROPOSED, BASELINE} <= have:
+        per["cost_ratio_proposed_standard"] = wide["cost"][PROPOSED] / wide["cost"][BASELINE]
+        per["path_changed_proposed_vs_standard"] = changed(PROPOSED, BASELINE)
+        per["reached_proposed_minus_standard"] = reached_more(PROPOSED, BASELINE)
+    if {GRAN, BASELINE} <= have:
+        per["cost_ratio_gran_standard"] = wide["cost"][GRAN] / wide["cost"][BASELINE]
+        per["path_changed_gran_vs_standard"] = changed(GRAN, BASELINE)
+    if {PROPOSED, GRAN} <= have:
+        per["path_changed_proposed_vs_gran"] = changed(PROPOSED, GRAN)
+    if {PROPOSED, GRAN} <= have:
+        per["time_ratio_proposed_gran"] = (
+            wide["solve_ms_mean"][PROPOSED] / wide["solve_ms_mean"][GRAN]
+        )
+        per["cost_ratio_proposed_gran"] = wide["cost"][PROPOSED] / wide["cost"][GRAN]
+    if {PROPOSED, BASELINE} <= have:
+        per["time_ratio_proposed_standard"] = (
+            wide["solve_ms_mean"][PROPOSED] / wide["solve_ms_mean"][BASELINE]
+        )
+    frame = pd.DataFrame(per)
+    stats = []
+    for name, col in frame.items():
+        col = col.dropna()
+        m, lo, hi = bootstrap_ci(col, np.mean)
+        md, mlo, mhi = bootstrap_ci(col, np.median, seed=1)
+        stats.append(
+            {
+                "quantity": name,
+                "n": int(col.size),
+                "mean": m,
+                "mean_ci_low": lo,
+                "mean_ci_high": hi,
+                "median": md,
+                "median_ci_low": mlo,
+                "median_ci_high": mhi,
+                "p05": float(col.quantile(0.05)) if col.size else math.nan,
+                "p95": float(col.quantile(0.95)) if col.size else math.nan,
+            }
+        )
+    out["per_scenario"] = frame
+    out["stats"] = pd.DataFrame(stats)
+    fails = wide["failures"].fillna(0)
+    out["runs_with_failures"] = {c: int((fails[c] > 0).sum()) for c in fails.columns}
+    clear = wide["min_clearance"]
+    out["collisions"] = {c: int((clear[c] < 1 - 1e-6).sum()) for c in clear.columns}
+    return out
+
+
+# --- plots -----------------------------------------------------------------------------------
+
+
+def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> None:
+    """Cost against mean solve time, one point per group, Pareto-efficient ones filled."""
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    x, y = table["solve_ms_mean"].to_numpy(), table["cost_mean"].to_numpy()
+    front = pareto_front(y, x)
+    ctrl = table[keys[0]].astype(str) if keys else pd.Series(["all"] * len(table))
+    cmap = plt.get_cmap("tab10")
+    colours = {c: cmap(i % 10) for i, c in enumerate(dict.fromkeys(ctrl))}
+    for c in colours:
+        sel = (ctrl == c).to_numpy()
+        ax.scatter(x[sel & ~front], y[sel & ~front], facecolors="none", edgecolors=[colours[c]])
+        ax.scatter(x[sel & front], y[sel & front], color=colours[c], label=c)
+    order = np.argsort(x[front])
+    ax.plot(x[front][order], y[front][order], color="0.4", lw=0.8, ls="--", zorder=0)
+    if len(table) <= 40:
+        for xi, yi, (_, row) in zip(x, y, table.iterrows(), strict=True):
+            ax.annotate(
+                _label(row, keys[1:]) if len(keys) > 1 else "",
+                (xi, yi),
+                fontsize=6,
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
+    ax.set_xlabel("mean solve time per step (ms)" + (f" — {note}" if note else ""))
+    ax.set_ylabel("V* (closed-loop cost, mean over the group)")
+    ax.set_title("Cost vs computational effort (filled: Pareto-efficient, dashed: front)")
+    ax.legend(fontsize=7, title=keys[0] if keys else None)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
+    """Per metric one figure: rows = controllers, columns = pairs of the other swept keys."""
+    ok = runs[runs["status"] != "rejected"]
+    others = [k for k in keys if k not in ("controller", INDEX_KEY)]
+    pairs = list(combinations(others, 2))[:3]
+    if not pairs:
+        return []
+    ctrls = list(dict.fromkeys(ok["ov.controller"])) if "ov.controller" in ok else ["all"]
+    paths = []
+    for metric, title in METRICS.items():
+        fig, axes = plt.subplots(
+            len(ctrls),
+            len(pairs),
+            figsize=(4.2 * len(pairs), 3.4 * len(ctrls)),
+            squeeze=False,
+            constrained_layout=True,
+        )
+        for i, c in enumerate(ctrls):
+            sub = ok if c == "all" else ok[ok["ov.controller"] == c]
+            for j, (a, b) in enumerate(pairs):
+                ax = axes[i, j]
+                grid = sub.pivot_table(
+                    index=f"ov.{a}", columns=f"ov.{b}", values=metric, aggfunc="median"
+                )
+                grid = _sorted(grid)
+                im = ax.imshow(grid.to_numpy(float), cmap="viridis", aspect="auto")
+                ax.set_xticks(range(grid.shape[1]), grid.columns, fontsize=7)
+                ax.set_yticks(range(grid.shape[0]), grid.index, fontsize=7)
+                ax.set_xlabel(_short(b), fontsize=8)
+                ax.set_ylabel(_short(a), fontsize=8)
+                for (r, q), v in np.ndenumerate(grid.to_numpy(float)):
+                    if np.isfinite(v):
+                        ax.text(q, r, f"{v:.0f}" if v >= 100 else f"{v:.1f}", ha="center",
+                                va="center", fontsize=6, color="w")  # fmt: skip
+                ax.set_title(f"{c}", fontsize=8)
+                fig.colorbar(im, ax=ax, shrink=0.8)
+        fig.suptitle(f"{title}, median over the other swept keys")
+        path = out / f"heatmap_{metric}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _order(values) -> list:
+    """Numbers in numeric order, anything else as given."""
+    try:
+        return sorted(values, key=float)
+    except (TypeError, ValueError):
+        return list(values)
+
+
+def _sorted(grid: pd.DataFrame) -> pd.DataFrame:
+    return grid.loc[_order(grid.index), _order(grid.columns)]
+
+
+def plot_montecarlo(mc: dict, path: Path) -> None:
+    """Histograms of the per-scenario ratios (mean and bootstrap 95 % CI), and the shares of
+    scenarios where two controllers pass the circle on different sides."""
+    frame, stats = mc["per_scenario"], mc["stats"].set_index("quantity")
+    ratios = [c for c in frame.columns if "ratio" in c]
+    shares = [c for c in frame.columns if c.startswith("path_changed")]
+    n = len(ratios) + bool(shares)
+    ncols = min(3, max(n, 1))
+    nrows = max(1, math.ceil(n / ncols))
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), squeeze=False, constrained_layout=True
+    )
+    flat = list(axes.ravel())
+    for ax, name in zip(flat, ratios, strict=False):
+        col = frame[name].dropna()
+        col = col[col > 0]
+        log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
+        bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
+        ax.hist(col, bins=bins, color="tab:blue", alpha=0.75)
+        if log_x:
+            ax.set_xscale("log")
+        s = stats.loc[name]
+        ax.axvline(s["mean"], color="k", lw=1.2, label=f"mean {s['mean']:.3f}")
+        ax.axvspan(s["mean_ci_low"], s["mean_ci_high"], color="k", alpha=0.2, label="95 % CI")
+        ax.axvline(s["median"], color="tab:orange", ls="--", label=f"median {s['median']:.3f}")
+        ax.axvline(1.0, color="tab:red", ls=":", lw=1)
+        ax.set_title(name.replace("_", " "), fontsize=9)
+        ax.set_xlabel("ratio per scenario" + (" (log)" if log_x else ""))
+        ax.legend(fontsize=7)
+    if shares:
+        ax = flat[len(ratios)]
+        st = stats.loc[shares]
+        err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
+        ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color="tab:green", capsize=4)
+        labels = [c.replace("path_changed_", "") for c in shares]
+        ax.set_xticks(range(len(shares)), labels, fontsize=7)
+        ax.set_ylabel("% of scenarios (both passed the circle)")
+        ax.set_title("other side of the circle (95 % CI)", fontsize=9)
+    for ax in flat[n:]:
+        ax.axis("off")
+    fig.suptitle(
+        f"Monte-Carlo: {len(frame)} scenarios solved by every controller, "
+        f"{mc['rejected']} draws rejected"
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- the report ------------------------------------------------------------------------------
+
+
+def _md(df: pd.DataFrame, digits: int = 1) -> str:
+    shown = df.copy()
+    for col in shown.columns:
+        if shown[col].dtype.kind == "f":
+            shown[col] = shown[col].round(digits)
+    return shown.astype(object).where(shown.notna(), "–").to_markdown(index=False)
+
+
+def path_choices(runs: pd.DataFrame, keys: list[str], paper: dict | None) -> pd.DataFrame | None:
+    """Per variant (the swept keys other than the controller): how many of the paper's rows pass
+    the circle on the paper's side. ``None`` unless the sweep holds every row of the paper."""
+    ok = runs[runs["status"] != "rejected"]
+    if not paper or not set(paper) <= set(ok["controller"]):
+        return None
+    other = [k for k in keys if k not in ("controller", INDEX_KEY)]
+    variant = ok[[f"ov.{k}" for k in other]].astype(str).agg(", ".join, axis=1) if other else "all"
+    out = []
+    for v, grp in ok.assign(_variant=variant).groupby("_variant", sort=False):
+        grp = grp.drop_duplicates("controller", keep="last")
+        sides = dict(zip(grp["controller"], grp["side"], strict=True))
+        wrong = [c for c in paper if c in sides and sides[c] != paper[c]["side"]]
+        row = {"variant": v, "rows": sum(c in sides for c in paper)}
+        row |= {c: sides.get(c, "") for c in paper}
+        row |= {"matching": row["rows"] - len(wrong), "mismatched": ", ".join(wrong) or "-"}
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _init_statement(runs: pd.DataFrame, keys: list[str], paper: dict | None) -> str | None:
+    """Which variants (e.g. initial-guess strategies) reproduce the paper's path choices."""
+    pm = path_choices(runs, keys, paper)
+    if pm is None:
+        return None
+    other = [k for k in keys if k not in ("controller", INDEX_KEY)]
+    full = pm[pm["matching"] == len(paper)]["variant"].tolist()
+    ref = ", ".join(f"{c} {paper[c]['side']}" for c in paper)
+    lines = [
+        "Side of the circle passed by every Table I row, per variant ("
+        + (", ".join(f"`{k}`" for k in other) or "the sweep")
+        + f"); the paper: {ref}.",
+        "",
+        _md(pm),
+        "",
+        f"Variants that reproduce the paper's path choices for all {len(paper)} rows: "
+        + (", ".join(f"`{g}`" for g in full) if full else "**none**")
+        + ".",
+    ]
+    return "\n".join(lines)
+
+
+def _span(runs: pd.DataFrame) -> float | None:
+    """Seconds from the start of the first run to the last record (provenance timestamps).
+
+    A resumed sweep spans its interruption too."""
+    if "prov.timestamp" not in runs:
+        return None
+    end = pd.to_datetime(runs["prov.timestamp"], utc=True, errors="coerce")
+    took = pd.to_timedelta(runs["wall_s"].fillna(0.0), unit="s") if "wall_s" in runs else 0
+    span = (end.max() - (end - took).min()).total_seconds()
+    return span if math.isfinite(span) else None
+
+
+def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
+    """Write ``results.parquet``, tables and plots of ``sweep_dir`` into ``out``.
+
+    Parameters
+    ----------
+    sweep_dir : Path
+        A sweep directory (searched recursively for run records).
+    out : Path
+        Report directory (created).
+    paper : dict, optional
+        The paper's Table I rows (:func:`tables.load_paper`), for the init statement.
+
+    Returns
+    -------
+    dict
+        ``runs``, ``keys``, ``table``, ``meta`` and, for a Monte-Carlo sweep, ``montecarlo``.
+    """
+    sweep_dir, out = Path(sweep_dir), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = load_runs(sweep_dir)
+    meta = sweep_meta(sweep_dir)
+    keys = swept_keys(runs)
+    if "controller" in keys:  # the controller first: it colours and labels every plot
+        keys = ["controller"] + [k for k in keys if k != "controller"]
+    write_parquet(out / "results.parquet", runs.drop(columns=["run_dir"]))
+    group_keys = [k for k in keys if k != INDEX_KEY]
+    table = group_table(runs, group_keys)
+    table.to_csv(out / "summary.csv", index=False)
+    note = "contended cores" if meta["contended"] else ""
+    result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
+    if len(table) >= 2:
+        plot_pareto(table, group_keys, out / "pareto.png", note)
+    heat = plot_heatmaps(runs, keys, out)
+    n_ok = int((runs["status"] != "rejected").sum())
+    wall = _span(runs)
+    lines = [
+        f"# Sweep report: {meta['experiment'] or sweep_dir.name}",
+        "",
+        f"Sweep `{sweep_dir}`: {len(runs)} records ({n_ok} solved, "
+        f"{len(runs) - n_ok} rejected by the Monte-Carlo draw), swept keys: "
+        + (", ".join(f"`{k}`" for k in keys) or "none")
+        + f". Launcher `{meta['launcher']}`"
+        + (f" with {meta['n_jobs']} parallel jobs" if meta["n_jobs"] else "")
+        + (f"; {wall / 60:.1f} min from the first run's start to the last record" if wall else "")
+        + ".",
+        "",
+    ]
+    if meta["contended"]:
+        lines += [
+            "**Solve times below were measured by jobs running in parallel on shared cores "
+            "(contended): compare them within this sweep only. `make reproduce` times with "
+            "one job.**",
+            "",
+        ]
+    lines += ["## Per group", "", _md(table), ""]
+    lines += ["`certificate` is held/checked steps of the Theorem 1 candidate (recursive "]
+    lines += ["feasibility certificate); `collisions` counts runs that entered an obstacle.", ""]
+    if len(table) >= 2:
+        lines += ["![pareto](pareto.png)", ""]
+    for p in heat:
+        lines += [f"![{p.stem}]({p.name})", ""]
+    stmt = _init_statement(runs, keys, paper)
+    if stmt:
+        path_choices(runs, keys, paper).to_csv(out / "path_choices.csv", index=False)
+        lines += ["## Path choice against the paper", "", stmt, ""]
+    if f"ov.{INDEX_KEY}" in runs:
+        mc = montecarlo(runs)
+        result["montecarlo"] = mc
+        mc["stats"].to_csv(out / "montecarlo.csv", index=False)
+        mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
+        plot_montecarlo(mc, out / "montecarlo.png")
+        lines += [
+            "## Monte-Carlo",
+            "",
+            f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before "
+            "solving (" + ("; ".join(mc["rejected_reasons"][:3]) or "none") + "), "
+            f"{len(mc['per_scenario'])} solved with every controller "
+            f"({', '.join(mc['controllers'])}).",
+            "",
+            "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
+            f"({N_BOOT} resamples). `path_changed_*` is 1 when the two controllers pass the "
+            "circle on different sides, counted over the scenarios where both passed it (`n`), "
+            "so its mean is the share of scenarios where the longer horizon changes the path "
+            "choice; `reached_proposed_minus_standard` is +1 where only the proposed scheme "
+            "reached the target within the 50 steps (the other stopped in front of an "
+            "obstacle), -1 the other way round.",
+            "",
+            _md(mc["stats"], 3),
+            "",
+            f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
+            f"{mc['collisions']}.",
+            "",
+            "![montecarlo](montecarlo.png)",
+            "",
+        ]
+    (out / "sweep.md").write_text("\n".join(lines))
+    return result

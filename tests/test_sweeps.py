@@ -1,0 +1,285 @@
+"""Ablation presets, launchers, resumable sweeps, Monte-Carlo draws and their aggregation."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import CONF, ROOT, make_cfg
+from hydra import compose, initialize_config_dir
+
+from mgmpc.callbacks import sweep_size
+from mgmpc.config import ConfigError, validate
+from mgmpc.horizon import build_horizon
+from mgmpc.perturb import perturb
+from mgmpc.progress import Progress
+from mgmpc.report.aggregate import bootstrap_ci, montecarlo, pareto_front
+from mgmpc.scenario import build_scenario
+
+# Our launcher files share the plugins' names (see mgmpc.config.register_resolvers).
+LAUNCHER_NAME = "ignore:\\s*'hydra/launcher/\\w+' is validated against ConfigStore schema"
+PRESETS = {
+    "table1": (28, "BasicLauncher"),
+    "horizon": (192, "JoblibLauncher"),
+    "ci_placement": (16, "JoblibLauncher"),
+    "weights": (24, "JoblibLauncher"),
+    "init": (84, "JoblibLauncher"),
+    "solver": (28, "JoblibLauncher"),
+    "montecarlo": (630, "JoblibLauncher"),
+}
+# A fast sweep: 3 rows x 2 guesses, 3 closed-loop steps, no recordings, no aggregation.
+SMALL = [
+    "controller=standard_n10,gran,proposed",
+    "guess.strategy=shifted,hold",
+    "closed_loop.steps=3",
+    "logging.rerun=false",
+    "hydra.callbacks.aggregate.enabled=false",
+]
+
+
+def compose_hydra(*overrides: str):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("config", overrides=list(overrides), return_hydra_config=True)
+
+
+@pytest.mark.filterwarnings(LAUNCHER_NAME)
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_every_preset_composes_and_expands_to_its_run_count(name):
+    runs, launcher = PRESETS[name]
+    cfg = compose_hydra(f"experiment={name}")
+    assert cfg.hydra.mode.name == "MULTIRUN"
+    assert sweep_size(cfg) == runs
+    assert cfg.hydra.launcher._target_.endswith(launcher)
+    assert str(cfg.hydra.sweep.dir).startswith(f"runs/{name}/")
+
+
+@pytest.mark.filterwarnings(LAUNCHER_NAME)
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local", "submitit_slurm"])
+def test_launcher_configs_compose(launcher):
+    key = "n_jobs=3" if launcher == "joblib" else "timeout_min=5"
+    cfg = compose_hydra(f"hydra/launcher={launcher}", f"hydra.launcher.{key}")
+    assert "Launcher" in cfg.hydra.launcher._target_
+    if launcher == "submitit_slurm":
+        assert {"partition", "array_parallelism", "cpus_per_task"} <= set(cfg.hydra.launcher)
+
+
+@pytest.mark.parametrize(("k_s", "n_long", "dt2"), [(5, 2, 0.2), (13, 6, 0.8), (8, 3, 0.6)])
+def test_horizon_baselines_cover_the_same_time(k_s, n_long, dt2):
+    covered = {}
+    for row in ("h_proposed", "h_gran", "h_standard"):
+        cfg = make_cfg(
+            f"controller={row}",
+            f"controller.params.k_s={k_s}",
+            f"controller.params.n_long={n_long}",
+            f"controller.params.dt2={dt2}",
+        )
+        validate(cfg)
+        h = build_horizon(cfg.controller, build_scenario(cfg.scenario)).describe()
+        covered[row] = h["covered_s"]
+        assert h["k_s"] == (k_s if row != "h_standard" else round(k_s + n_long * dt2 / 0.2))
+    assert np.allclose(list(covered.values()), k_s * 0.2 + n_long * dt2)
+
+
+def test_perturbation_is_deterministic_per_index_and_off_by_default():
+    base = make_cfg()
+    assert perturb(base) == (base, None)
+    on = ("scenario.perturbation.enabled=true",)
+    a, info_a = perturb(make_cfg(*on, "scenario.perturbation.index=3"))
+    _, info_b = perturb(make_cfg(*on, "scenario.perturbation.index=3"))
+    _, info_c = perturb(make_cfg(*on, "scenario.perturbation.index=4"))
+    assert info_a == info_b and info_a != info_c
+    circle = info_a["obstacles"][0]
+    assert -0.6 <= circle["y"] <= 0.4 and 9.0 <= circle["x"] <= 11.0
+    assert 1.2 <= circle["a"] == circle["b"] <= 1.8
+    assert list(a.scenario.x0) == info_a["x0"]
+    with pytest.raises(ConfigError, match="radius_rel"):
+        perturb(make_cfg(*on, "scenario.perturbation.radius_rel=1.5"))
+
+
+def test_rejected_draw_is_recorded_not_raised(tmp_path):
+    from mgmpc.__main__ import run
+
+    # draw 11 of the default stream puts the target inside the perturbed ellipse
+    cfg = make_cfg("scenario.perturbation.enabled=true", "scenario.perturbation.index=11")
+    s = run(cfg, tmp_path)
+    assert s["status"] == "rejected" and "inside scenario.obstacles" in s["reason"]
+    disk = json.loads((tmp_path / "summary.json").read_text())
+    assert disk["complete"] is True and disk["status"] == "rejected"
+    assert not (tmp_path / "steps.parquet").exists()
+    assert run(cfg, tmp_path)["skipped"] is True  # a rejection is a complete record too
+
+
+def test_run_skips_a_complete_record_and_reruns_anything_else(tmp_path):
+    from mgmpc.__main__ import run
+
+    cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false")
+    first = run(cfg, tmp_path)
+    assert "skipped" not in first
+    again = run(cfg, tmp_path)
+    assert again["skipped"] is True and again["config_hash"] == first["config_hash"]
+    assert (
+        again["provenance"]["timestamp"]
+        == json.loads((tmp_path / "summary.json").read_text())["provenance"]["timestamp"]
+    )
+    # a half-written run (summary marked incomplete) is rerun
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "complete": False}))
+    assert "skipped" not in run(cfg, tmp_path)
+    # another config in the same directory is rerun, not reused
+    other = make_cfg("closed_loop.steps=3", "logging.rerun=false")
+    assert run(other, tmp_path)["n_steps"] == 3
+
+
+def test_progress_bar_shows_count_and_eta():
+    out = io.StringIO()
+    bar = Progress(10, "sweep", enabled=True, stream=out, min_interval=0)
+    bar.t0 -= 6.0
+    bar.update(3)
+    assert "3/10" in out.getvalue() and " 30%" in out.getvalue() and "<00:14" in out.getvalue()
+    bar.close()
+    assert out.getvalue().endswith("\n")
+    quiet = io.StringIO()
+    Progress(5, enabled=None, stream=quiet).update()  # StringIO is no terminal
+    assert quiet.getvalue() == ""
+
+
+def test_montecarlo_statistics_pair_runs_by_scenario():
+    rows = []
+    rows_of = (("standard_n10", 100, 1.0), ("gran", 95, 2.0), ("proposed", 90, 1.5))
+    for i in range(40):
+        for ctrl, cost, ms in rows_of:
+            rows.append(
+                {
+                    "status": "ok",
+                    "ov.controller": ctrl,
+                    "ov.scenario.perturbation.index": str(i),
+                    "cost": cost * (1 + 0.01 * (i % 5)),
+                    "solve_ms_mean": ms,
+                    "side": "below" if (ctrl == "proposed" and i < 10) else "above",
+                    "failures": 0,
+                    "min_clearance": 1.5,
+                    "reached": not (ctrl == "standard_n10" and i == 0),
+                    "reason": None,
+                }
+            )
+    rows.append({"status": "rejected", "ov.controller": "gran", "reason": "target inside",
+                 "ov.scenario.perturbation.index": "40"})  # fmt: skip
+    mc = montecarlo(pd.DataFrame(rows))
+    stats = mc["stats"].set_index("quantity")
+    assert mc["rejected"] == 1 and mc["scenarios_drawn"] == 41
+    assert stats.loc["cost_ratio_proposed_standard", "mean"] == pytest.approx(0.9)
+    assert stats.loc["time_ratio_proposed_gran", "mean"] == pytest.approx(0.75)
+    assert stats.loc["path_changed_proposed_vs_standard", "mean"] == pytest.approx(0.25)
+    assert stats.loc["reached_proposed_minus_standard", "mean"] == pytest.approx(1 / 40)
+    m, lo, hi = bootstrap_ci(np.arange(100.0))
+    assert lo < m < hi and m == pytest.approx(49.5)
+    assert pareto_front([1, 2, 3], [3, 1, 4]).tolist() == [True, True, False]
+
+
+def _sweep(root, log, **kw):
+    """The SMALL sweep in ``root``, output to the file ``log`` (a pipe could fill and block)."""
+    with open(log, "w") as fh:
+        return subprocess.Popen(
+            [sys.executable, "-m", "mgmpc", "-m", *SMALL, f"hydra.sweep.dir={root}"],
+            cwd=ROOT,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            text=True,
+            # pinned, so that a commit landing between kill and restart does not void the runs
+            env={**os.environ, "MGMPC_CODE_VERSION": "test-sweeps"},
+            **kw,
+        )
+
+
+def _records(root):
+    out = {}
+    for path in sorted(root.glob("*/summary.json")):
+        s = json.loads(path.read_text())
+        out[path.parent.name] = s
+    return out
+
+
+def test_sweep_killed_with_sigkill_resumes_exactly_the_missing_runs(tmp_path):
+    root = tmp_path / "sweep"
+    proc = _sweep(root, tmp_path / "first.log", start_new_session=True)  # own process group
+    deadline = time.monotonic() + 180
+    while len(list(root.glob("*/summary.json"))) < 2:
+        assert proc.poll() is None, (tmp_path / "first.log").read_text()
+        assert time.monotonic() < deadline, "the sweep made no progress"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = _records(root)
+    assert 2 <= len(before) < 6, "kill came too late to test resuming"
+    assert all(s["complete"] for s in before.values())
+
+    again = _sweep(root, tmp_path / "again.log")
+    again.wait(timeout=240)
+    err = (tmp_path / "again.log").read_text()
+    assert again.returncode == 0, err
+    after = _records(root)
+    # every expected run exactly once, each complete, each its own config
+    assert sorted(after) == sorted(
+        f"{n}_{c}_{g}"
+        for n, (c, g) in enumerate(
+            (c, g) for c in ("standard_n10", "gran", "proposed") for g in ("shifted", "hold")
+        )
+    )
+    assert all(s["complete"] and s["n_steps"] == 3 for s in after.values())
+    assert len({s["config_hash"] for s in after.values()}) == 6
+    # the runs completed before the kill were kept, not recomputed
+    for name, s in before.items():
+        assert after[name]["provenance"]["timestamp"] == s["provenance"]["timestamp"]
+    assert err.count("complete record found, skipped") == len(before)
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
+    root = tmp_path / launcher
+    # joblib: an ablation (not Table I-shaped) aggregated by the callback; submitit: two rows
+    sweep = (
+        ["controller=proposed", "controller.segments.0.steps=8,10", "hydra.launcher.n_jobs=2"]
+        if launcher == "joblib"
+        else ["controller=standard_n10,proposed", "hydra.callbacks.aggregate.enabled=false"]
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mgmpc",
+            "-m",
+            *sweep,
+            "closed_loop.steps=3",
+            "logging.rerun=false",
+            f"hydra/launcher={launcher}",
+            f"hydra.sweep.dir={root}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    records = _records(root)
+    assert all(s["complete"] and s["n_steps"] == 3 for s in records.values())
+    if launcher == "joblib":
+        assert sorted(records) == ["0_proposed_shifted", "1_proposed_shifted"]
+        assert sorted(s["k_s"] for s in records.values()) == [8, 10]
+        report = root / "report"
+        df = pd.read_parquet(report / "results.parquet")
+        assert len(df) == 2 and {"cost", "ov.controller.segments.0.steps", "prov.git_sha"} <= set(
+            df.columns
+        )
+        assert "contended" in (report / "sweep.md").read_text()
+        assert (report / "pareto.png").is_file() and not (report / "table1.md").exists()
+    else:
+        assert sorted(records) == ["0_standard_n10_shifted", "1_proposed_shifted"]
+        assert (root / ".submitit").is_dir()
