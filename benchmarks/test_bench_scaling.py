@@ -44,5 +44,6 @@ def test_horizon_scaling(benchmark, backend, k_s):
     )
     solve = np.concatenate([r["solve_s"] for r in rounds])
     benchmark.extra_info["median_solve_s"] = float(np.median(solve))
+    benchmark.extra_info["solve_s"] = solve.tolist()  # for the bootstrap of the fitted exponent
     benchmark.extra_info["iterations_mean"] = float(np.mean([r["iterations"] for r in rounds]))
     benchmark.extra_info["failures"] = int(sum(r["failures"] for r in rounds))

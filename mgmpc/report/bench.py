@@ -328,6 +328,26 @@ def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
     return df, exps
 
 
+def exponent_intervals(scal: dict, seed: int = 0, n: int = 2000) -> dict:
+    """95 % bootstrap interval of each backend's fitted exponent: the per-step solve times at
+    every k_s resampled, their medians refitted."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for be in {b for b, _ in scal}:
+        pts = sorted(
+            (s["n_vars"], np.asarray(s.get("solve_s", []))) for (b, _), s in scal.items() if b == be
+        )
+        if len(pts) < 2 or any(t.size == 0 for _, t in pts):
+            continue
+        x = np.log([p[0] for p in pts])
+        meds = np.array(
+            [np.median(t[rng.integers(0, t.size, (n, t.size))], axis=1) for _, t in pts]
+        )  # (points, n)
+        slopes = np.polyfit(x, np.log(meds), 1)[0]
+        out[be] = tuple(float(v) for v in np.percentile(slopes, [2.5, 97.5]))
+    return out
+
+
 def per_iteration_exponents(df: pd.DataFrame) -> dict:
     """Fitted exponent of the time per iteration (median per-step time / mean iterations)."""
     return {
@@ -496,6 +516,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
         iters = iters[_present(iters.columns, BACKENDS)].reset_index()
         iters["k_s"] = iters["k_s"].astype(int)
         it_exps = per_iteration_exponents(df)
+        ex_ci = exponent_intervals(data["scaling"])
         L += [
             "## Horizon scaling",
             "",
@@ -511,10 +532,11 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "",
             iters.to_markdown(index=False, floatfmt=".1f"),
             "",
-            "| backend | fitted exponent, time per step | time per iteration | failed solves |",
+            "| backend | fitted exponent, time per step [95 % CI] | time per iteration | "
+            "failed solves |",
             "|:--|--:|--:|--:|",
             *[
-                f"| {be} | {exps[be]:.2f} | {it_exps[be]:.2f} | "
+                f"| {be} | {exps[be]:.2f} {_ci(ex_ci.get(be))} | {it_exps[be]:.2f} | "
                 f"{int(df[df['backend'] == be]['failures'].sum())} |"
                 for be in _present(exps, BACKENDS)
             ],
@@ -560,6 +582,10 @@ def versus(info: dict, seed: int = 0) -> dict:
     out["overhead_loop"] = 1 - t_wall / wall
     out["rounds"] = len(info["rounds"])
     return out
+
+
+def _ci(ci) -> str:
+    return f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ci else ""
 
 
 def _yes(ok: bool, ci: tuple[float, float] | None = None, threshold: float | None = None) -> str:
@@ -627,18 +653,19 @@ def _targets(stats: dict, data: dict) -> list[str]:
         )
     if data["scaling"]:
         _, exps = scaling(data["scaling"])
+        ex_ci = exponent_intervals(data["scaling"])
         for be in STRUCTURED:
             if be in exps:
                 L.append(
                     f"| structured backend ({be}) per-step time grows at most linearly up to "
-                    f"k_s = 160 (fitted exponent ≤ 1.2) | {exps[be]:.2f} | "
-                    f"{_yes(exps[be] <= 1.2)} |"
+                    f"k_s = 160 (fitted exponent ≤ 1.2) | {exps[be]:.2f} {_ci(ex_ci.get(be))} | "
+                    f"{_yes(exps[be] <= 1.2, ex_ci.get(be), 1.2)} |"
                 )
     if data["scaling"] and all(be in exps for be in STRUCTURED):
         L += [
             "",
             "fatrop and codegen run the same algorithm (identical iteration counts); their "
-            "exponents differ by timing noise alone, and both sit at the 1.2 threshold (three "
+            "exponents differ by timing noise alone, and both sit at the 1.2 threshold (four "
             "consecutive runs on 2026-12-14 gave 1.14-1.25).",
         ]
     return [*L, ""]
