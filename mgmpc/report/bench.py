@@ -257,6 +257,10 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
     return table, ratios
 
 
+def _pct(v: float) -> str:
+    return "– (no significant saving)" if math.isnan(v) else f"{100 * v:.0f} %"
+
+
 def _share(part: float, total: float) -> float:
     """Share of log(total) explained by log(part): the split of a multiplicative ratio."""
     return (
@@ -485,12 +489,14 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
         for be, r in ratios.items():
             s_it = _share(r["iter_ratio"], r["ratio"])
             s_var = _share(r["per_iter_ratio"], r["ratio"])
+            if r["ci"][0] <= 1.0 <= r["ci"][1]:  # no saving to split
+                s_it = s_var = math.nan
             L.append(
                 f"| {be} | {r['ratio']:.2f} | [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] | "
                 f"{PAPER_RATIO:.2f} | "
                 f"{r['iters'][0]:.1f}, {r['iters'][1]:.1f} | {r['ms_per_iter'][0]:.3f}, "
                 f"{r['ms_per_iter'][1]:.3f} | {r['n_vars'][0]}, {r['n_vars'][1]} | "
-                f"{100 * s_it:.0f} % | {100 * s_var:.0f} % |"
+                f"{_pct(s_it)} | {_pct(s_var)} |"
             )
         L += [
             "",
