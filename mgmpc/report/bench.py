@@ -477,7 +477,9 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "Mean solve time per closed-loop step relative to standard_n10 of the same backend, %, "
             f"with a bootstrap 95 % interval ({how}; {N_BOOT} resamples; the interval reflects "
             "run-to-run timing noise on this machine, not a population of machines). "
-            "Paper (fmincon): 151 % / 226 %, ratio 0.67.",
+            "Paper (fmincon): 151 % / 226 %, ratio 0.67. Between runs the ratios moved by more "
+            "than these intervals (proposed/gran over four `make bench` runs on 2026-12-14: "
+            "IPOPT 0.86-1.00, fatrop 0.88-1.15, sqp 0.72-0.83, codegen 1.06-1.14).",
             "",
             _md(eff.fillna("")),
             "",
