@@ -138,6 +138,20 @@ def test_run_skips_a_complete_record_and_reruns_anything_else(tmp_path):
     assert run(other, tmp_path)["n_steps"] == 3
 
 
+def test_progress_bar_is_quiet_under_ci(monkeypatch):
+    from mgmpc.progress import wanted
+
+    tty = io.StringIO()
+    tty.isatty = lambda: True
+    monkeypatch.delenv("MGMPC_PROGRESS", raising=False)
+    monkeypatch.delenv("CI", raising=False)
+    assert wanted(tty)
+    monkeypatch.setenv("CI", "true")
+    assert not wanted(tty)
+    monkeypatch.setenv("MGMPC_PROGRESS", "on")
+    assert wanted(io.StringIO())
+
+
 def test_progress_bar_shows_count_and_eta():
     out = io.StringIO()
     bar = Progress(10, "sweep", enabled=True, stream=out, min_interval=0)
@@ -239,6 +253,7 @@ def test_sweep_killed_with_sigkill_resumes_exactly_the_missing_runs(tmp_path):
     for name, s in before.items():
         assert after[name]["provenance"]["timestamp"] == s["provenance"]["timestamp"]
     assert err.count("complete record found, skipped") == len(before)
+    assert err.count("V*=") == 6 - len(before)  # each missing run solved once, no other
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
@@ -283,3 +298,30 @@ def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
     else:
         assert sorted(records) == ["0_standard_n10_shifted", "1_proposed_shifted"]
         assert (root / ".submitit").is_dir()
+
+
+def test_small_montecarlo_sweep_counts_its_rejected_draw(tmp_path):
+    root = tmp_path / "mc"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mgmpc",
+            "-m",
+            "experiment=montecarlo",
+            "scenario.perturbation.index=range(10,12)",  # draw 11 is rejected
+            "closed_loop.steps=3",
+            f"hydra.sweep.dir={root}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    stats = pd.read_csv(root / "report" / "montecarlo.csv").set_index("quantity")
+    assert stats.loc["cost_ratio_proposed_standard", "n"] == 1
+    text = (root / "report" / "sweep.md").read_text()
+    assert "2 scenarios drawn, 1 rejected before solving" in text
+    df = pd.read_parquet(root / "report" / "results.parquet")
+    assert (df["status"] == "rejected").sum() == 3 and len(df) == 6
