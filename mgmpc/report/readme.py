@@ -125,7 +125,8 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "is P_z(X_CI) = {|p_y| ≤ 5}, which v = 0 keeps invariant, so it is the literal reading "
         "of a state set for z. It adds nothing beyond Z, so gran has no CI constraint at all. "
         "The *standstill* reading (last coarse input v_{k_f−1} = 0) is `ci_input_zero=true`; "
-        "it is not part of this sweep.",
+        "both readings are compared by `make sweep EXP=weights` "
+        "([weights/sweep.md](weights/sweep.md)).",
         "2. **A prediction step other than the plant's** (standard_n8_dt04, NUSH's second "
         "segment): the first input is applied for one 0.2 s plant step and the loop always has "
         "50 steps. " + _dt04_finding(t1),
@@ -154,7 +155,9 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "inputs that keep or drive the state into the CI set, u_{k_s} = 0, coarse inputs that "
         "stay in Z_CI, states rolled out from the measured state) and checks every OCP "
         "constraint on it (tolerance `closed_loop.certificate_tol`). `certificate` counts the "
-        "steps where it was feasible out of those checked. " + _certificate_finding(t1),
+        "steps where it was feasible out of those checked (the CI placements are compared by "
+        "`make sweep EXP=ci_placement`, [ci_placement/sweep.md](ci_placement/sweep.md)). "
+        + _certificate_finding(t1),
         "",
         "`max_penetration_m` is the deepest radial penetration of an obstacle by the applied "
         "closed-loop path between samples (each 0.2 s step checked at 20 points on the straight "
