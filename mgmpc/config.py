@@ -215,7 +215,7 @@ def _finite(key: str, values: Any, allow_inf: bool = False) -> np.ndarray:
     arr = np.asarray(values, dtype=float)
     if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
         what = "NaN" if np.isnan(arr).any() else "inf"
-        raise ConfigError(f"{key}: must be finite, got {what} in {list(arr.ravel())}")
+        raise ConfigError(f"{key}: must be finite, got {what} in {arr.ravel().tolist()}")
     return arr
 
 
@@ -241,7 +241,7 @@ def _weights(key: str, diag: Any, n: int) -> None:
     arr = _finite(key, diag)
     if (arr < 0).any():
         raise ConfigError(
-            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {list(arr)}"
+            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {arr.tolist()}"
         )
 
 
