@@ -34,7 +34,7 @@ ROWS = [
     "gran",
     "proposed",
 ]
-BACKENDS = ["ipopt", "fatrop", "sqp", "codegen"]
+BACKENDS = ["ipopt", "fatrop", "sqp", "codegen", "fatrop_c"]
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)

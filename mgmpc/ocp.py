@@ -18,6 +18,7 @@ import numpy as np
 from mgmpc.horizon import Horizon
 from mgmpc.scenario import Scenario
 from mgmpc.solvers import Structure, build_solver
+from mgmpc.solvers.common import Evaluator, evaluator
 
 
 def quadratic_cost(x, u, Q, R, ref):
@@ -61,7 +62,7 @@ class OCP:
     """A built OCP: the solver, its bounds, and the layout to pack and unpack solutions."""
 
     horizon: Horizon
-    solver: ca.Function
+    solver: ca.Function  # or a backend's own solver object (see mgmpc.solvers.common.evaluator)
     lbx: np.ndarray
     ubx: np.ndarray
     lbg: np.ndarray
@@ -72,9 +73,7 @@ class OCP:
     cost_terms: ca.Function  # (w, p) -> objective share of every segment
     constraints: ca.Function  # (w, p) -> g
     equality: list[bool] = field(default_factory=list)
-    _call_args: list | None = field(default=None, init=False, repr=False)
-    _slots: tuple = field(default=(), init=False, repr=False)
-    _outs: dict = field(default_factory=dict, init=False, repr=False)
+    _evaluator: Evaluator | None = field(default=None, init=False, repr=False)
 
     @property
     def n_vars(self) -> int:
@@ -117,42 +116,38 @@ class OCP:
     def solve(self, x_current: np.ndarray, w0: np.ndarray) -> SolveResult:
         """Solve for the current plant state from initial guess ``w0``.
 
-        The bounds are converted to CasADi once (they are fixed when the OCP is built) and the
-        solver is called with positional arguments: the keyword interface of CasADi's Python
-        binding costs about 0.1 ms a call, 10 % of a fast backend's solve. The timed region
-        includes handing ``w0`` and ``x_current`` to CasADi.
+        The solver runs through an :class:`~mgmpc.solvers.common.Evaluator` made once, with the
+        bounds copied in (they are fixed when the OCP is built): a CasADi Function through its
+        ``FunctionBuffer`` (no argument conversion or Python dispatch per solve; the positional
+        ``Function.call`` it replaces spent ~40 us a call outside the solver, 5 % of a fast
+        backend's solve), a backend's own compiled solver through ctypes. ``solve_time`` is
+        ``perf_counter`` around copying ``w0`` and ``x_current`` in and the solve;
+        ``t_wall_total`` is the solver's own time as the evaluator measures it.
         """
-        if self._call_args is None:
-            names = self.solver.name_in()
-            given = {"lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg}
-            self._call_args = [ca.DM(given[n]) if n in given else ca.DM() for n in names]
-            self._slots = (names.index("x0"), names.index("p"))
-            self._outs = {n: i for i, n in enumerate(self.solver.name_out())}
-        args = list(self._call_args)
+        if self._evaluator is None:
+            self._evaluator = evaluator(self.solver, self.lbx, self.ubx, self.lbg, self.ubg)
+        ev = self._evaluator
         t0 = time.perf_counter()
-        # NumPy arrays straight into the argument list: CasADi's list typemap converts them
-        # faster than an explicit ca.DM(...) (overload resolution), ~35 us a call.
-        args[self._slots[0]] = np.asarray(w0, dtype=float)
-        args[self._slots[1]] = np.asarray(x_current, dtype=float)
-        out = self.solver.call(args)
+        ev.x0[:] = w0
+        ev.p[:] = x_current
+        t_solver = ev.run()
         elapsed = time.perf_counter() - t0
-        sol = {n: out[i] for n, i in self._outs.items()}
-        stats = self.solver.stats()
-        w = np.asarray(sol["x"]).ravel()
-        g = np.asarray(sol["g"]).ravel()
+        stats = ev.stats()
+        w = ev.x.copy()
+        g = ev.g.copy()
         violation = max(
             float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)),
             float(np.max(np.maximum(self.lbx - w, w - self.ubx), initial=0.0)),
         )
         return SolveResult(
             w=w,
-            objective=float(sol["f"]),
+            objective=float(ev.f[0]),
             success=bool(stats.get("success", False)),
             status=str(stats.get("return_status", "unknown")),
             return_code=str(stats.get("unified_return_status", "unknown")),
             iterations=int(stats.get("iter_count", -1)),
             solve_time=elapsed,
-            t_wall_total=float(stats.get("t_wall_total", np.nan)),
+            t_wall_total=t_solver,
             max_violation=violation,
         )
 

@@ -14,7 +14,7 @@ from mgmpc.metrics import side_passed, stage_costs
 from mgmpc.solvers import SOLVERS, SolverBuildError, build_solver
 from mgmpc.solvers import codegen as codegen_mod
 
-BACKENDS = ["fatrop", "sqp", "codegen"]
+BACKENDS = ["fatrop", "sqp", "codegen", "fatrop_c"]
 
 
 @pytest.fixture(autouse=True)
@@ -76,6 +76,10 @@ def test_bad_options_fail_in_one_line():
     assert "unknown option(s) ['flagz']" in one_line_error(
         "solver=codegen", "+solver.options.flagz=1"
     )
+    msg = one_line_error("solver=fatrop_c", "+solver.options.backend_options.fatrop.bogus=1")
+    assert msg.startswith("solver fatrop_c:") and "bogus" in msg
+    msg = one_line_error("solver=fatrop_c", "solver.options.compiler=no-such-cc")
+    assert msg == "solver fatrop_c: C compiler 'no-such-cc' not found on PATH"
 
 
 def test_build_error_is_a_config_error_and_unknown_plugin_is_named():
@@ -117,6 +121,31 @@ def test_codegen_library_is_cached_by_source_and_flags():
     make_problem("controller=standard_n10", "solver=codegen", "solver.options.flags=[-O1]")
     assert len(list(codegen_mod.cache_root().glob("*/mgmpc_nlp.so"))) == len(libs) + 1
     assert ocp.solve(scenario.x0, hold(ocp, scenario.x0)).success
+
+
+def test_fatrop_c_is_fatrop_compiled_whole_and_ocps_on_one_library_are_independent():
+    _, scenario, _, plain_ocp = make_problem("controller=proposed", "solver=fatrop")
+    *_, a = make_problem("controller=proposed", "solver=fatrop_c")
+    *_, b = make_problem("controller=proposed", "solver=fatrop_c")  # same library, own memory
+    assert a.solver.path == b.solver.path
+    assert a.solver.path.name == "mgmpc_fatrop.so"
+    w0 = hold(plain_ocp, scenario.x0)
+    ref = plain_ocp.solve(scenario.x0, w0)
+    x1 = scenario.x0 + np.array([0.05, -0.05, 0.0, 0.0])
+    ra = a.solve(scenario.x0, w0)
+    b.solve(x1, w0)  # another problem on the other memory in between
+    rb = b.solve(scenario.x0, w0)
+    for r in (ra, rb):  # the same fatrop: same iterations, same iterate to rounding
+        assert r.success and r.return_code == "SOLVER_RET_SUCCESS"
+        assert r.iterations == ref.iterations
+        np.testing.assert_allclose(r.w, ref.w, atol=1e-9)
+        assert 0 < r.t_wall_total <= r.solve_time
+    # a failed solve is reported as one, not raised
+    *_, c = make_problem(
+        "controller=proposed", "solver=fatrop_c", "solver.options.backend_options.fatrop.max_iter=2"
+    )
+    rc = c.solve(scenario.x0, w0)
+    assert not rc.success and rc.iterations <= 3 and rc.return_code != "SOLVER_RET_SUCCESS"
 
 
 @pytest.mark.slow

@@ -34,8 +34,8 @@ ROWS = [
     "gran",
     "proposed",
 ]
-BACKENDS = ["ipopt", "fatrop", "sqp", "codegen"]
-STRUCTURED = ("fatrop", "codegen")  # backends whose per-step time should grow linearly
+BACKENDS = ["ipopt", "fatrop", "sqp", "codegen", "fatrop_c"]
+STRUCTURED = ("fatrop", "codegen", "fatrop_c")  # backends whose per-step time should grow linearly
 PAPER_EFFORT = {"standard_n10": 100.0, "proposed": 151.0, "gran": 226.0}
 PAPER_RATIO = 151.0 / 226.0
 AGREE_REL = 5e-3  # V* within 0.5 %
@@ -414,8 +414,11 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
         "",
         "Per-step figures come from the closed-loop benchmark (every row × backend: "
         f"{next(iter(stats.values()))['rounds'] if stats else 0} repeated 50-step closed loops, "
-        "default initial guess). *Solve time* is `perf_counter` around the solver call; "
-        "`t_wall_total` is the solver's own figure.",
+        "default initial guess). *Solve time* is `perf_counter` around the solver call "
+        "(copying the initial guess and state in, and the solve); `t_wall_total` is the solver's "
+        "own time: `perf_counter` around the bare C++ evaluation of CasADi's `FunctionBuffer` "
+        "(what CasADi's own `t_wall_total` brackets, which the buffer path does not record), "
+        "for `fatrop_c` `clock_gettime` inside the compiled C.",
         "",
     ]
     if stats:
@@ -672,9 +675,11 @@ def _targets(stats: dict, data: dict) -> list[str]:
     if data["scaling"] and all(be in exps for be in STRUCTURED):
         L += [
             "",
-            "fatrop and codegen run the same algorithm (identical iteration counts); their "
-            "exponents differ by timing noise alone, and both sit at the 1.2 threshold (four "
-            "consecutive runs on 2026-12-14 gave 1.14-1.25).",
+            "fatrop, codegen and fatrop_c run the same algorithm (identical iteration counts); "
+            "their exponents differ by timing noise and by the share of fixed per-iteration cost "
+            "(smallest for fatrop_c, which makes its exponent the largest: the growth is the "
+            "iteration count's). Before fatrop_c, four consecutive runs on 2026-12-14 gave "
+            "fatrop and codegen 1.14-1.25.",
         ]
     return [*L, ""]
 

@@ -1,8 +1,10 @@
 """Solver backends: each module builds a CasADi ``nlpsol`` from the NLP and its config options.
 
 ``SOLVERS`` maps the names accepted in ``solver.name`` to their build functions
-``build(nlp, options, structure=None)``. ``structure`` carries what structure-exploiting backends
-need beyond the NLP itself (:class:`Structure`); backends that do not need it ignore it.
+``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``) an
+object with ``evaluator(lbx, ubx, lbg, ubg)`` (see :func:`mgmpc.solvers.common.evaluator`).
+``structure`` carries what structure-exploiting backends need beyond the NLP itself
+(:class:`Structure`); backends that do not need it ignore it.
 A backend that cannot be built raises :class:`SolverBuildError` (a one-line
 :class:`~mgmpc.config.ConfigError`) naming what is missing or wrong.
 """
@@ -13,7 +15,7 @@ from collections.abc import Callable
 
 import casadi as ca
 
-from mgmpc.solvers import codegen, fatrop, ipopt, sqp
+from mgmpc.solvers import codegen, fatrop, fatrop_c, ipopt, sqp
 from mgmpc.solvers.common import SolverBuildError, Structure, plain
 
 __all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver"]
@@ -23,12 +25,13 @@ SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "fatrop": fatrop.build,
     "sqp": sqp.build,
     "codegen": codegen.build,
+    "fatrop_c": fatrop_c.build,
 }
 
 
 def build_solver(
     name: str, nlp: dict, options: dict, structure: Structure | None = None
-) -> ca.Function:
+) -> ca.Function | fatrop_c.CompiledFatrop:
     """Build backend ``name`` for ``nlp`` (keys x, p, f, g) with config ``options``.
 
     Raises

@@ -52,24 +52,37 @@ def generate_source(solver: ca.Function) -> str:
             os.chdir(cwd)
 
 
-def compile_library(source: str, compiler: str, flags: list[str]) -> Path:
-    """The cached shared library of ``source`` (compiled now if not cached)."""
+def compile_library(
+    source: str,
+    compiler: str,
+    flags: list[str],
+    link: list[str] = (),
+    stem: str = "mgmpc_nlp",
+    backend: str = "codegen",
+) -> Path:
+    """The cached shared library ``<stem>.so`` of ``source`` (compiled now if not cached).
+
+    ``link`` (libraries, include and rpath flags) goes after the source on the command line and
+    into the hash like ``flags``.
+    """
     if shutil.which(compiler) is None:
-        raise SolverBuildError(f"solver codegen: C compiler '{compiler}' not found on PATH")
-    key = "\0".join([source, compiler, *flags, ca.__version__])
+        raise SolverBuildError(f"solver {backend}: C compiler '{compiler}' not found on PATH")
+    link = list(link)
+    key = "\0".join([source, compiler, *flags, *link, ca.__version__])
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     out = cache_root() / digest
-    lib = out / "mgmpc_nlp.so"
+    lib = out / f"{stem}.so"
     if lib.exists():
         return lib
     out.mkdir(parents=True, exist_ok=True)
-    (out / SOURCE).write_text(source)
-    tmp = out / f".mgmpc_nlp.{os.getpid()}.so"  # atomic: concurrent runs never load half a file
-    cmd = [compiler, *flags, "-fPIC", "-shared", str(out / SOURCE), "-o", str(tmp), "-lm"]
+    src = out / f"{stem}.c"
+    src.write_text(source)
+    tmp = out / f".{stem}.{os.getpid()}.so"  # atomic: concurrent runs never load half a file
+    cmd = [compiler, *flags, "-fPIC", "-shared", str(src), "-o", str(tmp), *link, "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip())
-        raise SolverBuildError(f"solver codegen: '{' '.join(cmd[:2])} ...' failed: {first[:200]}")
+        raise SolverBuildError(f"solver {backend}: '{' '.join(cmd[:2])} ...' failed: {first[:200]}")
     os.replace(tmp, lib)
     return lib
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import re
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
+import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from mgmpc.config import ConfigError
@@ -77,3 +79,80 @@ def nlpsol(backend: str, plugin: str, problem: Any, opts: dict) -> ca.Function:
         return ca.nlpsol("ocp", plugin, problem, opts)
     except RuntimeError as exc:
         raise SolverBuildError(f"solver {backend}: {condense(exc)}") from None
+
+
+class Evaluator:
+    """Repeated solves of one built solver with fixed bounds, at the lowest call overhead.
+
+    ``x0`` and ``p`` are NumPy arrays to fill before :meth:`run`; ``x``, ``f``, ``g`` hold the
+    solution after it. :meth:`run` returns the solver's own wall time (s), :meth:`stats` the
+    solver's statistics of the last run (``success``, ``return_status``,
+    ``unified_return_status``, ``iter_count``).
+    """
+
+    x0: np.ndarray
+    p: np.ndarray
+    x: np.ndarray
+    f: np.ndarray
+    g: np.ndarray
+
+    def run(self) -> float:
+        raise NotImplementedError
+
+    def stats(self) -> dict:
+        raise NotImplementedError
+
+
+class FunctionEvaluator(Evaluator):
+    """A CasADi ``nlpsol`` evaluated through ``Function.buffer`` bound to NumPy arrays.
+
+    The bounds are copied in once; the multiplier inputs stay unset (zero, the nlpsol default)
+    and the multiplier outputs are not requested (nothing reads them). The buffer skips the
+    Python binding's argument conversion and dispatch of ``Function.call`` (~40 us a call, of
+    which ~30 us in the binding). CasADi's total timer (``stats()["t_wall_total"]``) is kept by
+    ``Function.call`` only, so the solver's own time is ``perf_counter`` around the bare
+    evaluation (``FunctionBuffer._eval``: the solver's ``eval``, which is what CasADi's timer
+    brackets, plus one argument-less call into C++, ~1 us).
+    """
+
+    def __init__(self, solver: ca.Function, lbx, ubx, lbg, ubg):
+        names_in, names_out = solver.name_in(), solver.name_out()
+        self._buf, self._eval = solver.buffer()
+        given = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        self._keep = {}
+        for i, name in enumerate(names_in):
+            if name in given or name in ("x0", "p"):
+                arr = np.zeros(solver.nnz_in(i))
+                if name in given:
+                    arr[:] = given[name]
+                self._buf.set_arg(i, memoryview(arr))
+                self._keep[name] = arr
+        self.x0, self.p = self._keep["x0"], self._keep["p"]
+        for name in ("x", "f", "g"):
+            i = names_out.index(name)
+            arr = np.zeros(solver.nnz_out(i))
+            self._buf.set_res(i, memoryview(arr))
+            setattr(self, name, arr)
+
+    def run(self) -> float:
+        t0 = time.perf_counter()
+        try:
+            self._eval()
+        except SystemError as exc:
+            # A Python signal handler that raised during the evaluation (Ctrl-C, SIGTERM): the
+            # binding reports it as "returned a result with an exception set"; raise the original.
+            if exc.__cause__ is not None:
+                raise exc.__cause__ from None
+            raise
+        return time.perf_counter() - t0
+
+    def stats(self) -> dict:
+        return self._buf.stats()
+
+
+def evaluator(solver, lbx, ubx, lbg, ubg) -> Evaluator:
+    """The :class:`Evaluator` of a built backend (a CasADi Function, or a backend's own solver
+    object with a method ``evaluator(lbx, ubx, lbg, ubg)``)."""
+    if isinstance(solver, ca.Function):
+        return FunctionEvaluator(solver, lbx, ubx, lbg, ubg)
+    return solver.evaluator(lbx, ubx, lbg, ubg)
