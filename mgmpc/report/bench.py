@@ -676,12 +676,58 @@ def _targets(stats: dict, data: dict) -> list[str]:
         L += [
             "",
             "fatrop, codegen and fatrop_c run the same algorithm (identical iteration counts); "
-            "their exponents differ by timing noise and by the share of fixed per-iteration cost "
-            "(smallest for fatrop_c, which makes its exponent the largest: the growth is the "
-            "iteration count's). Before fatrop_c, four consecutive runs on 2026-12-14 gave "
-            "fatrop and codegen 1.14-1.25.",
+            "their exponents differ by timing noise and by how much fixed cost per iteration "
+            "each carries (least for fatrop_c), not by the iteration count, which grows alike. "
+            "Before fatrop_c, four consecutive runs on 2026-12-14 gave fatrop and codegen "
+            "1.14-1.25. Target 3 is therefore not robustly met: a run where one of the three "
+            "is below 1.2 with an interval reaching above it does not settle it.",
         ]
-    return [*L, ""]
+    return [*L, "", *TRIED]
+
+
+# What was measured for the speed targets besides the suite (interleaved 50-step closed loops of
+# the proposed row in one process, rotated order, 2026-12-14); kept only what helped.
+TRIED = [
+    "**What was tried for the speed targets** (besides this suite: interleaved 50-step closed "
+    "loops of the proposed row in one process, rotated order, 4-6 rounds, 2026-12-14):",
+    "",
+    "- kept: `fatrop_c`, the whole fatrop `nlpsol` generated to C by CasADi (NLP functions and "
+    "the stage-wise interface to fatrop), compiled once and called through ctypes: 0.62 ms per "
+    "step against codegen 0.80 ms and fatrop 1.00 ms in the same run, identical iteration "
+    "counts and iterates (to 1e-9, `tests/test_solvers.py`). Of codegen's ~1 ms solve the NLP "
+    "functions take ~0.11 ms; the rest is fatrop's own work (0.82 ms by its timer, search "
+    "directions 0.24 ms of it) and CasADi's C++ plumbing around it, which the generated C drops.",
+    "- kept: `OCP.solve` through CasADi's `FunctionBuffer` (fixed NumPy arrays, no argument "
+    "conversion) instead of the positional `Function.call`: codegen 0.711 ms against 0.784 ms "
+    "per step (-9 %); the call's overhead over the solver's own time fell from 8.7 % to 0.2 %. "
+    "CasADi keeps no `t_wall_total` on this path, so the solver's own time is now `perf_counter` "
+    "around the bare evaluation (for fatrop_c, `clock_gettime` inside the C); before, it was "
+    "CasADi's timer inside `Function.call`.",
+    "- the per-step table at the top runs backend after backend (fatrop_c last, minutes "
+    "after codegen), so load drift enters it: in the run of 2026-12-14 17:55 it showed fatrop_c "
+    "no faster than codegen on four rows (proposed 0.815 against 0.774 ms), while interleaved "
+    "fatrop_c was 19-25 % faster on every row tried: proposed 0.537 against 0.690 ms and "
+    "standard_n10 0.423 against 0.560 (that run's interleaved benchmark), standard_n16 0.738 "
+    "against 0.909 and gran 0.664 against 0.820 (4 interleaved rounds each, right after).",
+    "- not kept (within ±3 % of the defaults, the noise here): fatrop `mu_init` 1e-2 (13.6 "
+    "instead of 14.5 iterations per step, not faster), 1e-3, `linsol_it_ref: false`, "
+    "`max_soc: 0`, `linsol_increased_accuracy: false`, `bound_push`/`bound_frac` 1e-4, "
+    "`mu_linear_decrease_factor` 0.1; `-O3 -march=native` for the compiled code (the functions "
+    "are ~10 % of the solve). fatrop 1.1.8 rejects `warm_start_init_point`; a dual warm start "
+    "was not tried (the closed loop's initial guesses carry no multipliers).",
+    "- not kept: the whole `sqpmethod` + `qrqp` generated to C: 1.05 ms against 1.11 ms for the "
+    "plugin on the first proposed OCP (qrqp's active-set work dominates; 7 SQP iterations).",
+    "- target 3 (exponent ≤ 1.2) is a matter of fatrop's iteration count, not of its cost per "
+    "iteration: fatrop has a monotone barrier update only (IPOPT runs `mu_strategy: adaptive`). "
+    "10-step closed loops at k_s = 80: fatrop 17-46 iterations per step after the first (269), "
+    "IPOPT 10-16; `mu_init: 1` gave 18-22 there but 22-35 at k_s = 160 (default 17-46), "
+    "`bound_push`/`bound_frac` 0.1 and `mu_linear_decrease_factor` 0.5 did not reduce them; "
+    "none adopted. At k_s = 80 fatrop's and IPOPT's 10-step closed loops are the same "
+    "(cost 3169.78 both, same final state) but their OCP optima are not (first step 9358 "
+    "against 5483): fatrop's plans end in another local solution far down the horizon, which "
+    "leaves the applied input unchanged; agreement of V* is tested on the Table I rows only.",
+    "",
+]
 
 
 def main(argv: list[str] | None = None) -> int:
