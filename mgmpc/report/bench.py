@@ -680,7 +680,14 @@ def _targets(stats: dict, data: dict) -> list[str]:
             "each carries (least for fatrop_c), not by the iteration count, which grows alike. "
             "Before fatrop_c, four consecutive runs on 2026-12-14 gave fatrop and codegen "
             "1.14-1.25. Target 3 is therefore not robustly met: a run where one of the three "
-            "is below 1.2 with an interval reaching above it does not settle it.",
+            "is below 1.2 with an interval reaching above it does not settle it. A second run "
+            "(versus and scaling benchmarks only) right after the `make bench` of 2026-12-14 "
+            "17:56 gave fatrop 1.13 [1.04, 1.24], codegen 1.18 [1.05, 1.23], fatrop_c "
+            "1.36 [1.25, 1.46] (**no**; target 1 there: fatrop_c 0.135 × [0.126, 0.148] "
+            "IPOPT's). With less fixed cost per iteration the growth of the iteration count "
+            "(13.7 → 77.4, exponent 0.64 in n_vars) and of the Riccati work per iteration show "
+            "more: the compiled backend does not fix target 3. The scaling benchmark also runs "
+            "backend after backend, so load drift enters its exponents.",
         ]
     return [*L, "", *TRIED]
 
