@@ -177,7 +177,11 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "weights are scaled by Δt_j/Δt_1 unless given (proposed: Q̃_f, R̃_f as printed, equal "
         "to the scaling).",
         "- **Solver and times.** IPOPT through CasADi, not fmincon: absolute times (ms here, "
-        "0.27–0.61 s in the paper) are not comparable; only ratios are. "
+        "0.27–0.61 s in the paper) are not comparable; only ratios are. Each row's times here "
+        "come from one closed loop of 50 solves, one job at a time; repeated on this machine "
+        "they vary by up to ±30 %, so effort ratios from this table are indicative only: "
+        "[bench.md](bench.md) gives them with bootstrap intervals from repeated, interleaved "
+        "closed loops for every backend. "
         + (
             f"proposed/gran mean solve time: {ratio:.2f} (paper: 151/226 = 0.67)."
             if math.isfinite(ratio)
