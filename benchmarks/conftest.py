@@ -21,20 +21,14 @@ from mgmpc.horizon import build_horizon
 from mgmpc.loop import run_closed_loop
 from mgmpc.metrics import side_passed, stage_costs
 from mgmpc.ocp import build_ocp
+from mgmpc.report.tables import TABLE1_ROWS
 from mgmpc.scenario import build_scenario
+from mgmpc.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
-ROWS = [
-    "standard_n10",
-    "standard_n13",
-    "standard_n16",
-    "standard_n8_dt04",
-    "nush",
-    "gran",
-    "proposed",
-]
-BACKENDS = ["ipopt", "fatrop", "sqp", "codegen", "fatrop_c"]
+ROWS = list(TABLE1_ROWS)
+BACKENDS = list(SOLVERS)
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)

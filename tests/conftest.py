@@ -11,19 +11,12 @@ from hypothesis import HealthCheck, settings
 from mgmpc.config import register_configs, validate
 from mgmpc.horizon import build_horizon
 from mgmpc.ocp import build_ocp
+from mgmpc.report.tables import TABLE1_ROWS
 from mgmpc.scenario import build_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
-ROWS = [
-    "standard_n10",
-    "standard_n13",
-    "standard_n16",
-    "standard_n8_dt04",
-    "nush",
-    "gran",
-    "proposed",
-]
+ROWS = list(TABLE1_ROWS)
 
 register_configs()
 

@@ -23,21 +23,21 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from mgmpc.report.tables import TABLE1_ROWS, load_paper
+from mgmpc.solvers import SOLVERS
+
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_JSON = ROOT / "reports" / "bench" / "latest.json"
-ROWS = [
-    "standard_n10",
-    "standard_n13",
-    "standard_n16",
-    "standard_n8_dt04",
-    "nush",
-    "gran",
-    "proposed",
-]
-BACKENDS = ["ipopt", "fatrop", "sqp", "codegen", "fatrop_c"]
+ROWS = list(TABLE1_ROWS)
+BACKENDS = list(SOLVERS)
 STRUCTURED = ("fatrop", "codegen", "fatrop_c")  # backends whose per-step time should grow linearly
-PAPER_EFFORT = {"standard_n10": 100.0, "proposed": 151.0, "gran": 226.0}
-PAPER_RATIO = 151.0 / 226.0
+# The paper's effort figures come from its one data file, never from code.
+PAPER_EFFORT = {
+    row: float(ref["effort_pct"])
+    for row, ref in load_paper(ROOT / "conf" / "paper" / "table1.yaml").items()
+    if "effort_pct" in ref
+}
+PAPER_RATIO = PAPER_EFFORT["proposed"] / PAPER_EFFORT["gran"]
 AGREE_REL = 5e-3  # V* within 0.5 %
 N_BOOT = 4000
 
@@ -480,7 +480,8 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "Mean solve time per closed-loop step relative to standard_n10 of the same backend, %, "
             f"with a bootstrap 95 % interval ({how}; {N_BOOT} resamples; the interval reflects "
             "run-to-run timing noise on this machine, not a population of machines). "
-            "Paper (fmincon): 151 % / 226 %, ratio 0.67. Between runs the ratios moved by more "
+            f"Paper (fmincon): {PAPER_EFFORT['proposed']:.0f} % / {PAPER_EFFORT['gran']:.0f} %, "
+            f"ratio {PAPER_RATIO:.2f}. Between runs the ratios moved by more "
             "than these intervals (proposed/gran over four `make bench` runs on 2026-12-14: "
             "IPOPT 0.86-1.00, fatrop 0.88-1.15, sqp 0.72-0.83, codegen 1.06-1.14).",
             "",

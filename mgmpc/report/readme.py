@@ -80,6 +80,7 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
     inside = t1[t1["min_clearance"] < 1 - INSIDE_TOL]
     full = patterns[patterns["matching"] == patterns["rows"]]["guess"].tolist()
     deepest = t1.loc[t1["max_penetration_m"].idxmax()]
+    paper_ratio = _row(t1, "proposed", "paper_effort_pct") / _row(t1, "gran", "paper_effort_pct")
     ratio = _row(t1, "proposed", "solve_ms_mean") / _row(t1, "gran", "solve_ms_mean")
     n_runs, n_fail_runs = len(runs), int((runs["failures"] > 0).sum())
     lines = [
@@ -95,7 +96,8 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "",
         "`cost` is V* = Σ_{k=0}^{49} l_s(x_{k+1}, u_k) as printed; `cost_alt` is "
         "Σ_{k=0}^{49} l_s(x_k, u_k). `effort_pct` is the mean solve time relative to "
-        "standard_n10 (paper: 100 / 151 / 226 %). All columns, p95 times and clearances: "
+        "standard_n10, beside the paper's `paper_effort_pct`. All columns, p95 times and "
+        "clearances: "
         "[table1.md](table1.md), [table1.csv](table1.csv), [table1.tex](table1.tex).",
         "",
         "![closed-loop paths](trajectories.png)",
@@ -177,13 +179,13 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "weights are scaled by Δt_j/Δt_1 unless given (proposed: Q̃_f, R̃_f as printed, equal "
         "to the scaling).",
         "- **Solver and times.** IPOPT through CasADi, not fmincon: absolute times (ms here, "
-        "0.27–0.61 s in the paper) are not comparable; only ratios are. Each row's times here "
-        "come from one closed loop of 50 solves, one job at a time; repeated on this machine "
+        "tenths of a second in the paper) are not comparable; only ratios are. Each row's times "
+        "here come from one closed loop of 50 solves, one job at a time; repeated on this machine "
         "they vary by up to ±30 %, so effort ratios from this table are indicative only: "
         "[bench.md](bench.md) gives them with bootstrap intervals from repeated, interleaved "
         "closed loops for every backend. "
         + (
-            f"proposed/gran mean solve time: {ratio:.2f} (paper: 151/226 = 0.67)."
+            f"proposed/gran mean solve time: {ratio:.2f} (paper: {paper_ratio:.2f})."
             if math.isfinite(ratio)
             else "proposed/gran: not both in this sweep."
         ),

@@ -17,6 +17,16 @@ from mgmpc.records import SUMMARY, read_summary
 log = logging.getLogger("mgmpc.report")
 
 BASELINE = "standard_n10"
+# The seven rows of the paper's Table I, in its order (conf/controller/<row>.yaml).
+TABLE1_ROWS = (
+    "standard_n10",
+    "standard_n13",
+    "standard_n16",
+    "standard_n8_dt04",
+    "nush",
+    "gran",
+    "proposed",
+)
 TABLE1_COLUMNS = [
     "controller",
     "k_s",
