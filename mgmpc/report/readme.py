@@ -181,7 +181,8 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
         "- **Solver and times.** IPOPT through CasADi, not fmincon: absolute times (ms here, "
         "tenths of a second in the paper) are not comparable; only ratios are. Each row's times "
         "here come from one closed loop of 50 solves, one job at a time; repeated on this machine "
-        "they vary by up to ±30 %, so effort ratios from this table are indicative only: "
+        "their medians vary by tens of percent, so effort ratios from this table are indicative "
+        "only: "
         "[bench.md](bench.md) gives them with bootstrap intervals from repeated, interleaved "
         "closed loops for every backend. "
         + (
