@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from conftest import run_python
 
 P = "scenario.projections.0.matrix"
 RANK2 = "[[1.0,0,0,0,0,0],[1.0,0,0,0,0,0],[0,1.0,0,0,0,0],[0,0,0,1.0,0,0]]"
@@ -90,14 +88,7 @@ RUN_CASES = [
 
 
 def _run(args, env=None):
-    return subprocess.run(
-        [sys.executable, *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, **(env or {})},
-    )
+    return run_python(*args, env=env)
 
 
 @pytest.fixture(scope="module")

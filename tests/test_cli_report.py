@@ -2,11 +2,10 @@
 
 import json
 import subprocess
-import sys
 
 import pandas as pd
 import pytest
-from conftest import ROOT
+from conftest import run_python
 
 SPEC_COLUMNS = [
     "controller",
@@ -31,10 +30,7 @@ SPEC_COLUMNS = [
 ]
 
 
-def run(*args, cwd=ROOT):
-    return subprocess.run(
-        [sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=300
-    )
+run = run_python
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import ROOT
+from conftest import ROOT, run_python
 
 LONG_RUN = ["controller=proposed", "guess.strategy=multistart", "closed_loop.steps=2000"]
 
@@ -48,20 +48,8 @@ def test_signal_leaves_a_record_marked_incomplete(tmp_path, sig):
     assert len(pd.read_parquet(tmp_path / "steps.parquet")) == done
     assert not (tmp_path / "predictions.parquet").exists()
     # the report refuses it as a complete run
-    rep = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mgmpc.report",
-            str(tmp_path),
-            "--out",
-            str(tmp_path / "r"),
-            "--guess",
-            "multistart",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
+    rep = run_python(
+        "-m", "mgmpc.report", str(tmp_path), "--out", str(tmp_path / "r"), "--guess", "multistart"
     )
     assert rep.returncode == 2 and "not marked complete" in rep.stderr
 
@@ -70,12 +58,8 @@ def test_same_config_twice_gives_the_same_closed_loop(tmp_path):
     frames, costs = [], []
     for i in range(2):
         d = tmp_path / str(i)
-        subprocess.run(
-            [sys.executable, "-m", "mgmpc", "controller=gran", f"hydra.run.dir={d}"],
-            cwd=ROOT,
-            check=True,
-            capture_output=True,
-        )
+        proc = run_python("-m", "mgmpc", "controller=gran", f"hydra.run.dir={d}")
+        assert proc.returncode == 0, proc.stderr
         frames.append(pd.read_parquet(d / "steps.parquet"))
         s = json.loads((d / "summary.json").read_text())
         costs.append(s["cost"])

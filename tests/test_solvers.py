@@ -1,11 +1,8 @@
 """Solver backends: each solves the OCPs to IPOPT's solution; a bad set-up fails in one line."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
-from conftest import ROOT, ROWS, make_cfg, make_problem
+from conftest import ROWS, make_cfg, make_problem, run_python
 
 from mgmpc.config import ConfigError
 from mgmpc.guess import hold
@@ -89,19 +86,12 @@ def test_build_error_is_a_config_error_and_unknown_plugin_is_named():
 
 
 def test_cli_exits_2_with_one_line_on_a_build_error(tmp_path):
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mgmpc",
-            "solver=sqp",
-            "solver.options.qpsol=nope",
-            f"hydra.run.dir={tmp_path}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=False,
+    proc = run_python(
+        "-m",
+        "mgmpc",
+        "solver=sqp",
+        "solver.options.qpsol=nope",
+        f"hydra.run.dir={tmp_path}",
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [

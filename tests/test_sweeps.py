@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import CONF, ROOT, make_cfg
+from conftest import CONF, ROOT, make_cfg, run_python
 from hydra import compose, initialize_config_dir
 
 from mgmpc.callbacks import sweep_size
@@ -265,22 +265,15 @@ def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
         if launcher == "joblib"
         else ["controller=standard_n10,proposed", "hydra.callbacks.aggregate.enabled=false"]
     )
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mgmpc",
-            "-m",
-            *sweep,
-            "closed_loop.steps=3",
-            "logging.rerun=false",
-            f"hydra/launcher={launcher}",
-            f"hydra.sweep.dir={root}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    proc = run_python(
+        "-m",
+        "mgmpc",
+        "-m",
+        *sweep,
+        "closed_loop.steps=3",
+        "logging.rerun=false",
+        f"hydra/launcher={launcher}",
+        f"hydra.sweep.dir={root}",
     )
     assert proc.returncode == 0, proc.stderr
     records = _records(root)
@@ -302,21 +295,14 @@ def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
 
 def test_small_montecarlo_sweep_counts_its_rejected_draw(tmp_path):
     root = tmp_path / "mc"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mgmpc",
-            "-m",
-            "experiment=montecarlo",
-            "scenario.perturbation.index=range(10,12)",  # draw 11 is rejected
-            "closed_loop.steps=3",
-            f"hydra.sweep.dir={root}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    proc = run_python(
+        "-m",
+        "mgmpc",
+        "-m",
+        "experiment=montecarlo",
+        "scenario.perturbation.index=range(10,12)",  # draw 11 is rejected
+        "closed_loop.steps=3",
+        f"hydra.sweep.dir={root}",
     )
     assert proc.returncode == 0, proc.stderr
     stats = pd.read_csv(root / "report" / "montecarlo.csv").set_index("quantity")

@@ -35,7 +35,7 @@ import yaml
 from omegaconf import OmegaConf
 
 from mgmpc.records import SUMMARY, read_summary, write_parquet
-from mgmpc.report.tables import ReportError
+from mgmpc.report.tables import ReportError, summary_paths
 
 log = logging.getLogger("mgmpc.report")
 
@@ -101,11 +101,8 @@ def load_runs(sweep_dir: Path) -> pd.DataFrame:
     ReportError
         If the directory does not exist or holds no complete run.
     """
-    sweep_dir = Path(sweep_dir)
-    if not sweep_dir.is_dir():
-        raise ReportError(f"{sweep_dir}: sweep directory does not exist")
     rows = []
-    for path in sorted(sweep_dir.rglob(SUMMARY)):
+    for path in summary_paths(sweep_dir):
         run_dir = path.parent
         try:
             raw = json.loads(path.read_text())

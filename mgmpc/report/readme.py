@@ -7,31 +7,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.report.tables import INSIDE_TOL, to_markdown
+from mgmpc.report.tables import INSIDE_TOL, TABLE1_COLUMNS, to_markdown
 
+# Table I in the README: every column but the detail kept in table1.*
 SUMMARY_COLUMNS = [
-    "controller",
-    "k_s",
-    "dt1",
-    "n_long",
-    "dt2",
-    "long_model",
-    "n_vars",
-    "cost",
-    "cost_alt",
-    "paper_cost",
-    "cost_delta_pct",
-    "cost_alt_delta_pct",
-    "solve_ms_median",
-    "effort_pct",
-    "paper_effort_pct",
-    "iters_mean",
-    "failures",
-    "side",
-    "paper_side",
-    "certificate",
-    "max_penetration_m",
-    "flags",
+    c
+    for c in TABLE1_COLUMNS
+    if c not in {"solve_ms_mean", "solve_ms_p95", "reached", "min_clearance", "time_inside_s"}
 ]
 
 

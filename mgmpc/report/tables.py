@@ -72,6 +72,14 @@ def load_paper(path: Path) -> dict:
         raise ReportError(f"{path}: cannot read the paper's reference table ({exc})") from exc
 
 
+def summary_paths(sweep_dir: Path) -> list[Path]:
+    """Every ``summary.json`` below ``sweep_dir``, sorted; ``ReportError`` if it is no directory."""
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise ReportError(f"{sweep_dir}: sweep directory does not exist")
+    return sorted(sweep_dir.rglob(SUMMARY))
+
+
 def collect(sweep_dir: Path) -> pd.DataFrame:
     """One row per complete run below ``sweep_dir``; unreadable runs are skipped with a warning.
 
@@ -80,11 +88,8 @@ def collect(sweep_dir: Path) -> pd.DataFrame:
     ReportError
         If the directory does not exist or holds no complete run.
     """
-    sweep_dir = Path(sweep_dir)
-    if not sweep_dir.is_dir():
-        raise ReportError(f"{sweep_dir}: sweep directory does not exist")
     rows = []
-    for path in sorted(sweep_dir.rglob(SUMMARY)):
+    for path in summary_paths(sweep_dir):
         try:
             s = read_summary(path.parent)
         except ValueError as exc:
