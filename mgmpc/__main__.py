@@ -18,6 +18,7 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from mgmpc.callbacks import EMPTY_SWEEPS
+from mgmpc.certificate import certify_closed_loop
 from mgmpc.config import ConfigError, config_hash, register_configs, validate
 from mgmpc.horizon import build_horizon
 from mgmpc.loop import STOP, Interrupted, run_closed_loop
@@ -100,16 +101,17 @@ def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
             guess=cfg.guess.strategy,
             fallback=cfg.closed_loop.fallback,
             guess_speed=cfg.guess.speed,
-            certificate_tol=cfg.closed_loop.certificate_tol,
             on_step=on_step,
         )
     except Interrupted as exc:
         bar.close()
+        certify_closed_loop(ocp, exc.partial, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
         steps = steps_frame(exc.partial, scenario) if exc.partial.records else None
         info = {**identity, "status": "interrupted", "n_steps": len(exc.partial.records)}
         write_incomplete(run_dir, steps, {**info, "provenance": provenance()})
         raise
     bar.close()
+    certify_closed_loop(ocp, cl, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
     rlog.finish()  # run.rrd before summary.json, which marks the record complete
     summary = {
         **identity,

@@ -15,15 +15,27 @@ their fixed values; zero for a state already at rest and for the coarse model), 
 rolled out from the measured state through the OCP's own dynamics and projections. :func:`check`
 evaluates every constraint of the OCP on it. Nothing here assumes the candidate is feasible: rows
 whose CI set is not at the end of the first segment are checked the same way.
+
+The check is not needed to choose the input, so it runs after the closed loop
+(:func:`certify_closed_loop`), not between its solves. The construction is written once, in
+CasADi symbols, as one function (previous solution, state) -> (violations, cost) per OCP and plant
+step, and evaluated mapped over all steps at once (the node-by-node construction in NumPy took
+~1 ms a step, twice the fastest backend's solve).
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+import casadi as ca
 import numpy as np
 
 from mgmpc.ocp import OCP, Plan
+
+if TYPE_CHECKING:
+    from mgmpc.loop import ClosedLoop
 
 DEFAULT_TOL = 1e-6
 
@@ -36,6 +48,63 @@ class Certificate:
     violation: float  # largest violation over all constraints and bounds (0 when satisfied)
     worst: str  # label of the most violated constraint ("" when none is violated)
     cost: float  # OCP objective of the candidate
+
+
+def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
+    h = ocp.horizon
+    first_times = h.times[: h.start[1] + 1]  # node times of the previous first segment
+    states, inputs = [x], []
+    for k in range(h.n_nodes - 1):
+        j, j_out = h.segment_of_node(k), h.segment_after_node(k)
+        m, s = h.segments[j].model, h.segments[j_out]
+        xk = states[k]
+        t_old = h.times[k] + delta
+        if j_out == 0 and t_old < first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs
+            n = int(np.searchsorted(first_times, t_old, side="right") - 1)
+            u = w_prev[ocp.u_index[n]]
+        elif j != j_out:  # step 3: the boundary input u_ks enters nothing but its bounds
+            u = ca.SX(np.clip(np.zeros(m.nu), m.input_lower, m.input_upper))
+        else:  # steps 2 and 4: keep the state in (or drive it towards) the CI set
+            K, c = m.brake_law(s.dt)
+            u = ca.fmin(ca.fmax(ca.DM(K) @ xk + c, m.input_lower), m.input_upper)
+        inputs.append(u)
+        if j != j_out:
+            zv = ca.DM(h.projections[j]) @ ca.vertcat(xk, u)
+            z, v = zv[: s.model.nx], zv[s.model.nx :]
+        else:
+            z, v = xk, u
+        states.append(ca.DM(s.model.A(s.dt)) @ z + ca.DM(s.model.B(s.dt)) @ v)
+    w = ca.SX.zeros(ocp.n_vars)
+    for idx, value in (
+        *zip(ocp.x_index, states, strict=True),
+        *zip(ocp.u_index, inputs, strict=True),
+    ):
+        w[idx.tolist()] = value
+    return w
+
+
+def _violation_exprs(ocp: OCP, w: ca.SX, x: ca.SX) -> list[ca.SX]:
+    g = ocp.constraints(w, x)
+    lbg, ubg, lbx, ubx = (ca.DM(b) for b in (ocp.lbg, ocp.ubg, ocp.lbx, ocp.ubx))
+    viol_g = ca.fmax(ca.fmax(lbg - g, g - ubg), 0)
+    viol_x = ca.fmax(ca.fmax(lbx - w, w - ubx), 0)
+    return [viol_g, viol_x, ca.sum1(ocp.cost_terms(w, x))]
+
+
+def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
+    """Built once per OCP: ``candidate`` (w_prev, x) -> w; ``certify`` (w_prev, x) ->
+    (g violations, bound violations, cost) of the candidate; ``check`` (w, x) -> the same of w."""
+    key = ("certificate", kind, None if delta is None else round(float(delta), 12))
+    if key not in ocp.derived:
+        w = ca.SX.sym("w", ocp.n_vars)
+        x = ca.SX.sym("x", ocp.horizon.segments[0].model.nx)
+        if kind == "check":
+            out = _violation_exprs(ocp, w, x)
+        else:
+            cand = _candidate_expr(ocp, w, x, delta)
+            out = [cand] if kind == "candidate" else _violation_exprs(ocp, cand, x)
+        ocp.derived[key] = ca.Function(kind, [w, x], out)
+    return ocp.derived[key]
 
 
 def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float) -> np.ndarray:
@@ -51,52 +120,72 @@ def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float) -> np.ndarr
     delta : float
         Plant step since ``previous`` was computed (s).
     """
-    h = ocp.horizon
-    t_first_end = previous.times[0][-1]
-    states, inputs = [np.asarray(x, float)], []
-    for k in range(h.n_nodes - 1):
-        j, j_out = h.segment_of_node(k), h.segment_after_node(k)
-        m, s = h.segments[j].model, h.segments[j_out]
-        xk = states[k]
-        t_old = h.times[k] + delta
-        if j_out == 0 and t_old < t_first_end - 1e-12:  # step 1: the shifted detailed inputs
-            n = int(np.searchsorted(previous.times[0], t_old, side="right") - 1)
-            u = previous.inputs[0][n]
-        elif j != j_out:  # step 3: the boundary input u_ks enters nothing but its bounds
-            u = np.clip(np.zeros(m.nu), m.input_lower, m.input_upper)
-        else:  # steps 2 and 4: keep the state in (or drive it towards) the CI set
-            u = m.brake(xk, s.dt)
-        inputs.append(u)
-        if j != j_out:
-            zv = h.projections[j] @ np.concatenate([xk, u])
-            z, v = zv[: s.model.nx], zv[s.model.nx :]
+    return np.asarray(_function(ocp, "candidate", delta)(previous.w, x)).ravel()
+
+
+def _variable_labels(ocp: OCP) -> list[str]:
+    if "variable_labels" not in ocp.derived:
+        labels = [f"bound w[{i}]" for i in range(ocp.n_vars)]
+        for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
+            for k, idx in enumerate(index):
+                for c, i in enumerate(idx):
+                    labels[i] = f"bound {name}_{k}[{c}]"
+        ocp.derived["variable_labels"] = labels
+    return ocp.derived["variable_labels"]
+
+
+def _certificates(ocp: OCP, f: ca.Function, w: np.ndarray, x: np.ndarray, tol: float):
+    """``f`` (check or certify) mapped over the rows of ``w`` and ``x``: one Certificate each."""
+    w, x = np.atleast_2d(w), np.atleast_2d(x)
+    viol_g, viol_x, cost = (np.asarray(v) for v in f.map(w.shape[0])(w.T, x.T))
+    worst_g, worst_x = viol_g.argmax(axis=0), viol_x.argmax(axis=0)
+    cols = np.arange(w.shape[0])
+    max_g, max_x = viol_g[worst_g, cols], viol_x[worst_x, cols]
+    labels = _variable_labels(ocp)
+    certs = []
+    for i in cols:
+        violation = max(float(max_g[i]), float(max_x[i])) + 0.0  # no -0.0
+        if violation <= 0.0:
+            worst = ""
+        elif max_g[i] >= max_x[i]:
+            worst = ocp.g_labels[worst_g[i]]
         else:
-            z, v = xk, u
-        states.append(s.model.step(z, v, s.dt))
-    return ocp.pack(states, inputs)
-
-
-def _variable_label(ocp: OCP, i: int) -> str:
-    for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
-        for k, idx in enumerate(index):
-            if i in idx:
-                return f"bound {name}_{k}[{int(np.flatnonzero(idx == i)[0])}]"
-    return f"bound w[{i}]"
+            worst = labels[worst_x[i]]
+        certs.append(Certificate(violation <= tol, violation, worst, float(cost[0, i])))
+    return certs
 
 
 def check(ocp: OCP, w: np.ndarray, x: np.ndarray, tol: float = DEFAULT_TOL) -> Certificate:
     """Evaluate every constraint and bound of ``ocp`` at ``w`` (current state ``x``)."""
-    g = np.asarray(ocp.constraints(w, x)).ravel()
-    g_viol = np.maximum(np.maximum(ocp.lbg - g, g - ocp.ubg), 0.0)
-    x_viol = np.maximum(np.maximum(ocp.lbx - w, w - ocp.ubx), 0.0)
-    worst_g = int(np.argmax(g_viol)) if g_viol.size else 0
-    worst_x = int(np.argmax(x_viol))
-    violation = max(float(g_viol.max(initial=0.0)), float(x_viol.max(initial=0.0)))
-    if violation <= 0.0:
-        worst = ""
-    elif g_viol.size and g_viol[worst_g] >= x_viol[worst_x]:
-        worst = ocp.g_labels[worst_g]
-    else:
-        worst = _variable_label(ocp, worst_x)
-    cost = float(np.sum(np.asarray(ocp.cost_terms(w, x))))
-    return Certificate(violation <= tol, violation, worst, cost)
+    return _certificates(ocp, _function(ocp, "check"), w, x, tol)[0]
+
+
+def certify(
+    ocp: OCP, previous: np.ndarray, x: np.ndarray, delta: float, tol: float = DEFAULT_TOL
+) -> list[Certificate]:
+    """:func:`check` of the :func:`candidate` built from every row of ``previous`` (solution
+    vectors w, ``delta`` s old) at the matching row of ``x`` (measured states), in one mapped
+    evaluation.
+    """
+    return _certificates(ocp, _function(ocp, "certify", delta), previous, x, tol)
+
+
+def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAULT_TOL) -> None:
+    """Fill in ``certificate`` of every step of ``cl`` that follows a successful solve.
+
+    Parameters
+    ----------
+    ocp : OCP
+        The OCP the loop solved.
+    cl : ClosedLoop
+        A closed loop of plant step ``dt`` (also a partial one).
+    tol : float
+        Constraint violation up to which the candidate counts as feasible.
+    """
+    checked = [(prev, r) for prev, r in itertools.pairwise(cl.records) if prev.result.success]
+    if not checked:
+        return
+    previous = np.array([prev.result.w for prev, _ in checked])
+    certs = certify(ocp, previous, np.array([r.x for _, r in checked]), dt, tol)
+    for (_, r), c in zip(checked, certs, strict=True):
+        r.certificate = c

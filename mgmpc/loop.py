@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
-from mgmpc.certificate import DEFAULT_TOL, Certificate, candidate, check
+from mgmpc.certificate import Certificate
 from mgmpc.guess import initial_guesses, sample_plan
 from mgmpc.ocp import OCP, Plan, SolveResult
 from mgmpc.scenario import Scenario
@@ -20,7 +21,11 @@ STOP = threading.Event()
 
 @dataclass
 class StepRecord:
-    """Everything known about one closed-loop step ``step`` (time ``t``)."""
+    """Everything known about one closed-loop step ``step`` (time ``t``).
+
+    ``plan`` and ``cost_terms`` are derived from ``result.w`` on first access (after the loop,
+    for records and logging), not inside the timed loop.
+    """
 
     step: int
     t: float
@@ -29,11 +34,21 @@ class StepRecord:
     x_next: np.ndarray
     result: SolveResult  # the chosen solve; times and iterations summed over all starts
     n_starts: int
-    plan: Plan  # what the solver returned (also when it failed)
-    cost_terms: np.ndarray  # objective share of every segment
     fallback: str  # "none" when the solver's own first input was applied
-    # Theorem 1's candidate built from the previous step's solution; None when that solve failed
+    ocp: OCP = field(repr=False, compare=False)
+    # Theorem 1's candidate built from the previous step's solution, filled in after the loop by
+    # mgmpc.certificate.certify_closed_loop; None when that solve failed (and at the first step)
     certificate: Certificate | None = None
+
+    @cached_property
+    def plan(self) -> Plan:
+        """What the solver returned (also when it failed), per segment."""
+        return self.ocp.unpack(self.result.w)
+
+    @cached_property
+    def cost_terms(self) -> np.ndarray:
+        """Objective share of every segment."""
+        return self.ocp.segment_costs(self.result.w, self.x)
 
 
 @dataclass
@@ -59,7 +74,6 @@ def run_closed_loop(
     guess: str = "shifted",
     fallback: str = "previous_plan",
     guess_speed: float = 2.0,
-    certificate_tol: float = DEFAULT_TOL,
     on_step: Callable[[StepRecord], None] | None = None,
 ) -> ClosedLoop:
     """Run ``steps`` plant steps of ``dt`` from ``scenario.x0`` under the MPC of ``ocp``.
@@ -87,8 +101,6 @@ def run_closed_loop(
         Input on a failed solve, see above.
     guess_speed : float
         Nominal speed of the homotopy guesses (m/s).
-    certificate_tol : float
-        Constraint violation up to which Theorem 1's candidate counts as feasible.
     on_step : callable, optional
         Called with every :class:`StepRecord` after the timed solve (logging, progress).
 
@@ -103,30 +115,24 @@ def run_closed_loop(
     """
     plant = scenario.plant
     x = scenario.x0.copy()
-    guess_plan, guess_step = None, 0  # last successful plan and its step
+    last_ok: StepRecord | None = None  # record of the last successful solve
     records = []
     try:
         for t in range(steps):
-            starts = initial_guesses(
-                guess, ocp, scenario, x, guess_plan, (t - guess_step) * dt, guess_speed
-            )
+            previous = None if last_ok is None else last_ok.result.w
+            tau = 0.0 if last_ok is None else (t - last_ok.step) * dt
+            starts = initial_guesses(guess, ocp, scenario, x, previous, tau, guess_speed)
             res = _best([ocp.solve(x, w0) for w0 in starts])
             if STOP.is_set():
                 raise KeyboardInterrupt
-            cert = None
-            if records and records[-1].result.success:
-                w_cand = candidate(ocp, records[-1].plan, x, dt)
-                cert = check(ocp, w_cand, x, certificate_tol)
-            plan = ocp.unpack(res.w)
-            tau = (t - guess_step) * dt
+            u_first = res.w[ocp.u_index[0]]
             if res.success:
-                u, used = plan.inputs[0][0], "none"
-                guess_plan, guess_step = plan, t
+                u, used = u_first, "none"
             elif fallback == "solver_output":
-                u = np.clip(np.nan_to_num(plan.inputs[0][0]), plant.input_lower, plant.input_upper)
+                u = np.clip(np.nan_to_num(u_first), plant.input_lower, plant.input_upper)
                 used = "solver_output"
-            elif guess_plan is not None and tau < guess_plan.times[0][-1]:
-                u, used = sample_plan(guess_plan, ocp, tau, 0)[plant.nx :], "previous_plan"
+            elif last_ok is not None and tau < last_ok.plan.times[0][-1]:
+                u, used = sample_plan(last_ok.plan, ocp, tau, 0)[plant.nx :], "previous_plan"
             else:
                 u, used = plant.brake(x, dt), "brake"
             x_next = plant.step(x, u, dt)
@@ -137,13 +143,13 @@ def run_closed_loop(
                 u=np.asarray(u, float),
                 x_next=x_next,
                 result=res,
-                plan=plan,
-                cost_terms=np.asarray(ocp.cost_terms(res.w, x)).ravel(),
-                fallback=used,
                 n_starts=len(starts),
-                certificate=cert,
+                fallback=used,
+                ocp=ocp,
             )
             records.append(rec)
+            if res.success:
+                last_ok = rec
             if on_step is not None:
                 on_step(rec)
             x = x_next

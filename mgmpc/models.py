@@ -70,16 +70,22 @@ class LinearModel:
         xn = (ca.DM.eye(self.nx) + dt * ca.DM(self.Ac)) @ x + dt * ca.DM(self.Bc) @ u
         return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "dt"], ["x_next"])
 
+    def brake_law(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Gain ``K`` and offset ``c`` of :meth:`brake` before clipping: u = K x + c."""
+        fixed = np.flatnonzero(self.ci_lower == self.ci_upper)
+        K, c = np.zeros((self.nu, self.nx)), np.zeros(self.nu)
+        if fixed.size:
+            S = np.eye(self.nx)[fixed]
+            # least-squares (minimum-norm) input reaching S x+ = ci_lower[fixed]
+            pinv = np.linalg.pinv(S @ self.B(dt))
+            K, c = -pinv @ S @ self.A(dt), pinv @ self.ci_lower[fixed]
+        return K, c
+
     def brake(self, x: np.ndarray, dt: float) -> np.ndarray:
         """Input within bounds that drives the CI-fixed components (velocities) towards their
         fixed values in one step, in the least-squares sense; zero if none are fixed."""
-        fixed = np.flatnonzero(self.ci_lower == self.ci_upper)
-        u = np.zeros(self.nu)
-        if fixed.size:
-            S = np.eye(self.nx)[fixed]
-            target = self.ci_lower[fixed] - S @ self.A(dt) @ np.asarray(x, float)
-            u = np.linalg.lstsq(S @ self.B(dt), target, rcond=None)[0]
-        return np.clip(u, self.input_lower, self.input_upper)
+        K, c = self.brake_law(dt)
+        return np.clip(K @ np.asarray(x, float) + c, self.input_lower, self.input_upper)
 
 
 def double_integrator(mass: float) -> tuple[np.ndarray, np.ndarray]:

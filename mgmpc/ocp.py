@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 from mgmpc.horizon import Horizon
 from mgmpc.scenario import Scenario
 from mgmpc.solvers import Structure, build_solver
-from mgmpc.solvers.common import Evaluator, evaluator
+from mgmpc.solvers.common import Evaluator, evaluator, stage_sizes
 
 
 def quadratic_cost(x, u, Q, R, ref):
@@ -47,6 +48,7 @@ class Plan:
 @dataclass
 class SolveResult:
     w: np.ndarray
+    g: np.ndarray  # constraint values at w
     objective: float
     success: bool
     status: str
@@ -54,7 +56,15 @@ class SolveResult:
     iterations: int
     solve_time: float  # s, perf_counter around the solver call alone
     t_wall_total: float  # s, the solver's own figure
-    max_violation: float
+    bounds: tuple[np.ndarray, np.ndarray] = field(repr=False)  # lower, upper of (w, g)
+
+    @cached_property
+    def max_violation(self) -> float:
+        """Largest violation of a bound or constraint at ``w`` (0 when none); computed when
+        asked, not in the closed loop."""
+        lower, upper = self.bounds
+        v = np.concatenate([self.w, self.g])
+        return max(float(np.max(lower - v)), float(np.max(v - upper)), 0.0)
 
 
 @dataclass
@@ -73,6 +83,9 @@ class OCP:
     cost_terms: ca.Function  # (w, p) -> objective share of every segment
     constraints: ca.Function  # (w, p) -> g
     equality: list[bool] = field(default_factory=list)
+    # Operators and compiled functions derived from the OCP, built on first use (mgmpc.guess,
+    # mgmpc.certificate) and kept for the rest of the run
+    derived: dict = field(default_factory=dict, repr=False)
     _evaluator: Evaluator | None = field(default=None, init=False, repr=False)
 
     @property
@@ -84,8 +97,9 @@ class OCP:
         return int(self.lbg.size)
 
     def pack(self, states: list[np.ndarray], inputs: list[np.ndarray]) -> np.ndarray:
-        """Flatten node-wise states (n_nodes) and inputs (n_nodes - 1) into a vector w."""
-        w = np.zeros(self.n_vars)
+        """Flatten node-wise states (n_nodes) and inputs (n_nodes - 1) into a vector w (a matrix
+        of columns w when the node values have a trailing column axis)."""
+        w = np.zeros((self.n_vars, *np.shape(states[0])[1:]))
         for k, idx in enumerate(self.x_index):
             w[idx] = states[k]
         for k, idx in enumerate(self.u_index):
@@ -96,22 +110,40 @@ class OCP:
         """Node-wise states and inputs of w, each in the space of the node's own segment."""
         return [w[i] for i in self.x_index], [w[i] for i in self.u_index]
 
-    def unpack(self, w: np.ndarray) -> Plan:
-        """Split w into per-segment trajectories (see :class:`Plan`)."""
-        h = self.horizon
-        xs, us = self.node_values(w)
-        times, states, inputs = [], [], []
+    def segment_costs(self, w: np.ndarray, x_current: np.ndarray) -> np.ndarray:
+        """Objective share of every segment at ``w``."""
+        return np.asarray(self.cost_terms(w, x_current)).ravel()
+
+    @cached_property
+    def _segment_layout(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
+        """Per segment: indices in w of its own states (nodes x inputs), of its own inputs, and
+        of the boundary (x_ks, u_ks) that its first node is projected from (None for the first)."""
+        h, layout = self.horizon, []
         for j, seg in enumerate(h.segments):
             k0, k1 = int(h.start[j]), int(h.start[j + 1])
-            seg_states = [xs[k] for k in range(k0, k1 + 1)]
-            seg_inputs = [us[k] for k in range(k0, k1)]
-            if j > 0:  # the first node is the projection of the boundary (x_ks, u_ks)
-                zv = h.projections[j - 1] @ np.concatenate([xs[k0], us[k0]])
-                seg_states[0], seg_inputs[0] = zv[: seg.model.nx], zv[seg.model.nx :]
-            times.append(h.times[k0 : k1 + 1])
-            states.append(np.array(seg_states))
-            inputs.append(np.array(seg_inputs))
-        return Plan(times, states, inputs, np.asarray(w, float))
+            own = k0 if j == 0 else k0 + 1
+            xi = np.array([self.x_index[k] for k in range(own, k1 + 1)], dtype=int)
+            ui = np.array([self.u_index[k] for k in range(own, k1)], dtype=int)
+            boundary = None if j == 0 else np.concatenate([self.x_index[k0], self.u_index[k0]])
+            layout.append((xi, ui.reshape(-1, seg.model.nu), boundary))
+        return layout
+
+    def unpack(self, w: np.ndarray) -> Plan:
+        """Split w into per-segment trajectories (see :class:`Plan`); a matrix of columns w
+        gives node values with a trailing column axis."""
+        h = self.horizon
+        w = np.asarray(w, float)
+        times, states, inputs = [], [], []
+        for j, (xi, ui, boundary) in enumerate(self._segment_layout):
+            xs, us = w[xi], w[ui]
+            if boundary is not None:  # the first node is the projection of (x_ks, u_ks)
+                zv = (h.projections[j - 1] @ w[boundary])[None]
+                nx = h.segments[j].model.nx
+                xs, us = np.concatenate([zv[:, :nx], xs]), np.concatenate([zv[:, nx:], us])
+            times.append(h.times[h.start[j] : h.start[j + 1] + 1])
+            states.append(xs)
+            inputs.append(us)
+        return Plan(times, states, inputs, w)
 
     def solve(self, x_current: np.ndarray, w0: np.ndarray) -> SolveResult:
         """Solve for the current plant state from initial guess ``w0``.
@@ -133,14 +165,9 @@ class OCP:
         t_solver = ev.run()
         elapsed = time.perf_counter() - t0
         stats = ev.stats()
-        w = ev.x.copy()
-        g = ev.g.copy()
-        violation = max(
-            float(np.max(np.maximum(self.lbg - g, g - self.ubg), initial=0.0)),
-            float(np.max(np.maximum(self.lbx - w, w - self.ubx), initial=0.0)),
-        )
         return SolveResult(
-            w=w,
+            w=ev.x.copy(),
+            g=ev.g.copy(),
             objective=float(ev.f[0]),
             success=bool(stats.get("success", False)),
             status=str(stats.get("return_status", "unknown")),
@@ -148,8 +175,12 @@ class OCP:
             iterations=int(stats.get("iter_count", -1)),
             solve_time=elapsed,
             t_wall_total=t_solver,
-            max_violation=violation,
+            bounds=self._bounds,
         )
+
+    @cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate([self.lbx, self.lbg]), np.concatenate([self.ubx, self.ubg])
 
 
 def _implied(P_row: np.ndarray, lo: float, hi: float, src_lo: np.ndarray, src_hi: np.ndarray):
@@ -279,7 +310,10 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
     objective = sum(seg_cost[1:], seg_cost[0])
     nlp = {"x": w_all, "p": p, "f": objective, "g": g_all}
     solver = build_solver(
-        solver_cfg["name"], nlp, dict(solver_cfg.get("options") or {}), Structure(equality)
+        solver_cfg["name"],
+        nlp,
+        dict(solver_cfg.get("options") or {}),
+        Structure(equality, **stage_sizes(w_all, g_all, x_index, u_index)),
     )
     return OCP(
         horizon=h,

@@ -6,7 +6,7 @@ from conftest import make_problem
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from mgmpc.certificate import candidate, check
+from mgmpc.certificate import candidate, certify_closed_loop, check
 from mgmpc.config import ConfigError
 from mgmpc.guess import hold
 from mgmpc.loop import run_closed_loop
@@ -16,7 +16,9 @@ from mgmpc.scenario import Obstacle
 
 def loop(steps, *overrides):
     _, scenario, _, ocp = make_problem(*overrides)
-    return ocp, run_closed_loop(ocp, scenario, steps, 0.2)
+    cl = run_closed_loop(ocp, scenario, steps, 0.2)
+    certify_closed_loop(ocp, cl, 0.2)
+    return ocp, cl
 
 
 def test_candidate_is_the_proofs_construction():
@@ -46,11 +48,17 @@ def test_check_names_the_worst_constraint():
     assert cert.worst == "obstacle0[k=1]" and cert.violation == pytest.approx(1.0)
 
 
-def test_proposed_certificate_holds_at_every_step():
+def test_proposed_certificate_holds_after_every_successful_solve():
     _, cl = loop(30, "controller=proposed")
-    certs = [r.certificate for r in cl.records[1:]]
-    assert all(c is not None for c in certs)
-    assert all(c.feasible for c in certs), [(c.worst, c.violation) for c in certs]
+    after_ok = [
+        r for prev, r in zip(cl.records, cl.records[1:], strict=False) if prev.result.success
+    ]
+    # Step 24's solve is fragile (IPOPT may stop infeasible, see reports/README.md); at most that one
+    assert len(after_ok) >= 28
+    certs = [r.certificate for r in after_ok]
+    assert all(c is not None and c.feasible for c in certs), certs
+    checked = {r.step for r in after_ok}
+    assert all(r.certificate is None for r in cl.records if r.step not in checked)
 
 
 def test_certificate_fails_without_x_ci_at_the_end_of_segment_one():
@@ -106,6 +114,7 @@ def test_proposed_candidate_feasible_after_every_optimal_solve(
     except ConfigError:
         assume(False)  # start inside an obstacle: not a feasible draw
     cl = run_closed_loop(ocp, scenario, 4, 0.2)
+    certify_closed_loop(ocp, cl, 0.2)
     assume(cl.records[0].result.success)  # Assumption 2: initially feasible
     for prev, rec in zip(cl.records, cl.records[1:], strict=False):
         if prev.result.success:

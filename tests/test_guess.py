@@ -25,7 +25,7 @@ def test_shift_on_a_uniform_grid_is_the_plain_shift():
     _scenario, _h, ocp, plan = solved("standard_n10")
     xs_old, us_old = ocp.node_values(plan.w)
     x1 = plan.states[0][1] + 0.01
-    xs, us = ocp.node_values(shifted(ocp, plan, x1, 0.2))
+    xs, us = ocp.node_values(shifted(ocp, plan.w, x1, 0.2))
     np.testing.assert_array_equal(xs[0], x1)
     for k in range(1, 10):
         np.testing.assert_allclose(xs[k], xs_old[k + 1])
@@ -36,7 +36,7 @@ def test_shift_on_a_uniform_grid_is_the_plain_shift():
 
 def test_shift_interpolates_on_the_non_uniform_grid():
     _scenario, _h, ocp, plan = solved("proposed")
-    xs, us = ocp.node_values(shifted(ocp, plan, plan.states[0][1], 0.2))
+    xs, us = ocp.node_values(shifted(ocp, plan.w, plan.states[0][1], 0.2))
     # new node 10 sits at old t = 2.2 s, halfway through the first coarse step [2.0, 2.4]
     z_mid = 0.5 * (plan.states[1][0] + plan.states[1][1])
     np.testing.assert_allclose(xs[10][[0, 2]], z_mid)
@@ -59,7 +59,7 @@ def test_sample_plan_maps_into_the_requested_segment():
 )
 def test_number_of_starts(strategy, n):
     scenario, _h, ocp, plan = solved("proposed")
-    starts = initial_guesses(strategy, ocp, scenario, scenario.x0, plan, 0.2)
+    starts = initial_guesses(strategy, ocp, scenario, scenario.x0, plan.w, 0.2)
     assert len(starts) == n
     assert all(w.shape == (ocp.n_vars,) for w in starts)
     assert len(initial_guesses(strategy, ocp, scenario, scenario.x0, None, 0.2)) == max(1, n - 1)
