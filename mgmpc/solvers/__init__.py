@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import casadi as ca
 
-from mgmpc.solvers import codegen, fatrop, fatrop_c, ipopt, sqp
+from mgmpc.solvers import codegen, fatrop, fatrop_c, ipopt, sqp, sqp_hpipm
 from mgmpc.solvers.common import SolverBuildError, Structure, plain
 
 __all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver"]
@@ -26,6 +26,7 @@ SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "sqp": sqp.build,
     "codegen": codegen.build,
     "fatrop_c": fatrop_c.build,
+    "sqp_hpipm": sqp_hpipm.build,
 }
 
 

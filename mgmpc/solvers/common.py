@@ -28,9 +28,64 @@ class Structure:
     """Structure of the stage-wise OCP that a backend may exploit.
 
     ``equality[i]`` says whether constraint ``g[i]`` is an equality (fatrop's ``equality``).
+    The stage sizes (as CasADi's hpipm interface takes them, see :func:`stage_sizes`): the OCP
+    has ``N = len(nu) - 1`` stages; node k has ``nx[k]`` states and ``nu[k]`` inputs
+    (``nu[N] = 0``); stage k's rows of g are the ``nx[k + 1]`` rows of its dynamics gap followed by
+    ``ng[k]`` other constraints on (x_k, u_k), ``ng[N]`` those on x_N. Empty when not known.
     """
 
     equality: list[bool] = field(default_factory=list)
+    nx: list[int] = field(default_factory=list)
+    nu: list[int] = field(default_factory=list)
+    ng: list[int] = field(default_factory=list)
+
+    @property
+    def n_stages(self) -> int:
+        return len(self.nu) - 1
+
+
+def stage_sizes(w, g, x_index, u_index) -> dict[str, list[int]]:
+    """The stage sizes ``nx``, ``nu``, ``ng`` of :class:`Structure` for the NLP variables ``w``
+    and constraints ``g`` (CasADi symbols) with node k's state at ``w[x_index[k]]`` and input at
+    ``w[u_index[k]]``.
+
+    A row of g belongs to the stage of the first node it depends on. Raises ``ValueError``
+    unless the rows come stage by stage, each stage's dynamics gap first, depending on x_{k+1}
+    through a diagonal only (the layout of :func:`mgmpc.ocp.build_ocp`).
+    """
+    n_nodes = len(x_index)
+    node = np.empty(w.numel(), dtype=int)
+    for k, idx in enumerate(x_index):
+        node[idx] = k
+    for k, idx in enumerate(u_index):
+        node[idx] = k
+    sp = ca.jacobian(g, w).sparsity().T  # column i: the variables row i depends on
+    colind, var = np.asarray(sp.colind()), np.asarray(sp.row())
+    nx = [len(i) for i in x_index]
+    nu = [len(i) for i in u_index] + [0]
+    ng = [0] * n_nodes
+    row, stage = 0, 0
+    while row < sp.size2():
+        deps = var[colind[row] : colind[row + 1]]
+        k = int(node[deps].min()) if deps.size else stage
+        if not stage <= k <= stage + 1:
+            raise ValueError(f"row {row} of g (stage {k}) does not follow stage {stage}")
+        if k > stage or row == 0:  # a new stage begins with its dynamics gap
+            stage = k
+            if k < n_nodes - 1:
+                xn = np.asarray(x_index[k + 1])
+                for i in range(nx[k + 1]):
+                    deps = var[colind[row + i] : colind[row + i + 1]]
+                    later = deps[node[deps] > k]
+                    if later.tolist() != [xn[i]]:
+                        raise ValueError(f"row {row + i} of g is not row {i} of gap {k}")
+                row += nx[k + 1]
+                continue
+        ng[stage] += 1
+        row += 1
+    if stage < n_nodes - 2:
+        raise ValueError(f"g ends at stage {stage}, before the last gap")
+    return {"nx": nx, "nu": nu, "ng": ng}
 
 
 def plain(value: Any) -> Any:
