@@ -141,6 +141,14 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: fl
         "iters_mean": float(iters.mean()),
         "iters_max": int(iters.max()),
         "failures": int(sum(not r.result.success for r in cl.records)),
+        # failed solves of an OCP that Theorem 1's candidate shows feasible: solver failures
+        "failures_feasible": int(
+            sum(
+                not r.result.success and r.certificate is not None and r.certificate.feasible
+                for r in cl.records
+            )
+        ),
+        "failed_steps": [r.step for r in cl.records if not r.result.success],
         "fallbacks": int(sum(r.fallback != "none" for r in cl.records)),
         "side": side,
         "reached": final_distance <= scenario.reach_tol,

@@ -53,7 +53,7 @@ def test_proposed_certificate_holds_after_every_successful_solve():
     after_ok = [
         r for prev, r in zip(cl.records, cl.records[1:], strict=False) if prev.result.success
     ]
-    # Step 24's solve is fragile (IPOPT may stop infeasible, see reports/README.md); at most that one
+    # step 24's solve is fragile (IPOPT may stop infeasible, see reports/README.md): at most it
     assert len(after_ok) >= 28
     certs = [r.certificate for r in after_ok]
     assert all(c is not None and c.feasible for c in certs), certs

@@ -5,8 +5,11 @@ import pandas as pd
 import pytest
 from conftest import make_problem
 
+from mgmpc.certificate import certify_closed_loop
 from mgmpc.loop import run_closed_loop
 from mgmpc.metrics import side_passed, stage_costs
+from mgmpc.records import summarize
+from mgmpc.report.tables import flags
 
 GOLDEN = Path(__file__).parent / "golden" / "standard_n10.csv"
 
@@ -125,3 +128,13 @@ def test_fallback_uses_last_successful_plan():
     plan = cl.records[1].plan
     np.testing.assert_allclose(cl.records[2].u, plan.inputs[0][1])
     np.testing.assert_allclose(cl.records[3].u, plan.inputs[0][2])
+    # step 2 follows a success, so Theorem 1's candidate is checked there (feasible: a solver
+    # failure on a feasible OCP); step 3 follows a failure, so it is not
+    certify_closed_loop(ocp, cl, 0.2)
+    s = summarize(cl, scenario, _horizon, 0.2)
+    assert (s["failures"], s["failed_steps"], s["failures_feasible"]) == (2, [2, 3], 1)
+    run = pd.Series(s)
+    assert flags(run).startswith(
+        "2 failed solves (2 fallbacks) at step 2, 3, 1 of them on an OCP that Theorem 1's "
+        "candidate shows feasible; target missed"  # 6 steps only
+    )

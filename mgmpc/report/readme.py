@@ -52,6 +52,25 @@ def _dt04_finding(t1) -> str:
     return text + " The paper reports 6.0e3 for this row and no failures."
 
 
+def _solver_failures(runs) -> str:
+    """Failed solves on OCPs that Theorem 1's candidate shows feasible, over all runs."""
+    if "failures_feasible" not in runs:
+        return ""
+    n = int(runs["failures_feasible"].fillna(0).sum())
+    total = int(runs["failures"].sum())
+    if not total:
+        return ""
+    return (
+        f"{n} of the {total} failed solves in this sweep had a feasible Theorem 1 candidate: "
+        "the OCP was feasible and the solver stopped short of a solution there (IPOPT's "
+        "restoration phase reports `Infeasible_Problem_Detected`), so they are solver failures, "
+        "not infeasibility. Such a solve can be fragile: proposed's solve at step 24 with the "
+        "default guess fails in 15 of 16 replays whose initial guesses differ by relative noise "
+        "of 1e-13 (it took 51 iterations where it succeeded, ~13 elsewhere), so whether this row "
+        "shows 0 or 1 failure is a matter of rounding. "
+    )
+
+
 def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> str:
     """The Markdown text of ``reports/README.md``."""
     sha = ", ".join(sorted({str(s) for s in runs["git_sha"]}))
@@ -181,7 +200,9 @@ def render_readme(t1, guesses, patterns, runs, guess: str, sweep_dir: Path) -> s
             or "none"
         )
         + ". A failed solve is recorded and the loop applies the last successful plan "
-        "(`closed_loop.fallback`). Rows whose closed loop entered an obstacle at a sample: "
+        "(`closed_loop.fallback`). "
+        + _solver_failures(runs)
+        + "Rows whose closed loop entered an obstacle at a sample: "
         + (", ".join(inside["controller"]) or "none")
         + ".",
         "",

@@ -145,7 +145,14 @@ def flags(run) -> str:
     """What a reader must know before trusting a row: failures, fallbacks, collisions, misses."""
     out = []
     if run["failures"]:
-        out.append(f"{run['failures']} failed solves ({run['fallbacks']} fallbacks)")
+        text = f"{run['failures']} failed solves ({run['fallbacks']} fallbacks)"
+        steps = run.get("failed_steps")
+        if isinstance(steps, list) and len(steps) <= 3:
+            text += " at step " + ", ".join(str(k) for k in steps)
+        feasible = run.get("failures_feasible", 0)
+        if pd.notna(feasible) and int(feasible):
+            text += f", {int(feasible)} of them on an OCP that Theorem 1's candidate shows feasible"
+        out.append(text)
     if run["min_clearance"] < 1 - INSIDE_TOL:
         out.append("entered an obstacle")
     if not run["reached"]:
