@@ -101,6 +101,8 @@ def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
             guess=cfg.guess.strategy,
             fallback=cfg.closed_loop.fallback,
             guess_speed=cfg.guess.speed,
+            jitter=cfg.guess.jitter,
+            jitter_seed=cfg.guess.jitter_seed,
             on_step=on_step,
         )
     except Interrupted as exc:

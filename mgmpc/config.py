@@ -140,6 +140,10 @@ class SolverConf:
 class GuessConf:
     strategy: str = "shifted"
     speed: float = 2.0  # m/s, nominal speed of the multistart homotopy guesses
+    # Relative Gaussian noise on every initial guess (seeded): how much a run's failures and path
+    # depend on rounding (conf/experiment/jitter.yaml); 0 for none
+    jitter: float = 0.0
+    jitter_seed: int = 0
 
 
 @dataclass
@@ -406,6 +410,8 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
         )
+    if not (math.isfinite(cfg.guess.jitter) and cfg.guess.jitter >= 0):
+        raise ConfigError(f"guess.jitter: must be finite and >= 0, got {cfg.guess.jitter}")
     cl = cfg.closed_loop
     if cl.steps < 1:
         raise ConfigError(f"closed_loop.steps: must be >= 1, got {cl.steps}")

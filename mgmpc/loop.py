@@ -74,6 +74,8 @@ def run_closed_loop(
     guess: str = "shifted",
     fallback: str = "previous_plan",
     guess_speed: float = 2.0,
+    jitter: float = 0.0,
+    jitter_seed: int = 0,
     on_step: Callable[[StepRecord], None] | None = None,
 ) -> ClosedLoop:
     """Run ``steps`` plant steps of ``dt`` from ``scenario.x0`` under the MPC of ``ocp``.
@@ -101,6 +103,9 @@ def run_closed_loop(
         Input on a failed solve, see above.
     guess_speed : float
         Nominal speed of the homotopy guesses (m/s).
+    jitter, jitter_seed : float, int
+        Every initial guess is multiplied by 1 + ``jitter`` * N(0, 1) per entry (a generator
+        seeded with ``jitter_seed``): the sensitivity of the loop to rounding. 0: no noise.
     on_step : callable, optional
         Called with every :class:`StepRecord` after the timed solve (logging, progress).
 
@@ -116,12 +121,15 @@ def run_closed_loop(
     plant = scenario.plant
     x = scenario.x0.copy()
     last_ok: StepRecord | None = None  # record of the last successful solve
+    rng = np.random.default_rng(jitter_seed) if jitter else None
     records = []
     try:
         for t in range(steps):
             previous = None if last_ok is None else last_ok.result.w
             tau = 0.0 if last_ok is None else (t - last_ok.step) * dt
             starts = initial_guesses(guess, ocp, scenario, x, previous, tau, guess_speed)
+            if rng is not None:
+                starts = [w0 * (1.0 + jitter * rng.standard_normal(w0.shape)) for w0 in starts]
             res = _best([ocp.solve(x, w0) for w0 in starts])
             if STOP.is_set():
                 raise KeyboardInterrupt

@@ -83,6 +83,11 @@ RUN_CASES = [
     ("mass-zero", ["scenario.models.detailed.mass=0"], "scenario.models.detailed.mass"),
     ("guess-name", ["guess.strategy=psychic"], "guess.strategy: unknown 'psychic'"),
     ("fallback-name", ["closed_loop.fallback=pray"], "closed_loop.fallback: unknown 'pray'"),
+    (
+        "jitter-negative",
+        ["guess.jitter=-1e-13"],
+        "guess.jitter: must be finite and >= 0, got -1e-13",
+    ),
     ("empty-sweep", ["-m", "controller=glob(zzz*)"], "empty sweep"),
 ]
 

@@ -138,3 +138,25 @@ def test_fallback_uses_last_successful_plan():
         "2 failed solves (2 fallbacks) at step 2, 3, 1 of them on an OCP that Theorem 1's "
         "candidate shows feasible; target missed"  # 6 steps only
     )
+
+
+def test_jitter_perturbs_every_guess_reproducibly():
+    _cfg, scenario, _horizon, ocp = make_problem("controller=standard_n10")
+    seen = []
+    real = ocp.solve
+
+    def recording(x, w0):
+        seen.append(np.array(w0))
+        return real(x, w0)
+
+    ocp.solve = recording
+    for seed in (0, 0, 1):
+        run_closed_loop(ocp, scenario, 3, 0.2, jitter=1e-3, jitter_seed=seed)
+    run_closed_loop(ocp, scenario, 3, 0.2)
+    a, b, c, plain = (seen[i : i + 3] for i in range(0, 12, 3))
+    assert all(np.array_equal(u, v) for u, v in zip(a, b, strict=True))  # same seed, same noise
+    # x0 is the origin: the first (hold) guess is all zeros, and noise times zero stays zero
+    assert not a[0].any() and not np.array_equal(a[1], c[1])
+    nz = plain[1] != 0
+    rel = np.abs(a[1] - plain[1])[nz] / np.abs(plain[1][nz])
+    assert np.all(a[1][~nz] == 0) and 1e-5 < np.median(rel) < 3e-3

@@ -4,7 +4,7 @@
   column), the summary's figures, the overrides of the run (``ov.<key>``), its whole resolved
   config flattened (``cfg.<dotted key>``) and provenance (``prov.*``).
 - ``summary.{md,csv}``: one row per group of runs (the swept keys other than a Monte-Carlo
-  index).
+  index or a jitter seed).
 - ``pareto.png``: closed-loop cost against computational effort across the groups, the
   Pareto-efficient ones marked.
 - ``heatmap_<metric>.png``: for sweeps over two or more keys besides the controller, every pair
@@ -40,6 +40,9 @@ from mgmpc.report.tables import ReportError, summary_paths
 log = logging.getLogger("mgmpc.report")
 
 INDEX_KEY = "scenario.perturbation.index"
+# Keys whose values only replicate a run (Monte-Carlo draw, seed of the guess jitter): the table
+# per group aggregates over them
+REPLICATE_KEYS = (INDEX_KEY, "guess.jitter_seed")
 BASELINE = "standard_n10"
 PROPOSED = "proposed"
 GRAN = "gran"
@@ -589,7 +592,7 @@ def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
     if "controller" in keys:  # the controller first: it colours and labels every plot
         keys = ["controller"] + [k for k in keys if k != "controller"]
     write_parquet(out / "results.parquet", runs.drop(columns=["run_dir"]))
-    group_keys = [k for k in keys if k != INDEX_KEY]
+    group_keys = [k for k in keys if k not in REPLICATE_KEYS]
     table = group_table(runs, group_keys)
     table.to_csv(out / "summary.csv", index=False)
     note = "contended cores" if meta["contended"] else ""
