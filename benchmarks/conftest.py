@@ -77,10 +77,11 @@ def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
     return _REPLAYS[row]
 
 
-def loop_round(ocp, scenario, steps: int = STEPS) -> dict:
-    """One timed closed loop and what the report needs of it."""
+def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> dict:
+    """One timed closed loop (default initial guess; ``first_guess`` before the first
+    successful solve) and what the report needs of it."""
     t0 = time.perf_counter()
-    cl = run_closed_loop(ocp, scenario, steps, DT)
+    cl = run_closed_loop(ocp, scenario, steps, DT, first_guess=first_guess)
     wall = time.perf_counter() - t0
     res = [r.result for r in cl.records]
     solve = np.array([r.solve_time for r in res])

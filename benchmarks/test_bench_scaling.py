@@ -1,5 +1,18 @@
 """Horizon scaling: the proposed row with k_s in {10, ..., 160} and the coarse tail scaled alike
-(3 steps of 0.4 s per 10 detailed steps), per backend."""
+(3 steps of 0.4 s per 10 detailed steps), every backend, interleaved.
+
+Two protocols for the first step, whose guess has no previous solution: ``hold`` (the default,
+as in Table I) and ``multistart`` (the best of the homotopy guesses). From ``hold`` fatrop's
+first solve ends, on long horizons, in a poor local optimum (a detour back around the circle;
+first-step cost 9358 against IPOPT's 5483 at k_s = 80) that the shifted guesses then carry into
+every later plan, at 17-46 iterations a step; from the homotopy start every backend follows
+IPOPT's plans. The second protocol measures how a step's cost grows with the horizon when all
+backends solve the same problems; the first shows what the default start costs.
+
+Every round runs each backend's closed loop in a rotated order (load drift cancels out of the
+comparison between backends; each backend's exponent still sees the drift between k_s, which run
+one after another).
+"""
 
 from __future__ import annotations
 
@@ -8,42 +21,54 @@ import pytest
 from conftest import BACKENDS, loop_round, problem
 
 KS = [10, 20, 40, 80, 160]
+FIRST = ["hold", "multistart"]
 STEPS = 10  # closed-loop steps per round
-ROUNDS = 2
+ROUNDS = 3
 # sqpmethod + qrqp (active-set QP) grows steeply: 0.56 s per step at k_s = 80 and 5.8 s at
 # k_s = 160 in the first full run (2026-12-14); k_s = 160 is left out to keep `make bench` short.
 SKIP = {("sqp", 160)}
 
 
-CASES = [
-    pytest.param(be, k, marks=pytest.mark.skip(reason="too slow for the suite, see SKIP"))
-    if (be, k) in SKIP
-    else (be, k)
-    for be in BACKENDS
-    for k in KS
-]
-
-
-@pytest.mark.parametrize("backend, k_s", CASES)
-def test_horizon_scaling(benchmark, backend, k_s):
+@pytest.mark.parametrize("first", FIRST)
+@pytest.mark.parametrize("k_s", KS)
+def test_horizon_scaling(benchmark, k_s, first):
     tail = 3 * k_s // 10
-    _, scenario, _, ocp = problem(
-        "proposed",
-        backend,
-        f"controller.segments.0.steps={k_s}",
-        f"controller.segments.1.steps={tail}",
-    )
+    overrides = (f"controller.segments.0.steps={k_s}", f"controller.segments.1.steps={tail}")
+    names = [be for be in BACKENDS if (be, k_s) not in SKIP]
+    built = {be: problem("proposed", be, *overrides) for be in names}
     rounds: list[dict] = []
-    benchmark.group = f"scaling:{backend}"
+
+    def run(be, steps):
+        _, scenario, _, ocp = built[be]
+        return loop_round(ocp, scenario, steps=steps, first_guess=first)
+
+    def one_round():
+        shift = len(rounds) % len(names)
+        rounds.append({be: run(be, STEPS) for be in names[shift:] + names[:shift]})
+
+    for be in names:  # warm-up outside the record
+        run(be, 1)
+    benchmark.group = f"scaling:{first}"
     benchmark.extra_info.update(
-        backend=backend, k_s=k_s, n_long=tail, n_vars=ocp.n_vars, steps=STEPS, rounds=ROUNDS
+        first=first,
+        k_s=k_s,
+        n_long=tail,
+        steps=STEPS,
+        rounds=ROUNDS,
+        skipped=sorted(be for be in BACKENDS if (be, k_s) in SKIP),
     )
-    loop_round(ocp, scenario, steps=1)  # warm-up
-    benchmark.pedantic(
-        lambda: rounds.append(loop_round(ocp, scenario, steps=STEPS)), rounds=ROUNDS, iterations=1
-    )
-    solve = np.concatenate([r["solve_s"] for r in rounds])
-    benchmark.extra_info["median_solve_s"] = float(np.median(solve))
-    benchmark.extra_info["solve_s"] = solve.tolist()  # for the bootstrap of the fitted exponent
-    benchmark.extra_info["iterations_mean"] = float(np.mean([r["iterations"] for r in rounds]))
-    benchmark.extra_info["failures"] = int(sum(r["failures"] for r in rounds))
+    benchmark.pedantic(one_round, rounds=ROUNDS, iterations=1)
+    per_backend = {}
+    for be in names:
+        rs = [r[be] for r in rounds]
+        solve = np.concatenate([r["solve_s"] for r in rs])
+        per_backend[be] = {
+            "n_vars": built[be][3].n_vars,
+            "median_solve_s": float(np.median(solve)),
+            "solve_s": solve.tolist(),  # for the bootstrap of the fitted exponent
+            "iterations_mean": float(np.mean([r["iterations"] for r in rs])),
+            "iterations_median": float(np.median([r["iterations"] for r in rs])),
+            "failures": int(sum(r["failures"] for r in rs)),
+            "cost": float(np.mean([r["cost"] for r in rs])),
+        }
+    benchmark.extra_info["backends"] = per_backend

@@ -101,6 +101,7 @@ def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
             guess=cfg.guess.strategy,
             fallback=cfg.closed_loop.fallback,
             guess_speed=cfg.guess.speed,
+            first_guess=cfg.guess.first,
             jitter=cfg.guess.jitter,
             jitter_seed=cfg.guess.jitter_seed,
             on_step=on_step,

@@ -21,6 +21,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 MODEL_KINDS = ("double_integrator", "single_integrator")
 GUESS_STRATEGIES = ("hold", "previous", "shifted", "multistart")
+FIRST_GUESSES = ("hold", "multistart")
 TERMINAL_SETS = ("none", "ci")
 FALLBACKS = ("previous_plan", "solver_output")
 
@@ -140,6 +141,7 @@ class SolverConf:
 class GuessConf:
     strategy: str = "shifted"
     speed: float = 2.0  # m/s, nominal speed of the multistart homotopy guesses
+    first: str = "hold"  # guesses without a previous solution (first step): hold or multistart
     # Relative Gaussian noise on every initial guess (seeded): how much a run's failures and path
     # depend on rounding (conf/experiment/jitter.yaml); 0 for none
     jitter: float = 0.0
@@ -409,6 +411,10 @@ def validate(cfg: DictConfig) -> None:
     if cfg.guess.strategy not in GUESS_STRATEGIES:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
+        )
+    if cfg.guess.first not in FIRST_GUESSES:
+        raise ConfigError(
+            f"guess.first: unknown '{cfg.guess.first}', expected one of {FIRST_GUESSES}"
         )
     if not (math.isfinite(cfg.guess.jitter) and cfg.guess.jitter >= 0):
         raise ConfigError(f"guess.jitter: must be finite and >= 0, got {cfg.guess.jitter}")

@@ -13,7 +13,9 @@
   line to the target at ``speed``, pushed out of every obstacle it crosses to the chosen side),
   plus the shifted previous solution; the loop solves from each and keeps the best successful.
 
-``previous`` and ``shifted`` fall back to ``hold`` when there is no previous solution.
+``previous`` and ``shifted`` fall back to ``hold`` when there is no previous solution, or to the
+homotopy guesses of ``multistart`` with ``first="multistart"`` (on long horizons, a first solve
+from ``hold`` can end in a poor local optimum that the shifted guesses then carry along).
 """
 
 from __future__ import annotations
@@ -161,6 +163,7 @@ def initial_guesses(
     previous: np.ndarray | None,
     delta: float,
     speed: float = 2.0,
+    first: str = "hold",
 ) -> list[np.ndarray]:
     """Initial guesses w0 of ``strategy`` for the solve at state ``x`` (one, or several).
 
@@ -178,8 +181,11 @@ def initial_guesses(
         Time since ``previous`` was computed (s).
     speed : float
         Nominal speed of the homotopy guesses (m/s).
+    first : {"hold", "multistart"}
+        Guesses while there is no previous solution (the first step): ``hold``, or the
+        homotopy guesses of ``multistart``.
     """
-    if strategy == "multistart":
+    if strategy == "multistart" or (previous is None and first == "multistart"):
         starts = [
             homotopy(ocp, scenario, x, sides, speed)
             for sides in itertools.product((1.0, -1.0), repeat=len(scenario.obstacles))

@@ -74,6 +74,7 @@ def run_closed_loop(
     guess: str = "shifted",
     fallback: str = "previous_plan",
     guess_speed: float = 2.0,
+    first_guess: str = "hold",
     jitter: float = 0.0,
     jitter_seed: int = 0,
     on_step: Callable[[StepRecord], None] | None = None,
@@ -103,6 +104,8 @@ def run_closed_loop(
         Input on a failed solve, see above.
     guess_speed : float
         Nominal speed of the homotopy guesses (m/s).
+    first_guess : str
+        Guesses before the first successful solve (``initial_guesses``' ``first``).
     jitter, jitter_seed : float, int
         Every initial guess is multiplied by 1 + ``jitter`` * N(0, 1) per entry (a generator
         seeded with ``jitter_seed``): the sensitivity of the loop to rounding. 0: no noise.
@@ -127,7 +130,9 @@ def run_closed_loop(
         for t in range(steps):
             previous = None if last_ok is None else last_ok.result.w
             tau = 0.0 if last_ok is None else (t - last_ok.step) * dt
-            starts = initial_guesses(guess, ocp, scenario, x, previous, tau, guess_speed)
+            starts = initial_guesses(
+                guess, ocp, scenario, x, previous, tau, guess_speed, first_guess
+            )
             if rng is not None:
                 starts = [w0 * (1.0 + jitter * rng.standard_normal(w0.shape)) for w0 in starts]
             res = _best([ocp.solve(x, w0) for w0 in starts])

@@ -73,3 +73,13 @@ def test_homotopy_guesses_pass_on_the_chosen_side():
         xs, _ = ocp.node_values(w)
         near = [k for k in range(1, 11) if 8.5 < xs[k][0] < 11.5]
         assert near and all(sign * (xs[k][2] - (-0.1)) > 0 for k in near)
+
+
+@pytest.mark.parametrize("strategy", ["hold", "previous", "shifted"])
+def test_first_guess_multistart_only_without_a_previous_solution(strategy):
+    _scenario, _h, ocp, plan = solved("proposed")
+    scenario = make_problem("controller=proposed")[1]
+    first = initial_guesses(strategy, ocp, scenario, scenario.x0, None, 0.0, first="multistart")
+    assert len(first) == 4  # above/below each of the two obstacles
+    later = initial_guesses(strategy, ocp, scenario, scenario.x0, plan.w, 0.2, first="multistart")
+    assert len(later) == 1

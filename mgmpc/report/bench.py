@@ -1,4 +1,4 @@
-"""``python -m mgmpc.report.bench [bench.json]``: reports/bench.md and reports/scaling.png.
+"""``python -m mgmpc.report.bench [bench.json]``: reports/bench.md and reports/scaling_*.png.
 
 Reads one pytest-benchmark JSON file of the suite in ``benchmarks/`` (``make bench`` writes
 ``reports/bench/latest.json``) and renders, per solver backend: per-step solve times of every
@@ -30,7 +30,13 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_JSON = ROOT / "reports" / "bench" / "latest.json"
 ROWS = list(TABLE1_ROWS)
 BACKENDS = list(SOLVERS)
-STRUCTURED = ("fatrop", "codegen", "fatrop_c")  # backends whose per-step time should grow linearly
+# Backends that exploit the stage structure, whose per-step time should grow linearly
+STRUCTURED = ("fatrop", "codegen", "fatrop_c", "sqp_hpipm")
+# First-step protocols of the scaling study (benchmarks/test_bench_scaling.py)
+FIRST_GUESS = {
+    "hold": "first step from `hold` (the default, as Table I)",
+    "multistart": "first step from the best homotopy guess (`guess.first=multistart`)",
+}
 # The paper's effort figures come from its one data file, never from code.
 PAPER_EFFORT = {
     row: float(ref["effort_pct"])
@@ -64,7 +70,12 @@ def load(path: Path) -> dict:
         elif kind == "loop":
             out["loop"][(info["row"], info["backend"])] = info
         elif kind == "scaling":
-            out["scaling"][(info["backend"], info["k_s"])] = info
+            for be, res in info["backends"].items():
+                out["scaling"].setdefault(info["first"], {})[(be, info["k_s"])] = {
+                    **res,
+                    "rounds": info["rounds"],
+                    "steps": info["steps"],
+                }
         elif kind == "versus":
             out["versus"][info["row"]] = info
         elif kind == "effort":
@@ -318,12 +329,15 @@ def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
             "n_vars": s["n_vars"],
             "median_ms": 1e3 * s["median_solve_s"],
             "iters_mean": s["iterations_mean"],
+            # the first step's multi-start sums the iterations of all starts: use the median
+            "iters_median": s.get("iterations_median", s["iterations_mean"]),
             "failures": s["failures"],
+            "cost": s["cost"],
         }
         for (be, k), s in scal.items()
     ]
     df = pd.DataFrame(recs).sort_values(["backend", "k_s"])
-    df["ms_per_iter"] = df["median_ms"] / df["iters_mean"]
+    df["ms_per_iter"] = df["median_ms"] / df["iters_median"]
     exps = {
         be: fit_exponent(g["n_vars"].to_numpy(float), g["median_ms"].to_numpy(float))
         for be, g in df.groupby("backend")
@@ -361,7 +375,7 @@ def per_iteration_exponents(df: pd.DataFrame) -> dict:
     }
 
 
-def scaling_plot(df: pd.DataFrame, exps: dict, out: Path) -> None:
+def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for be in _present(df["backend"].unique(), BACKENDS):
         g = df[df["backend"] == be]
@@ -373,7 +387,7 @@ def scaling_plot(df: pd.DataFrame, exps: dict, out: Path) -> None:
     ax.loglog(n, base * n / n[0], "k:", lw=1, label="linear reference")
     ax.set_xlabel("decision variables")
     ax.set_ylabel("median solve time per step (ms)")
-    ax.set_title("proposed row, k_s = 10 ... 160, coarse tail 0.3 k_s")
+    ax.set_title(f"proposed row, k_s = 10 ... 160, coarse tail 0.3 k_s\n{protocol}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -518,32 +532,57 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
         ]
     L += _targets(stats, data)
     if data["scaling"]:
-        df, exps = scaling(data["scaling"])
-        first = next(iter(data["scaling"].values()))
-        sc_rounds, sc_steps = first.get("rounds", "?"), first.get("steps", "?")
-        scaling_plot(df, exps, out_dir / "scaling.png")
+        L += _scaling_section(data["scaling"], out_dir)
+    return "\n".join(L) + "\n"
+
+
+def _scaling_section(scal_by_first: dict, out_dir: Path) -> list[str]:
+    first_scal = next(iter(next(iter(scal_by_first.values())).values()))
+    L = [
+        "## Horizon scaling",
+        "",
+        "proposed row with k_s ∈ {10, 20, 40, 80, 160} detailed steps and 0.3·k_s coarse steps "
+        f"of 0.4 s; median per-step solve time (ms) over {first_scal['rounds']} closed loops of "
+        f"{first_scal['steps']} steps per backend, the backends interleaved in a rotated order "
+        "within each round. `n_vars` is per k_s (same layout for every backend). Fitted "
+        "exponent: slope of log(time) over log(n_vars), 95 % bootstrap interval over the "
+        "per-step times. Two protocols for the first step (the only one without a previous "
+        "solution to shift): from `hold`, on long horizons fatrop's first solve ends in a poor "
+        "local optimum (a detour back around the circle) that the shifted guesses then carry "
+        "into every later plan; from the best homotopy guess every backend follows IPOPT's "
+        "plans, so the second protocol compares the backends on the same problems.",
+        "",
+    ]
+    for first, scal in scal_by_first.items():
+        df, exps = scaling(scal)
+        ex_ci = exponent_intervals(scal)
+        it_exps = per_iteration_exponents(df)
         wide = df.pivot(index=["k_s", "n_vars"], columns="backend", values="median_ms")
         wide = wide[_present(wide.columns, BACKENDS)].reset_index()
         wide[["k_s", "n_vars"]] = wide[["k_s", "n_vars"]].astype(int).astype(str)
-        iters = df.pivot(index=["k_s"], columns="backend", values="iters_mean")
+        iters = df.pivot(index=["k_s"], columns="backend", values="iters_median")
         iters = iters[_present(iters.columns, BACKENDS)].reset_index()
-        iters["k_s"] = iters["k_s"].astype(int)
-        it_exps = per_iteration_exponents(df)
-        ex_ci = exponent_intervals(data["scaling"])
+        iters["k_s"] = iters["k_s"].astype(int).astype(str)
+        ref = df[df["backend"] == "ipopt"].set_index("k_s")["cost"]
+        dev = df.assign(d=100 * (df["cost"] / df["k_s"].map(ref) - 1))
+        dev = dev.pivot(index="k_s", columns="backend", values="d")
+        dev = dev[_present(dev.columns, BACKENDS)].reset_index()
+        dev["k_s"] = dev["k_s"].astype(int).astype(str)
+        png = f"scaling_{first}.png"
+        scaling_plot(df, exps, out_dir / png, FIRST_GUESS.get(first, first))
         L += [
-            "## Horizon scaling",
-            "",
-            "proposed row with k_s ∈ {10, 20, 40, 80, 160} detailed steps and 0.3·k_s coarse "
-            f"steps of 0.4 s; median per-step solve time (ms) over {sc_rounds} closed loops of "
-            f"{sc_steps} steps. "
-            "`n_vars` is per k_s (same layout for every backend). Fitted exponent: slope of "
-            "log(time) over log(n_vars).",
+            f"### {FIRST_GUESS.get(first, first)}",
             "",
             wide.to_markdown(index=False, floatfmt=".3g"),
             "",
-            "Mean iterations per step:",
+            "Median iterations per step (time per iteration below: median time / median "
+            "iterations):",
             "",
             iters.to_markdown(index=False, floatfmt=".1f"),
+            "",
+            "Closed-loop cost of the 10 steps relative to IPOPT's (%; 0: the same plans applied):",
+            "",
+            dev.to_markdown(index=False, floatfmt=".2f"),
             "",
             "| backend | fitted exponent, time per step [95 % CI] | time per iteration | "
             "failed solves |",
@@ -554,24 +593,10 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
                 for be in _present(exps, BACKENDS)
             ],
             "",
-            *[
-                f"- {be}: iterations per step {g['iters_mean'].iloc[0]:.1f} at k_s = "
-                f"{int(g['k_s'].iloc[0])} → {g['iters_mean'].iloc[-1]:.1f} at k_s = "
-                f"{int(g['k_s'].iloc[-1])}; time per iteration grows with exponent "
-                f"{it_exps[be]:.2f}."
-                for be, g in df.groupby("backend")
-                if be in STRUCTURED and be in it_exps
-            ],
-            "",
-            "So the structured backends' cost per iteration grows at most linearly (Riccati "
-            "recursion, plus a fixed cost that dominates short horizons); what makes the "
-            "per-step time grow faster is the growing iteration count of fatrop on long "
-            "horizons, which IPOPT (run with `mu_strategy: adaptive`) does not show.",
-            "",
-            "![scaling](scaling.png)",
+            f"![scaling]({png})",
             "",
         ]
-    return "\n".join(L) + "\n"
+    return L
 
 
 def versus(info: dict, seed: int = 0) -> dict:
@@ -664,33 +689,16 @@ def _targets(stats: dict, data: dict) -> list[str]:
             "per step (do-mpc's obstacle constraints act on x_0..x_{N-1}, mgmpc's on x_1..x_N) "
             "| – |"
         )
-    if data["scaling"]:
-        _, exps = scaling(data["scaling"])
-        ex_ci = exponent_intervals(data["scaling"])
-        for be in STRUCTURED:
-            if be in exps:
-                L.append(
-                    f"| structured backend ({be}) per-step time grows at most linearly up to "
-                    f"k_s = 160 (fitted exponent ≤ 1.2) | {exps[be]:.2f} {_ci(ex_ci.get(be))} | "
-                    f"{_yes(exps[be] <= 1.2, ex_ci.get(be), 1.2)} |"
-                )
-    if data["scaling"] and all(be in exps for be in STRUCTURED):
-        L += [
-            "",
-            "fatrop, codegen and fatrop_c run the same algorithm (identical iteration counts); "
-            "their exponents differ by timing noise and by how much fixed cost per iteration "
-            "each carries (least for fatrop_c), not by the iteration count, which grows alike. "
-            "Before fatrop_c, four consecutive runs on 2026-12-14 gave fatrop and codegen "
-            "1.14-1.25. Target 3 is therefore not robustly met: a run where one of the three "
-            "is below 1.2 with an interval reaching above it does not settle it. A second run "
-            "(versus and scaling benchmarks only) right after the `make bench` of 2026-12-14 "
-            "17:56 gave fatrop 1.13 [1.04, 1.24], codegen 1.18 [1.05, 1.23], fatrop_c "
-            "1.36 [1.25, 1.46] (**no**; target 1 there: fatrop_c 0.135 × [0.126, 0.148] "
-            "IPOPT's). With less fixed cost per iteration the growth of the iteration count "
-            "(13.7 → 77.4, exponent 0.64 in n_vars) and of the Riccati work per iteration show "
-            "more: the compiled backend does not fix target 3. The scaling benchmark also runs "
-            "backend after backend, so load drift enters its exponents.",
-        ]
+    for first, scal in data["scaling"].items():
+        _, exps = scaling(scal)
+        ex_ci = exponent_intervals(scal)
+        for be in [b for b in STRUCTURED if b in exps]:
+            L.append(
+                f"| structured backend ({be}) per-step time grows at most linearly up to "
+                f"k_s = 160 (fitted exponent ≤ 1.2), {FIRST_GUESS.get(first, first)} | "
+                f"{exps[be]:.2f} {_ci(ex_ci.get(be))} | "
+                f"{_yes(exps[be] <= 1.2, ex_ci.get(be), 1.2)} |"
+            )
     return [*L, "", *TRIED]
 
 
@@ -736,15 +744,26 @@ TRIED = [
     "was not tried (the closed loop's initial guesses carry no multipliers).",
     "- not kept: the whole `sqpmethod` + `qrqp` generated to C: 1.05 ms against 1.11 ms for the "
     "plugin on the first proposed OCP (qrqp's active-set work dominates; 7 SQP iterations).",
-    "- target 3 (exponent ≤ 1.2) is a matter of fatrop's iteration count, not of its cost per "
-    "iteration: fatrop has a monotone barrier update only (IPOPT runs `mu_strategy: adaptive`). "
-    "10-step closed loops at k_s = 80: fatrop 17-46 iterations per step after the first (269), "
-    "IPOPT 10-16; `mu_init: 1` gave 18-22 there but 22-35 at k_s = 160 (default 17-46), "
-    "`bound_push`/`bound_frac` 0.1 and `mu_linear_decrease_factor` 0.5 did not reduce them; "
-    "none adopted. At k_s = 80 fatrop's and IPOPT's 10-step closed loops are the same "
-    "(cost 3169.78 both, same final state) but their OCP optima are not (first step 9358 "
-    "against 5483): fatrop's plans end in another local solution far down the horizon, which "
-    "leaves the applied input unchanged; agreement of V* is tested on the Table I rows only.",
+    "- target 3 (exponent ≤ 1.2): fatrop's per-step time grew faster than linearly because "
+    "its iteration count did (13.7 → 77.4 mean iterations per step from k_s = 10 to 160), not "
+    "its cost per iteration (exponent ~0.95 per step). The cause is the first step: from "
+    "`hold`, fatrop needs 57 / 269 / 484 iterations at k_s = 20 / 80 / 160 and ends in a plan "
+    "that reaches the target, then loops back around the circle (p_x back to 8.5) and returns "
+    "(cost 9357.5 against IPOPT's 5482.8 at k_s = 80); the shifted guesses carry that loop into "
+    "every later plan, which then takes 17-46 iterations a step. IPOPT with `mu_strategy: "
+    "monotone` lands in such solutions too (k_s = 160: +5609), its default adaptive barrier "
+    "does not. Started at IPOPT's optimum, fatrop converges in 13-14 iterations at every k_s; "
+    "from IPOPT's shifted plans, 13-15. No fatrop option moved the first solve to the good "
+    "optimum (`mu_init` 0.01 / 1 / 10, `bound_push`, `bound_frac`, "
+    "`mu_linear_decrease_factor` 0.5, `mu_allow_fast_monotone_decrease: false`, `max_soc: 0`). "
+    "Kept: `guess.first: multistart` (the best homotopy guess at the first step, then shifted "
+    "guesses as before; default stays `hold`, as Table I) and the second scaling protocol "
+    "above, where every backend solves the same problems; and the `sqp_hpipm` backend "
+    "(sqpmethod with hpipm given the OCP's stage sizes: a Riccati-based QP whose cost grows "
+    "linearly, and 1-5 SQP iterations a step from the shifted plan). sqp_hpipm converges to "
+    "another local solution than IPOPT on the proposed Table I row (V* +0.56 %, from step 7; "
+    "fatrop reaches it too from the same guess) and, in 50-step loops of the scaling rows from "
+    "`hold`, passes the circle above where IPOPT passes below for k_s ≥ 20.",
     "",
 ]
 
