@@ -64,18 +64,35 @@ BENCH_DIR  := reports/bench
 # Every backend but IPOPT is single-threaded; IPOPT's OpenBLAS is pinned to one thread too (its
 # default two threads on this shared 2-core machine slowed it by up to 2x under load).
 BENCH_ENV  := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
+# The gate's benchmarks (single solves, closed loops) run first, in a fresh process, in `make bench`
+# as in `make bench-compare`: what ran before a benchmark moves its time (sqp's single solves ran
+# 11-19 % slower in a fresh process than after the studies' long-horizon solves).
+BENCH_GATE  := benchmarks/test_bench_solve.py benchmarks/test_bench_loop.py
+BENCH_FILES := $(BENCH_GATE) $(filter-out $(BENCH_GATE),$(sort $(wildcard benchmarks/test_bench_*.py)))
 BENCH_OPTS := -q -p no:cacheprovider -o addopts=--strict-markers --benchmark-only \
 	--benchmark-storage=file://$(BENCH_DIR)/storage --benchmark-sort=fullname \
 	--benchmark-columns=min,median,mean,max,rounds
 bench: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-autosave \
+	$(BENCH_ENV) $(PY) -m pytest $(BENCH_FILES) $(BENCH_OPTS) --benchmark-autosave \
 		--benchmark-json=$(BENCH_DIR)/latest.json
 	$(PY) -m mgmpc.report.bench $(BENCH_DIR)/latest.json
 
-## Re-run the benchmarks against the last saved run; fails on a median regression over 10 %.
+## The regression gate: single solves and closed loops (every row x backend) against the last
+## saved run (reports/bench/latest.json, from `make bench`), in units of a calibration workload
+## timed around every round (mgmpc/report/regression.py); fails on a median regression over
+## 10 % that a re-run of the flagged benchmarks confirms.
+GATE_THRESHOLD ?= 10
+GATE_ARGS  := --baseline $(BENCH_DIR)/latest.json --threshold $(GATE_THRESHOLD)
 bench-compare: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest benchmarks $(BENCH_OPTS) --benchmark-compare \
-		--benchmark-compare-fail=median:10%
+	$(BENCH_ENV) $(PY) -m pytest $(BENCH_GATE) $(BENCH_OPTS) --benchmark-json=$(BENCH_DIR)/compare.json
+	@$(PY) -m mgmpc.report.regression $(BENCH_DIR)/compare.json $(GATE_ARGS) \
+		--flagged $(BENCH_DIR)/flagged.txt; rc=$$?; \
+	if [ $$rc -eq 1 ]; then \
+		echo "bench-compare: re-running the flagged benchmarks once to confirm"; \
+		$(BENCH_ENV) $(PY) -m pytest $$(cat $(BENCH_DIR)/flagged.txt) $(BENCH_OPTS) \
+			--benchmark-json=$(BENCH_DIR)/confirm.json && \
+		$(PY) -m mgmpc.report.regression $(BENCH_DIR)/confirm.json $(GATE_ARGS); \
+	else exit $$rc; fi
 
 ## A preset of conf/experiment/ and its report in reports/$(EXP)/:
 ##   make sweep EXP=montecarlo [JOBS=2] [SWEEP_DIR=runs/montecarlo/<stamp>] [ARGS='k=v ...']

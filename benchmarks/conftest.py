@@ -5,6 +5,12 @@ single-solve benchmarks replay the OCPs of a reference closed loop (IPOPT, defau
 the plant state *and* the initial guess of each recorded solve, so every backend solves the
 identical problems. Per-round measurements go into ``benchmark.extra_info`` for the report
 (``python -m mgmpc.report.bench``).
+
+Every benchmark runs through :func:`calibrated`: a fixed workload is timed right before each round,
+so that ``make bench-compare`` can compare runs in units of the machine's speed at the time
+(``python -m mgmpc.report.regression``). On the shared 2-core machine this suite was developed on,
+the speed moves by up to 40 % within seconds (a fixed pure-Python workload: 2-second medians from
+8.4 to 13.9 ms); the time of a closed loop divided by the calibration just before it moved by 3 %.
 """
 
 from __future__ import annotations
@@ -32,8 +38,10 @@ BACKENDS = list(SOLVERS)
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)
-LOOP_ROUNDS = 5  # repeated closed loops per row x backend
-SOLVE_ROUNDS = 10
+LOOP_ROUNDS = 10  # repeated closed loops per row x backend
+SOLVE_ROUNDS = 20
+
+CALIBRATION_MATRIX = np.random.default_rng(0).standard_normal((60, 60))
 
 register_configs()
 _PROBLEMS: dict[tuple, tuple] = {}
@@ -96,6 +104,47 @@ def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> 
         "cost": float(stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref)[0].sum()),
         "side": side_passed(positions, scenario.obstacles[scenario.side_obstacle]),
     }
+
+
+def calibration() -> float:
+    """Seconds of a fixed workload (~1.5 ms: an interpreted loop and small matrix products, the mix
+    of a closed-loop step): how fast the machine runs right now."""
+    t0 = time.perf_counter()
+    acc = 0
+    for i in range(30_000):
+        acc += i * i
+    a = CALIBRATION_MATRIX
+    for _ in range(20):
+        a = a @ CALIBRATION_MATRIX
+        a /= np.abs(a).max()
+    return time.perf_counter() - t0
+
+
+def calibrated(benchmark, target, rounds: int, warmup_rounds: int = 0) -> None:
+    """``benchmark.pedantic(target)`` for ``rounds`` rounds, :func:`calibration` timed right
+    before and right after each; the round times and the mean of their two calibrations go into
+    ``extra_info`` (``round_s``, ``calibration_s``)."""
+    round_s: list[float] = []
+    before: list[float] = []
+    after: list[float] = []
+
+    def timed():
+        t0 = time.perf_counter()
+        target()
+        round_s.append(time.perf_counter() - t0)
+
+    benchmark.pedantic(
+        timed,
+        setup=lambda: before.append(calibration()),
+        teardown=lambda: after.append(calibration()),
+        rounds=rounds,
+        warmup_rounds=warmup_rounds,
+        iterations=1,
+    )
+    benchmark.extra_info["round_s"] = round_s[-rounds:]
+    benchmark.extra_info["calibration_s"] = [
+        0.5 * (b + a) for b, a in zip(before[-rounds:], after[-rounds:], strict=True)
+    ]
 
 
 @pytest.fixture(params=BACKENDS)

@@ -6,7 +6,7 @@ rows of a round alike (the effort ratios are paired within a round; the report b
 from __future__ import annotations
 
 import numpy as np
-from conftest import ROWS, loop_round, problem
+from conftest import ROWS, calibrated, loop_round, problem
 
 EFFORT_ROUNDS = 10
 
@@ -34,5 +34,5 @@ def test_effort_interleaved(benchmark, backend):
         loop_round(ocp, scenario, steps=3)
     benchmark.group = f"effort:{backend}"
     benchmark.extra_info.update(backend=backend, n_vars={row: built[row][3].n_vars for row in ROWS})
-    benchmark.pedantic(one_round, rounds=EFFORT_ROUNDS, iterations=1)
+    calibrated(benchmark, one_round, EFFORT_ROUNDS)
     benchmark.extra_info["rounds"] = rounds

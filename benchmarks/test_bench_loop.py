@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import LOOP_ROUNDS, ROWS, loop_round, problem
+from conftest import LOOP_ROUNDS, ROWS, calibrated, loop_round, problem
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -14,7 +14,5 @@ def test_closed_loop(benchmark, row, backend):
     benchmark.group = f"loop:{row}"
     benchmark.extra_info.update(row=row, backend=backend, n_vars=ocp.n_vars)
     loop_round(ocp, scenario, steps=5)  # warm-up outside the record
-    benchmark.pedantic(
-        lambda: rounds.append(loop_round(ocp, scenario)), rounds=LOOP_ROUNDS, iterations=1
-    )
+    calibrated(benchmark, lambda: rounds.append(loop_round(ocp, scenario)), LOOP_ROUNDS)
     benchmark.extra_info["rounds"] = rounds

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import DT, STEPS, problem
+from conftest import DT, STEPS, calibrated, problem
 
 from mgmpc.metrics import side_passed, stage_costs
 
@@ -99,9 +99,7 @@ def test_do_mpc_standard_n10(benchmark):
     rounds: list[dict] = []
     benchmark.group = "peers:standard_n10"
     benchmark.extra_info.update(name="do-mpc", version=do_mpc.__version__, row="standard_n10")
-    benchmark.pedantic(
-        lambda: rounds.append(do_mpc_loop(do_mpc, scenario, horizon)), rounds=ROUNDS, iterations=1
-    )
+    calibrated(benchmark, lambda: rounds.append(do_mpc_loop(do_mpc, scenario, horizon)), ROUNDS)
     steps = np.concatenate([r["step_s"] for r in rounds])
     benchmark.extra_info["median_solve_s"] = float(np.median(steps))
     benchmark.extra_info["iterations_mean"] = float(np.mean([r["iterations"] for r in rounds]))

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import BACKENDS, loop_round, problem
+from conftest import BACKENDS, calibrated, loop_round, problem
 
 KS = [10, 20, 40, 80, 160]
 FIRST = ["hold", "multistart"]
@@ -57,7 +57,7 @@ def test_horizon_scaling(benchmark, k_s, first):
         rounds=ROUNDS,
         skipped=sorted(be for be in BACKENDS if (be, k_s) in SKIP),
     )
-    benchmark.pedantic(one_round, rounds=ROUNDS, iterations=1)
+    calibrated(benchmark, one_round, ROUNDS)
     per_backend = {}
     for be in names:
         rs = [r[be] for r in rounds]

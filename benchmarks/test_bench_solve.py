@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROWS, SOLVE_ROUNDS, problem, reference_problems
+from conftest import ROWS, SOLVE_ROUNDS, calibrated, problem, reference_problems
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -25,7 +25,7 @@ def test_single_solve(benchmark, row, backend):
 
     benchmark.group = f"solve:{row}"
     benchmark.extra_info.update(row=row, backend=backend, n_vars=ocp.n_vars, n_cases=len(cases))
-    benchmark.pedantic(solve_all, rounds=SOLVE_ROUNDS, iterations=1, warmup_rounds=1)
+    calibrated(benchmark, solve_all, SOLVE_ROUNDS, warmup_rounds=1)
     benchmark.extra_info["median_solve_s"] = [float(np.median(t)) for t in per_solve]
     benchmark.extra_info["objective"] = [outcome[i][0] for i in range(len(cases))]
     benchmark.extra_info["success"] = [bool(outcome[i][1]) for i in range(len(cases))]

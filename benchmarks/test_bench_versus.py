@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import BACKENDS, loop_round, problem
+from conftest import BACKENDS, calibrated, loop_round, problem
 
 VERSUS_ROWS = ["standard_n10", "proposed"]
 VERSUS_ROUNDS = 10
@@ -61,5 +61,5 @@ def test_backends_interleaved(benchmark, row):
         runners[name](steps=3)
     benchmark.group = f"versus:{row}"
     benchmark.extra_info.update(row=row, names=names)
-    benchmark.pedantic(one_round, rounds=VERSUS_ROUNDS, iterations=1)
+    calibrated(benchmark, one_round, VERSUS_ROUNDS)
     benchmark.extra_info["rounds"] = rounds

@@ -1,0 +1,110 @@
+"""``python -m mgmpc.report.regression NEW.json [--baseline SAVED.json]``: the gate of
+``make bench-compare``.
+
+Compares every benchmark of a pytest-benchmark run of ``benchmarks/`` with the same benchmark of
+a saved run (default ``reports/bench/latest.json``, which ``make bench`` writes) and exits 1 if
+one got slower by more than ``--threshold`` percent (``--flagged FILE`` lists those, one pytest
+node id a line, for the confirming re-run of ``make bench-compare``). A benchmark's figure is
+the median over its rounds of the round time divided by the calibration workload timed around
+that round (``benchmarks/conftest.py: calibrated``), so that a machine running slower for a
+while, as shared machines do, moves both and cancels out; pytest-benchmark's own
+``--benchmark-compare-fail`` compares raw times, which on the machine this was developed on moved
+by up to 70 % between two back-to-back runs of unchanged code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_BASELINE = ROOT / "reports" / "bench" / "latest.json"
+
+
+class RegressionInputError(ValueError):
+    """A run file is missing or is not a calibrated pytest-benchmark run (one-line message)."""
+
+
+def calibrated_medians(path: Path) -> dict[str, float]:
+    """Median of round time / calibration time of every benchmark in the run file ``path``."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise RegressionInputError(f"{path}: cannot read ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise RegressionInputError(f"{path}: not a JSON file ({exc.msg})") from None
+    if not isinstance(data, dict) or "benchmarks" not in data:
+        raise RegressionInputError(f"{path}: not a pytest-benchmark run (no 'benchmarks')")
+    out = {}
+    for b in data["benchmarks"]:
+        info = b.get("extra_info", {})
+        rounds, cal = info.get("round_s"), info.get("calibration_s")
+        if not rounds or not cal or len(rounds) != len(cal):
+            raise RegressionInputError(
+                f"{path}: benchmark {b.get('fullname', '?')} has no calibrated rounds "
+                "(recorded before calibration existed: run `make bench` for a new baseline)"
+            )
+        out[b["fullname"]] = float(np.median(np.asarray(rounds) / np.asarray(cal)))
+    return out
+
+
+def compare(baseline: dict[str, float], new: dict[str, float], threshold_pct: float):
+    """One row per benchmark in both runs: calibrated medians, change (%), regressed or not;
+    and the names found in only one of them."""
+    common = [k for k in new if k in baseline]
+    table = pd.DataFrame(
+        {
+            "benchmark": common,
+            "baseline": [baseline[k] for k in common],
+            "new": [new[k] for k in common],
+        }
+    )
+    table["change_pct"] = 100.0 * (table["new"] / table["baseline"] - 1.0)
+    table["regressed"] = table["change_pct"] > threshold_pct
+    only_new = sorted(set(new) - set(baseline))
+    only_baseline = sorted(set(baseline) - set(new))
+    return table.sort_values("change_pct", ascending=False), only_new, only_baseline
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mgmpc.report.regression", description=__doc__)
+    ap.add_argument("new", type=Path, help="pytest-benchmark JSON of the run to check")
+    ap.add_argument("--baseline", type=Path, default=DEFAULT_BASELINE)
+    ap.add_argument("--threshold", type=float, default=10.0, help="percent (default 10)")
+    ap.add_argument("--flagged", type=Path, help="write the regressed benchmarks' node ids here")
+    args = ap.parse_args(argv)
+    try:
+        base, new = calibrated_medians(args.baseline), calibrated_medians(args.new)
+    except RegressionInputError as exc:
+        print(f"mgmpc.report.regression: error: {exc}", file=sys.stderr)
+        return 2
+    table, only_new, only_base = compare(base, new, args.threshold)
+    if table.empty:
+        print("mgmpc.report.regression: error: no benchmark in both runs", file=sys.stderr)
+        return 2
+    bad = table[table["regressed"]]
+    change = table["change_pct"]
+    print(
+        f"{len(table)} benchmarks against {args.baseline}: calibrated median change "
+        f"{change.median():+.1f} % (range {change.min():+.1f} % to {change.max():+.1f} %); "
+        f"{len(bad)} slower by more than {args.threshold:g} %."
+    )
+    for name in only_new:
+        print(f"new, not in the baseline: {name}")
+    if only_base:
+        print(f"{len(only_base)} benchmarks of the baseline not in this run (not compared)")
+    if args.flagged is not None:
+        args.flagged.write_text("".join(f"{name}\n" for name in bad["benchmark"]))
+    if len(bad):
+        print(bad[["benchmark", "change_pct"]].to_string(index=False, float_format="%+.1f"))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
