@@ -736,6 +736,18 @@ TRIED = [
     "which would add ~5 % if it ran between the solves). Measured after the change (10 loops "
     "of 50 steps, fatrop_c): 25-50 us of Python a step, 6.5-6.9 % of the step on proposed, "
     "standard_n10 and gran.",
+    "- the regression gate (`make bench-compare`): pytest-benchmark's raw-median comparison "
+    "failed 36 of 103 benchmarks of an unchanged tree right after `make bench` (up to +70 %; a "
+    "fixed pure-Python workload's 2-second medians moved between 8.4 and 13.9 ms on this "
+    "machine with nothing else running). Kept: every round is bracketed by a ~1.5 ms "
+    "calibration workload and the gate compares medians of round time / calibration; gated are "
+    "the 84 single-solve and closed-loop benchmarks, run first in a fresh process in `make "
+    "bench` as in the gate (sqp's single solves ran 11-19 % slower in a fresh process than "
+    "after the scaling study's long-horizon solves); flagged benchmarks are re-run once. Two "
+    "checks of an unchanged tree: 5 and 4 of 84 flagged (up to +15 % and +23 %), 1 confirmed "
+    "in each (sqp_hpipm's single solve on nush, +14 %: its baseline ran fast). Not enough for "
+    "a clean 10 % gate here: a median over several saved baselines took the same check from 4 "
+    "to 2 flagged.",
     "- not kept (within ±3 % of the defaults, the noise here): fatrop `mu_init` 1e-2 (13.6 "
     "instead of 14.5 iterations per step, not faster), 1e-3, `linsol_it_ref: false`, "
     "`max_soc: 0`, `linsol_increased_accuracy: false`, `bound_push`/`bound_frac` 1e-4, "
