@@ -32,7 +32,8 @@ PRESETS = {
     "ci_placement": (16, "JoblibLauncher"),
     "weights": (24, "JoblibLauncher"),
     "init": (84, "JoblibLauncher"),
-    "solver": (28, "JoblibLauncher"),
+    "solver": (42, "JoblibLauncher"),
+    "jitter": (112, "JoblibLauncher"),
     "montecarlo": (630, "JoblibLauncher"),
 }
 # A fast sweep: 3 rows x 2 guesses, 3 closed-loop steps, no recordings, no aggregation.
