@@ -62,15 +62,14 @@ def _solver_failures(runs) -> str:
         return ""
     return (
         f"{n} of the {total} failed solves in this sweep had a feasible Theorem 1 candidate: "
-        "the OCP was feasible and the solver stopped short of a solution there (IPOPT's "
-        "restoration phase reports `Infeasible_Problem_Detected`), so they are solver failures, "
-        "not infeasibility. Such a solve can be fragile: `make sweep EXP=jitter` replays every "
-        "row 16 times with the initial guesses multiplied by 1 + 1e-13 N(0, 1) "
-        "([jitter/sweep.md](jitter/sweep.md)); proposed's solve at step 24 failed in all 16 "
-        "(2026-12-14), and the code before commit 7b2e5fe, whose shifted guess differed from "
-        "today's by rounding only, passed it (in 51 iterations, ~13 elsewhere) but failed it in "
-        "7 of 8 such replays: whether this row shows 0 or 1 failure is a matter of rounding; "
-        "its path and V* are the same either way. "
+        "there the OCP was feasible and the solver stopped short of a solution (a solver "
+        "failure, not infeasibility; IPOPT's status there: `Infeasible_Problem_Detected`). "
+        "Such a solve can be fragile: `make sweep EXP=jitter` replays every row 16 times with "
+        "the initial guesses multiplied by 1 + 1e-13 N(0, 1) ([jitter/sweep.md](jitter/sweep.md)); "
+        "proposed's solve at step 24 failed in all 16 (2026-12-14), and the code before commit "
+        "7b2e5fe, whose shifted guess differed from today's by rounding only, passed it (in 51 "
+        "iterations, ~13 elsewhere) but failed it in 7 of 8 such replays: whether this row shows "
+        "0 or 1 failure is a matter of rounding; its path and V* are the same either way. "
     )
 
 
