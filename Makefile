@@ -78,9 +78,9 @@ bench: $(STAMP)
 	$(PY) -m mgmpc.report.bench $(BENCH_DIR)/latest.json
 
 ## The regression gate: single solves and closed loops (every row x backend) against the last
-## saved run (reports/bench/latest.json, from `make bench`), in units of a calibration workload
-## timed around every round (mgmpc/report/regression.py); fails on a median regression over
-## 10 % that a re-run of the flagged benchmarks confirms.
+## saved run (reports/bench/latest.json, from `make bench`); fails on a median regression over
+## 10 %, raw and in units of a calibration workload timed around every round
+## (mgmpc/report/regression.py), that a re-run of the flagged benchmarks confirms.
 GATE_THRESHOLD ?= 10
 GATE_ARGS  := --baseline $(BENCH_DIR)/latest.json --threshold $(GATE_THRESHOLD)
 bench-compare: $(STAMP)

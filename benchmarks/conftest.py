@@ -6,11 +6,12 @@ the plant state *and* the initial guess of each recorded solve, so every backend
 identical problems. Per-round measurements go into ``benchmark.extra_info`` for the report
 (``python -m mgmpc.report.bench``).
 
-Every benchmark runs through :func:`calibrated`: a fixed workload is timed right before each round,
-so that ``make bench-compare`` can compare runs in units of the machine's speed at the time
-(``python -m mgmpc.report.regression``). On the shared 2-core machine this suite was developed on,
-the speed moves by up to 40 % within seconds (a fixed pure-Python workload: 2-second medians from
-8.4 to 13.9 ms); the time of a closed loop divided by the calibration just before it moved by 3 %.
+Every benchmark runs through :func:`calibrated`: a fixed workload is timed right before and after
+each round, so that ``make bench-compare`` can compare runs also in units of the machine's speed at
+the time (``python -m mgmpc.report.regression``). On the shared 2-core machine this suite was
+developed on, the speed moves by up to 40 % within seconds (a fixed pure-Python workload: 2-second
+medians from 8.4 to 13.9 ms); the time of a closed loop divided by the calibration just before it
+moved by 3 %.
 """
 
 from __future__ import annotations
@@ -83,6 +84,22 @@ def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
             del ocp.solve
         _REPLAYS[row] = calls[::REPLAY_EVERY]
     return _REPLAYS[row]
+
+
+def microseconds(seconds) -> list[float]:
+    """Per-step times (s) for the saved run, to 0.01 us (nothing measured here is finer)."""
+    return np.round(np.asarray(seconds, float), 8).tolist()
+
+
+def saved_round(r: dict) -> dict:
+    """What the report needs of one :func:`loop_round` in the run file: the per-step solve times,
+    sums of the rest (the per-step lists of all three took the file to 3.7 MB)."""
+    return {
+        "solve_s": microseconds(r["solve_s"]),
+        "sum_t_wall_total_s": float(np.sum(r["t_wall_total_s"])),
+        "iterations_sum": int(np.sum(r["iterations"])),
+        **{k: r[k] for k in ("wall_s", "failures", "cost", "side")},
+    }
 
 
 def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> dict:

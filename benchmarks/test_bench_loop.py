@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import LOOP_ROUNDS, ROWS, calibrated, loop_round, problem
+from conftest import LOOP_ROUNDS, ROWS, calibrated, loop_round, problem, saved_round
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -15,4 +15,4 @@ def test_closed_loop(benchmark, row, backend):
     benchmark.extra_info.update(row=row, backend=backend, n_vars=ocp.n_vars)
     loop_round(ocp, scenario, steps=5)  # warm-up outside the record
     calibrated(benchmark, lambda: rounds.append(loop_round(ocp, scenario)), LOOP_ROUNDS)
-    benchmark.extra_info["rounds"] = rounds
+    benchmark.extra_info["rounds"] = [saved_round(r) for r in rounds]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import BACKENDS, calibrated, loop_round, problem
+from conftest import BACKENDS, calibrated, loop_round, microseconds, problem
 
 KS = [10, 20, 40, 80, 160]
 FIRST = ["hold", "multistart"]
@@ -65,7 +65,7 @@ def test_horizon_scaling(benchmark, k_s, first):
         per_backend[be] = {
             "n_vars": built[be][3].n_vars,
             "median_solve_s": float(np.median(solve)),
-            "solve_s": solve.tolist(),  # for the bootstrap of the fitted exponent
+            "solve_s": microseconds(solve),  # for the bootstrap of the fitted exponent
             "iterations_mean": float(np.mean([r["iterations"] for r in rs])),
             "iterations_median": float(np.median([r["iterations"] for r in rs])),
             "failures": int(sum(r["failures"] for r in rs)),

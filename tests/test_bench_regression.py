@@ -34,7 +34,13 @@ def test_unchanged_passes_even_when_the_machine_runs_slower(tmp_path, capsys):
         {k: ([slow * t for t in ROUNDS], [slow * c for c in CAL]) for k in ("a", "b")},
     )
     assert main([str(new), "--baseline", str(base(tmp_path))]) == 0
-    assert "0 slower by more than 10 %" in capsys.readouterr().out
+    assert "0 slower by more than 10 % in both" in capsys.readouterr().out
+
+
+def test_a_slow_calibration_alone_is_not_a_regression(tmp_path):
+    # the baseline's calibration was caught by interference that spared the benchmark
+    new = run_file(tmp_path / "new.json", {"a": (ROUNDS, [c / 1.3 for c in CAL])})
+    assert main([str(new), "--baseline", str(base(tmp_path))]) == 0
 
 
 def test_a_real_regression_fails_and_is_named(tmp_path, capsys):
@@ -46,9 +52,9 @@ def test_a_real_regression_fails_and_is_named(tmp_path, capsys):
     assert main([str(new), "--baseline", str(base(tmp_path)), "--flagged", str(flagged)]) == 1
     assert flagged.read_text() == "a\n"
     out = capsys.readouterr().out
-    assert "1 slower by more than 10 %" in out and "new, not in the baseline: c" in out
+    assert "1 slower by more than 10 % in both" in out and "new, not in the baseline: c" in out
     line = next(line for line in out.splitlines() if line.strip().startswith("a "))
-    assert float(line.split()[-1]) == pytest.approx(20.0, abs=0.1)
+    assert [float(v) for v in line.split()[1:]] == pytest.approx([20.0, 20.0], abs=0.1)
 
 
 def test_faster_is_not_a_regression(tmp_path):
@@ -75,8 +81,8 @@ def test_bad_run_files_give_one_line(tmp_path, capsys, content, message):
     assert "\n" not in err
 
 
-def test_calibrated_median_is_of_the_per_round_ratio(tmp_path):
-    from mgmpc.report.regression import calibrated_medians
+def test_medians_are_of_the_per_round_ratio_and_of_the_rounds(tmp_path):
+    from mgmpc.report.regression import medians
 
     p = run_file(tmp_path / "r.json", {"a": (ROUNDS, CAL)})
-    assert calibrated_medians(p)["a"] == pytest.approx(np.median(np.divide(ROUNDS, CAL)))
+    assert medians(p)["a"] == pytest.approx((np.median(np.divide(ROUNDS, CAL)), np.median(ROUNDS)))

@@ -4,12 +4,16 @@
 Compares every benchmark of a pytest-benchmark run of ``benchmarks/`` with the same benchmark of
 a saved run (default ``reports/bench/latest.json``, which ``make bench`` writes) and exits 1 if
 one got slower by more than ``--threshold`` percent (``--flagged FILE`` lists those, one pytest
-node id a line, for the confirming re-run of ``make bench-compare``). A benchmark's figure is
-the median over its rounds of the round time divided by the calibration workload timed around
-that round (``benchmarks/conftest.py: calibrated``), so that a machine running slower for a
-while, as shared machines do, moves both and cancels out; pytest-benchmark's own
-``--benchmark-compare-fail`` compares raw times, which on the machine this was developed on moved
-by up to 70 % between two back-to-back runs of unchanged code.
+node id a line, for the confirming re-run of ``make bench-compare``).
+
+Slower means both figures of a benchmark grew by more than the threshold: the median over its
+rounds of the round time divided by the calibration workload timed around that round
+(``benchmarks/conftest.py: calibrated``), and the median round time itself. A machine running
+slower for a while, as shared machines do, moves the raw time but not the calibrated one; a
+calibration caught by interference that spares the benchmark (a pure-Python workload beside a
+compiled solver) moves the calibrated one but not the raw time; a slower program moves both.
+pytest-benchmark's own ``--benchmark-compare-fail`` compares raw times, which on the machine this
+was developed on moved by up to 70 % between two back-to-back runs of unchanged code.
 """
 
 from __future__ import annotations
@@ -30,8 +34,9 @@ class RegressionInputError(ValueError):
     """A run file is missing or is not a calibrated pytest-benchmark run (one-line message)."""
 
 
-def calibrated_medians(path: Path) -> dict[str, float]:
-    """Median of round time / calibration time of every benchmark in the run file ``path``."""
+def medians(path: Path) -> dict[str, tuple[float, float]]:
+    """(calibrated, raw) median of every benchmark in the run file ``path``: the median of round
+    time / calibration time, and the median round time (s)."""
     try:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
@@ -49,23 +54,25 @@ def calibrated_medians(path: Path) -> dict[str, float]:
                 f"{path}: benchmark {b.get('fullname', '?')} has no calibrated rounds "
                 "(recorded before calibration existed: run `make bench` for a new baseline)"
             )
-        out[b["fullname"]] = float(np.median(np.asarray(rounds) / np.asarray(cal)))
+        r = np.asarray(rounds, float)
+        out[b["fullname"]] = (float(np.median(r / np.asarray(cal, float))), float(np.median(r)))
     return out
 
 
-def compare(baseline: dict[str, float], new: dict[str, float], threshold_pct: float):
-    """One row per benchmark in both runs: calibrated medians, change (%), regressed or not;
-    and the names found in only one of them."""
+def compare(baseline: dict, new: dict, threshold_pct: float):
+    """One row per benchmark in both runs: the change (%) of the calibrated and of the raw median,
+    regressed when both exceed ``threshold_pct``; and the names found in only one of them."""
     common = [k for k in new if k in baseline]
+
+    def change(i):
+        return [100.0 * (new[k][i] / baseline[k][i] - 1.0) for k in common]
+
     table = pd.DataFrame(
-        {
-            "benchmark": common,
-            "baseline": [baseline[k] for k in common],
-            "new": [new[k] for k in common],
-        }
+        {"benchmark": common, "change_pct": change(0), "raw_change_pct": change(1)}
     )
-    table["change_pct"] = 100.0 * (table["new"] / table["baseline"] - 1.0)
-    table["regressed"] = table["change_pct"] > threshold_pct
+    table["regressed"] = (table["change_pct"] > threshold_pct) & (
+        table["raw_change_pct"] > threshold_pct
+    )
     only_new = sorted(set(new) - set(baseline))
     only_baseline = sorted(set(baseline) - set(new))
     return table.sort_values("change_pct", ascending=False), only_new, only_baseline
@@ -79,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--flagged", type=Path, help="write the regressed benchmarks' node ids here")
     args = ap.parse_args(argv)
     try:
-        base, new = calibrated_medians(args.baseline), calibrated_medians(args.new)
+        base, new = medians(args.baseline), medians(args.new)
     except RegressionInputError as exc:
         print(f"mgmpc.report.regression: error: {exc}", file=sys.stderr)
         return 2
@@ -88,11 +95,12 @@ def main(argv: list[str] | None = None) -> int:
         print("mgmpc.report.regression: error: no benchmark in both runs", file=sys.stderr)
         return 2
     bad = table[table["regressed"]]
-    change = table["change_pct"]
+    cal, raw = table["change_pct"], table["raw_change_pct"]
     print(
-        f"{len(table)} benchmarks against {args.baseline}: calibrated median change "
-        f"{change.median():+.1f} % (range {change.min():+.1f} % to {change.max():+.1f} %); "
-        f"{len(bad)} slower by more than {args.threshold:g} %."
+        f"{len(table)} benchmarks against {args.baseline}: median change calibrated "
+        f"{cal.median():+.1f} % (range {cal.min():+.1f} % to {cal.max():+.1f} %), raw "
+        f"{raw.median():+.1f} % ({raw.min():+.1f} % to {raw.max():+.1f} %); {len(bad)} slower "
+        f"by more than {args.threshold:g} % in both."
     )
     for name in only_new:
         print(f"new, not in the baseline: {name}")
@@ -101,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.flagged is not None:
         args.flagged.write_text("".join(f"{name}\n" for name in bad["benchmark"]))
     if len(bad):
-        print(bad[["benchmark", "change_pct"]].to_string(index=False, float_format="%+.1f"))
+        cols = ["benchmark", "change_pct", "raw_change_pct"]
+        print(bad[cols].to_string(index=False, float_format="%+.1f"))
         return 1
     return 0
 
