@@ -108,17 +108,17 @@ def loop_stats(info: dict) -> dict:
     """Per-step figures of the repeated closed loops of one row x backend."""
     rounds = info["rounds"]
     solve = np.concatenate([r["solve_s"] for r in rounds])
-    t_wall = np.concatenate([r["t_wall_total_s"] for r in rounds])
-    iters = np.concatenate([r["iterations"] for r in rounds])
+    t_wall = sum(r["sum_t_wall_total_s"] for r in rounds)
+    iters = sum(r["iterations_sum"] for r in rounds)
     wall = sum(r["wall_s"] for r in rounds)
     return {
         "median_ms": 1e3 * float(np.median(solve)),
         "mean_ms": 1e3 * float(np.mean(solve)),
         "per_round_mean": np.array([np.mean(r["solve_s"]) for r in rounds]),
-        "iters": float(np.mean(iters)),
-        "ms_per_iter": 1e3 * float(np.sum(solve) / max(np.sum(iters), 1)),
-        "overhead_call": float(1 - np.sum(t_wall) / np.sum(solve)),
-        "overhead_loop": float(1 - np.sum(t_wall) / wall),
+        "iters": iters / solve.size,
+        "ms_per_iter": 1e3 * float(np.sum(solve) / max(iters, 1)),
+        "overhead_call": float(1 - t_wall / np.sum(solve)),
+        "overhead_loop": float(1 - t_wall / wall),
         "loop_ms_per_step": 1e3 * wall / solve.size,
         "cost": float(np.median([r["cost"] for r in rounds])),
         "side": rounds[0]["side"],
@@ -740,14 +740,15 @@ TRIED = [
     "failed 36 of 103 benchmarks of an unchanged tree right after `make bench` (up to +70 %; a "
     "fixed pure-Python workload's 2-second medians moved between 8.4 and 13.9 ms on this "
     "machine with nothing else running). Kept: every round is bracketed by a ~1.5 ms "
-    "calibration workload and the gate compares medians of round time / calibration; gated are "
-    "the 84 single-solve and closed-loop benchmarks, run first in a fresh process in `make "
+    "calibration workload; a benchmark regresses when both its median round time and its "
+    "median round time / calibration grew by more than 10 %, and a re-run confirms it. Gated "
+    "are the 84 single-solve and closed-loop benchmarks, run first in a fresh process in `make "
     "bench` as in the gate (sqp's single solves ran 11-19 % slower in a fresh process than "
-    "after the scaling study's long-horizon solves); flagged benchmarks are re-run once. Two "
-    "checks of an unchanged tree: 5 and 4 of 84 flagged (up to +15 % and +23 %), 1 confirmed "
-    "in each (sqp_hpipm's single solve on nush, +14 %: its baseline ran fast). Not enough for "
-    "a clean 10 % gate here: a median over several saved baselines took the same check from 4 "
-    "to 2 flagged.",
+    "after the scaling study's long-horizon solves). Calibrated medians alone flagged 4-5 of 84 "
+    "per check of an unchanged tree, 1 confirmed each time (sqp_hpipm single solves whose "
+    "baseline calibration had run 25 % slow while the solves had not); with both required, "
+    "three checks flagged none, and an injected 25 % slowdown of `OCP.solve` was flagged on 42 "
+    "of 42 single solves (41 confirmed).",
     "- not kept (within ±3 % of the defaults, the noise here): fatrop `mu_init` 1e-2 (13.6 "
     "instead of 14.5 iterations per step, not faster), 1e-3, `linsol_it_ref: false`, "
     "`max_soc: 0`, `linsol_increased_accuracy: false`, `bound_push`/`bound_frac` 1e-4, "
