@@ -94,8 +94,8 @@ def _violation_exprs(ocp: OCP, w: ca.SX, x: ca.SX) -> list[ca.SX]:
 def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
     """Built once per OCP: ``candidate`` (w_prev, x) -> w; ``certify`` (w_prev, x) ->
     (g violations, bound violations, cost) of the candidate; ``check`` (w, x) -> the same of w."""
-    key = ("certificate", kind, None if delta is None else round(float(delta), 12))
-    if key not in ocp.derived:
+
+    def build() -> ca.Function:
         w = ca.SX.sym("w", ocp.n_vars)
         x = ca.SX.sym("x", ocp.horizon.segments[0].model.nx)
         if kind == "check":
@@ -103,8 +103,10 @@ def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
         else:
             cand = _candidate_expr(ocp, w, x, delta)
             out = [cand] if kind == "candidate" else _violation_exprs(ocp, cand, x)
-        ocp.derived[key] = ca.Function(kind, [w, x], out)
-    return ocp.derived[key]
+        return ca.Function(kind, [w, x], out)
+
+    key = ("certificate", kind, None if delta is None else round(float(delta), 12))
+    return ocp.derived_value(key, build)
 
 
 def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float) -> np.ndarray:
@@ -124,14 +126,15 @@ def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float) -> np.ndarr
 
 
 def _variable_labels(ocp: OCP) -> list[str]:
-    if "variable_labels" not in ocp.derived:
+    def build() -> list[str]:
         labels = [f"bound w[{i}]" for i in range(ocp.n_vars)]
         for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
             for k, idx in enumerate(index):
                 for c, i in enumerate(idx):
                     labels[i] = f"bound {name}_{k}[{c}]"
-        ocp.derived["variable_labels"] = labels
-    return ocp.derived["variable_labels"]
+        return labels
+
+    return ocp.derived_value(("variable_labels",), build)
 
 
 def _certificates(ocp: OCP, f: ca.Function, w: np.ndarray, x: np.ndarray, tol: float):

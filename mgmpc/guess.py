@@ -24,6 +24,7 @@ import itertools
 
 import numpy as np
 
+from mgmpc.horizon import frozen
 from mgmpc.ocp import OCP, Plan
 from mgmpc.scenario import Scenario
 
@@ -87,28 +88,19 @@ def _shifted_nodes(ocp: OCP, plan: Plan, delta: float) -> np.ndarray:
     return ocp.pack(states, inputs)
 
 
-def _operator(ocp: OCP, key: tuple, build) -> np.ndarray:
-    if key not in ocp.derived:
-        op = build()
-        op.setflags(write=False)
-        ocp.derived[key] = op
-    return ocp.derived[key]
-
-
 def hold(ocp: OCP, x: np.ndarray) -> np.ndarray:
     """Current state everywhere (in each segment's space), zero inputs."""
     nx = ocp.horizon.segments[0].model.nx
-    H = _operator(ocp, ("hold",), lambda: _hold_nodes(ocp, np.eye(nx)))
+    H = ocp.derived_value(("hold",), lambda: frozen(_hold_nodes(ocp, np.eye(nx))))
     return H @ np.asarray(x, float)
 
 
 def shifted(ocp: OCP, previous: np.ndarray, x: np.ndarray, delta: float) -> np.ndarray:
     """The previous solution ``previous`` (a vector w) advanced by ``delta`` seconds, its first
     state replaced by the measured one."""
-    S = _operator(
-        ocp,
+    S = ocp.derived_value(
         ("shifted", round(float(delta), 12)),
-        lambda: _shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_vars)), delta),
+        lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_vars)), delta)),
     )
     w = S @ previous
     w[ocp.x_index[0]] = x

@@ -61,7 +61,7 @@ class Horizon:
     @cached_property
     def start(self) -> np.ndarray:
         """First node of every segment, and the last node of the horizon at the end."""
-        return _frozen(np.concatenate([[0], np.cumsum([s.steps for s in self.segments])]))
+        return frozen(np.concatenate([[0], np.cumsum([s.steps for s in self.segments])]))
 
     @cached_property
     def n_nodes(self) -> int:
@@ -71,11 +71,11 @@ class Horizon:
     def times(self) -> np.ndarray:
         """Prediction time of every node (s)."""
         dts = np.concatenate([np.full(s.steps, s.dt) for s in self.segments])
-        return _frozen(np.concatenate([[0.0], np.cumsum(dts)]))
+        return frozen(np.concatenate([[0.0], np.cumsum(dts)]))
 
     @cached_property
     def _lifts(self) -> tuple[np.ndarray, ...]:
-        return tuple(_frozen(np.linalg.pinv(P)) for P in self.projections)
+        return tuple(frozen(np.linalg.pinv(P)) for P in self.projections)
 
     def segment_of_node(self, k: int) -> int:
         """Segment whose variables node ``k`` carries (a boundary node belongs to the earlier)."""
@@ -151,6 +151,7 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
     return Horizon(tuple(segments), tuple(projections), bool(controller_cfg.boundary_stage_cost))
 
 
-def _frozen(a: np.ndarray) -> np.ndarray:
+def frozen(a: np.ndarray) -> np.ndarray:
+    """``a``, made read-only (layouts and operators shared for a whole run)."""
     a.setflags(write=False)
     return a

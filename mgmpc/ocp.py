@@ -10,8 +10,10 @@ state enters as the parameter ``p``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -83,8 +85,7 @@ class OCP:
     cost_terms: ca.Function  # (w, p) -> objective share of every segment
     constraints: ca.Function  # (w, p) -> g
     equality: list[bool] = field(default_factory=list)
-    # Operators and compiled functions derived from the OCP, built on first use (mgmpc.guess,
-    # mgmpc.certificate) and kept for the rest of the run
+    # Operators and functions derived from the OCP (see ``derived_value``)
     derived: dict = field(default_factory=dict, repr=False)
     _evaluator: Evaluator | None = field(default=None, init=False, repr=False)
 
@@ -109,6 +110,14 @@ class OCP:
     def node_values(self, w: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Node-wise states and inputs of w, each in the space of the node's own segment."""
         return [w[i] for i in self.x_index], [w[i] for i in self.u_index]
+
+    def derived_value(self, key: tuple, build: Callable[[], Any]) -> Any:
+        """``build()`` on the first call with ``key``, the same object on every later one: what
+        is derived from the OCP alone (guess operators, certificate functions, labels) is built
+        once per run, not per step."""
+        if key not in self.derived:
+            self.derived[key] = build()
+        return self.derived[key]
 
     def segment_costs(self, w: np.ndarray, x_current: np.ndarray) -> np.ndarray:
         """Objective share of every segment at ``w``."""
