@@ -59,7 +59,8 @@ def problem(row: str, backend: str, *overrides: str):
         validate(cfg)
         scenario = build_scenario(cfg.scenario)
         horizon = build_horizon(cfg.controller, scenario)
-        _PROBLEMS[key] = (cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver))
+        ocp = build_ocp(horizon, scenario, cfg.solver, cfg.controller.transcription)
+        _PROBLEMS[key] = (cfg, scenario, horizon, ocp)
     return _PROBLEMS[key]
 
 

@@ -86,7 +86,7 @@ def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
     wall0 = time.perf_counter()
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
-    ocp = build_ocp(horizon, scenario, cfg.solver)
+    ocp = build_ocp(horizon, scenario, cfg.solver, cfg.controller.transcription)
     build_s = time.perf_counter() - wall0
     rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
     steps_bar = bar(
@@ -137,6 +137,7 @@ def run(cfg: DictConfig, run_dir: Path, progress: bool = False) -> dict:
         "label": cfg.controller.label,
         "scenario": cfg.scenario.name,
         "solver": cfg.solver.name,
+        "transcription": cfg.controller.transcription,
         "n_vars": ocp.n_vars,
         "n_constraints": ocp.n_constraints,
         "plant_dt": cfg.closed_loop.dt,

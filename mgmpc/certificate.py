@@ -74,7 +74,7 @@ def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
         else:
             z, v = xk, u
         states.append(ca.DM(s.model.A(s.dt)) @ z + ca.DM(s.model.B(s.dt)) @ v)
-    w = ca.SX.zeros(ocp.n_vars)
+    w = ca.SX.zeros(ocp.n_w)
     for idx, value in (
         *zip(ocp.x_index, states, strict=True),
         *zip(ocp.u_index, inputs, strict=True),
@@ -96,7 +96,7 @@ def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
     (g violations, bound violations, cost) of the candidate; ``check`` (w, x) -> the same of w."""
 
     def build() -> ca.Function:
-        w = ca.SX.sym("w", ocp.n_vars)
+        w = ca.SX.sym("w", ocp.n_w)
         x = ca.SX.sym("x", ocp.horizon.segments[0].model.nx)
         if kind == "check":
             out = _violation_exprs(ocp, w, x)
@@ -127,7 +127,7 @@ def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float) -> np.ndarr
 
 def _variable_labels(ocp: OCP) -> list[str]:
     def build() -> list[str]:
-        labels = [f"bound w[{i}]" for i in range(ocp.n_vars)]
+        labels = [f"bound w[{i}]" for i in range(ocp.n_w)]
         for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
             for k, idx in enumerate(index):
                 for c, i in enumerate(idx):

@@ -25,6 +25,7 @@ FIRST_GUESSES = ("hold", "multistart")
 HOLD_MODES = ("state", "rest")
 TERMINAL_SETS = ("none", "ci")
 FALLBACKS = ("previous_plan", "solver_output")
+TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.ocp.single_shooting
 
 
 class ConfigError(ValueError):
@@ -127,6 +128,9 @@ class ControllerConf:
     scale_weights: bool = True  # Q_j = Q dt_j/dt_1 (paper eq. qadapt)
     # Count l_{j+1}(Proj(x_ks, u_ks)) at a segment boundary besides V_j(x_ks) (printed objective).
     boundary_stage_cost: bool = True
+    # The NLP the solver sees: states and inputs as variables (multiple_shooting), or the inputs
+    # only with the states simulated from them (single_shooting, the paper's decision vector)
+    transcription: str = "multiple_shooting"
     # Free numbers for interpolations in controller files (e.g. conf/controller/h_gran.yaml
     # derives its segments from k_s, n_long, dt2 so a sweep varies one horizon for all rows).
     params: dict[str, Any] = field(default_factory=dict)
@@ -399,6 +403,11 @@ def _validate_controller(c: Any, s: Any) -> None:
                     f"{key}.model: no projection from '{prev}' to '{seg.model}' "
                     "in scenario.projections"
                 )
+    if c.transcription not in TRANSCRIPTIONS:
+        raise ConfigError(
+            f"controller.transcription: unknown '{c.transcription}', expected one of "
+            f"{TRANSCRIPTIONS}"
+        )
     if c.segments[0].model != s.plant_model:
         raise ConfigError(
             f"controller.segments[0].model: the first segment must use the plant model "
@@ -419,7 +428,7 @@ def validate(cfg: DictConfig) -> None:
     ConfigError
         One line naming the offending key and what was expected.
     """
-    from mgmpc.solvers import SOLVERS  # the registry of backends lives with the backends
+    from mgmpc.solvers import SOLVERS, check_transcription  # the registry lives with the backends
 
     _validate_scenario(cfg.scenario)
     _validate_controller(cfg.controller, cfg.scenario)
@@ -427,6 +436,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"solver.name: unknown solver '{cfg.solver.name}', expected one of {sorted(SOLVERS)}"
         )
+    check_transcription(cfg.solver.name, cfg.solver.options, cfg.controller.transcription)
     if cfg.guess.strategy not in GUESS_STRATEGIES:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
@@ -469,6 +479,8 @@ def config_hash(cfg: DictConfig) -> str:
         data.get("scenario", {}).pop("perturbation", None)
     if not data.get("controller", {}).get("params"):
         data.get("controller", {}).pop("params", None)
+    if data.get("controller", {}).get("transcription") == "multiple_shooting":
+        data["controller"].pop("transcription")
     if not data.get("analysis", {}).get("global_reference", False):
         data.pop("analysis", None)
     blob = json.dumps(data, sort_keys=True, separators=(",", ":"))

@@ -115,7 +115,7 @@ def shifted(ocp: OCP, previous: np.ndarray, x: np.ndarray, delta: float) -> np.n
     state replaced by the measured one."""
     S = ocp.derived_value(
         ("shifted", round(float(delta), 12)),
-        lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_vars)), delta)),
+        lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_w)), delta)),
     )
     w = S @ previous
     w[ocp.x_index[0]] = x

@@ -5,6 +5,12 @@ solvers can detect the stages: w = [x_0, u_0, x_1, u_1, ..., x_K] and, per stage
 dynamics gap x_{k+1} - f(x_k, u_k), the initial constraint x_0 = p at k = 0, then the path
 constraints of node k (obstacles; projected bounds at a segment boundary). The current plant
 state enters as the parameter ``p``.
+
+This multiple-shooting layout is the OCP's own: plans, initial guesses, the Theorem 1 check and
+the records all use it. With ``transcription="single_shooting"`` (the paper's decision vector,
+the inputs only) the backend solves another NLP of the same problem (:class:`SingleShooting`,
+built from the multiple-shooting expressions by :func:`single_shooting`), and
+:meth:`OCP.solve` maps the guess into it and the solution back.
 """
 
 from __future__ import annotations
@@ -18,9 +24,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from mgmpc.config import TRANSCRIPTIONS, ConfigError
 from mgmpc.horizon import Horizon
 from mgmpc.scenario import Scenario
-from mgmpc.solvers import Structure, build_solver
+from mgmpc.solvers import Structure, build_solver, check_transcription
 from mgmpc.solvers.common import Evaluator, evaluator, stage_sizes
 
 
@@ -71,9 +78,47 @@ class SolveResult:
         return max(float(np.max(lower - v)), float(np.max(v - upper)), 0.0)
 
 
+# Labels of the rows of g that single shooting satisfies by construction
+DYNAMICS_LABELS = ("gap[", "init")
+
+
+@dataclass
+class SingleShooting:
+    """The single-shooting NLP of an OCP: the inputs of every node are the variables, every
+    state a function of them and of the current state ``p`` (forward simulation of each segment,
+    the projection at a boundary).
+
+    Every input of the multiple-shooting layout is kept, also u_{k_s} at a segment boundary
+    (it enters nothing but its bounds, and the paper's decision vector). g holds the path
+    constraints of the multiple-shooting NLP (obstacles, projected bounds) on the simulated
+    states, then the finite state bounds of every node after the first (CI sets included) as
+    rows ``state_bound[k=..][i]``; the dynamics gaps and the initial constraint hold by
+    construction and are gone.
+    """
+
+    nlp: dict  # x, p, f, g as given to the backend
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    labels: list[str]
+    equality: list[bool]
+    kept: np.ndarray  # indices in the multiple-shooting w of the NLP's variables
+    lift: ca.Function  # (w_nlp, p) -> the multiple-shooting w (forward simulation)
+
+    def restrict(self, w: np.ndarray) -> np.ndarray:
+        """The NLP's variables (the inputs) of a multiple-shooting vector ``w``."""
+        return np.asarray(w, float)[self.kept]
+
+
 @dataclass
 class OCP:
-    """A built OCP: the solver, its bounds, and the layout to pack and unpack solutions."""
+    """A built OCP: the solver, its bounds, and the layout to pack and unpack solutions.
+
+    ``lbx`` ... ``equality``, ``cost_terms``, ``constraints`` and ``nlp`` describe the problem in
+    the multiple-shooting layout w (see the module docstring); ``transcription`` is the NLP the
+    backend solves when it is another one (single shooting), else None.
+    """
 
     horizon: Horizon
     solver: ca.Function  # or a backend's own solver object (see mgmpc.solvers.common.evaluator)
@@ -92,20 +137,28 @@ class OCP:
     nlp: dict = field(default_factory=dict, repr=False)
     # Operators and functions derived from the OCP (see ``derived_value``)
     derived: dict = field(default_factory=dict, repr=False)
+    transcription: SingleShooting | None = field(default=None, repr=False)
     _evaluator: Evaluator | None = field(default=None, init=False, repr=False)
 
     @property
     def n_vars(self) -> int:
-        return int(self.lbx.size)
+        """Variables of the NLP the backend solves (the summary's ``n_vars``)."""
+        return int((self.transcription or self).lbx.size)
 
     @property
     def n_constraints(self) -> int:
-        return int(self.lbg.size)
+        """Constraints of the NLP the backend solves."""
+        return int((self.transcription or self).lbg.size)
+
+    @property
+    def n_w(self) -> int:
+        """Length of a plan vector w in the multiple-shooting layout."""
+        return int(self.lbx.size)
 
     def pack(self, states: list[np.ndarray], inputs: list[np.ndarray]) -> np.ndarray:
         """Flatten node-wise states (n_nodes) and inputs (n_nodes - 1) into a vector w (a matrix
         of columns w when the node values have a trailing column axis)."""
-        w = np.zeros((self.n_vars, *np.shape(states[0])[1:]))
+        w = np.zeros((self.n_w, *np.shape(states[0])[1:]))
         for k, idx in enumerate(self.x_index):
             w[idx] = states[k]
         for k, idx in enumerate(self.u_index):
@@ -169,19 +222,30 @@ class OCP:
         backend's solve), a backend's own compiled solver through ctypes. ``solve_time`` is
         ``perf_counter`` around copying ``w0`` and ``x_current`` in and the solve;
         ``t_wall_total`` is the solver's own time as the evaluator measures it.
+
+        ``w0`` and the result are in the multiple-shooting layout whatever the transcription:
+        for single shooting the guess is restricted to its inputs (inside the timed part) and the
+        solution lifted back by forward simulation (after it: the loop needs only the inputs).
         """
+        tr = self.transcription
         if self._evaluator is None:
-            self._evaluator = evaluator(self.solver, self.lbx, self.ubx, self.lbg, self.ubg)
+            nlp = tr or self
+            self._evaluator = evaluator(self.solver, nlp.lbx, nlp.ubx, nlp.lbg, nlp.ubg)
         ev = self._evaluator
         t0 = time.perf_counter()
-        ev.x0[:] = w0
+        ev.x0[:] = w0 if tr is None else tr.restrict(w0)
         ev.p[:] = x_current
         t_solver = ev.run()
         elapsed = time.perf_counter() - t0
         stats = ev.stats()
+        if tr is None:
+            w, g = ev.x.copy(), ev.g.copy()
+        else:
+            w = np.asarray(tr.lift(ev.x, x_current)).ravel()
+            g = np.asarray(self.constraints(w, x_current)).ravel()
         return SolveResult(
-            w=ev.x.copy(),
-            g=ev.g.copy(),
+            w=w,
+            g=g,
             objective=float(ev.f[0]),
             success=bool(stats.get("success", False)),
             status=str(stats.get("return_status", "unknown")),
@@ -207,7 +271,9 @@ def _implied(P_row: np.ndarray, lo: float, hi: float, src_lo: np.ndarray, src_hi
     return src_lo[nz[0]] >= lo and src_hi[nz[0]] <= hi
 
 
-def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
+def build_ocp(
+    horizon: Horizon, scenario: Scenario, solver_cfg, transcription: str = "multiple_shooting"
+) -> OCP:
     """Build the OCP of ``horizon`` on ``scenario`` with backend ``solver_cfg`` once.
 
     Parameters
@@ -218,16 +284,31 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
         Obstacles and the plant (whose state is the parameter).
     solver_cfg : DictConfig or mapping
         ``name`` and ``options`` of the backend.
+    transcription : {"multiple_shooting", "single_shooting"}
+        The NLP the backend solves (``controller.transcription``): states and inputs as
+        variables, or the inputs only (:func:`single_shooting`).
 
     Returns
     -------
     OCP
+
+    Raises
+    ------
+    ConfigError
+        For an unknown ``transcription``; as :class:`~mgmpc.solvers.SolverBuildError` if the
+        backend cannot take it (it needs the stages) or cannot be built.
     """
+    if transcription not in TRANSCRIPTIONS:
+        raise ConfigError(
+            f"transcription: unknown '{transcription}', expected one of {TRANSCRIPTIONS}"
+        )
+    check_transcription(solver_cfg["name"], solver_cfg.get("options") or {}, transcription)
     h = horizon
     K = h.n_nodes - 1
     p = ca.SX.sym("x_current", scenario.plant.nx)
     w, lbx, ubx, x_index, u_index = [], [], [], [], []
     g, lbg, ubg, labels, equality = [], [], [], [], []
+    next_states = []  # x_{k+1} = f(z_k, v_k), for single shooting
     seg_cost = [ca.SX(0) for _ in h.segments]
     n = 0
 
@@ -293,7 +374,8 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
         else:
             z, v = states[k], inputs[k]
         f = m_out.function()
-        add_con(states[k + 1] - f(z, v, seg_out.dt), 0.0, 0.0, f"gap[k={k}]")
+        next_states.append(f(z, v, seg_out.dt))
+        add_con(states[k + 1] - next_states[k], 0.0, 0.0, f"gap[k={k}]")
         if k == 0:
             add_con(states[0] - p, 0.0, 0.0, "init")
         else:
@@ -324,19 +406,35 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
     w_all, g_all = ca.vertcat(*w), ca.vertcat(*g)
     objective = sum(seg_cost[1:], seg_cost[0])
     nlp = {"x": w_all, "p": p, "f": objective, "g": g_all}
+    lbg_all, ubg_all = np.concatenate(lbg), np.concatenate(ubg)
+    shooting = None
+    if transcription == "single_shooting":
+        shooting = single_shooting(
+            nlp,
+            states,
+            inputs,
+            next_states,
+            (lbx_all, ubx_all, lbg_all, ubg_all),
+            labels,
+            x_index,
+            u_index,
+        )
+        structure = Structure(shooting.equality, shooting.labels)  # no stages
+    else:
+        structure = Structure(equality, labels, **stage_sizes(w_all, g_all, x_index, u_index))
     solver = build_solver(
         solver_cfg["name"],
-        nlp,
+        nlp if shooting is None else shooting.nlp,
         dict(solver_cfg.get("options") or {}),
-        Structure(equality, labels, **stage_sizes(w_all, g_all, x_index, u_index)),
+        structure,
     )
     return OCP(
         horizon=h,
         solver=solver,
         lbx=lbx_all,
         ubx=ubx_all,
-        lbg=np.concatenate(lbg),
-        ubg=np.concatenate(ubg),
+        lbg=lbg_all,
+        ubg=ubg_all,
         x_index=x_index,
         u_index=u_index,
         g_labels=labels,
@@ -344,4 +442,64 @@ def build_ocp(horizon: Horizon, scenario: Scenario, solver_cfg) -> OCP:
         constraints=ca.Function("constraints", [w_all, p], [g_all]),
         equality=equality,
         nlp=nlp,
+        transcription=shooting,
+    )
+
+
+def single_shooting(
+    nlp: dict,
+    states: list,
+    inputs: list,
+    next_states: list,
+    bounds: tuple[np.ndarray, ...],
+    labels: list[str],
+    x_index: list[np.ndarray],
+    u_index: list[np.ndarray],
+) -> SingleShooting:
+    """The single-shooting NLP of the multiple-shooting NLP ``nlp`` (:class:`SingleShooting`).
+
+    Every state symbol is replaced by its forward simulation from x_0 = p: node k + 1's state is
+    ``next_states[k]`` (the dynamics of the step leaving node k, through the projection at a
+    boundary) with node k's state substituted, recursively. The dynamics gaps and x_0 = p (the
+    rows labelled ``gap[...]`` and ``init``) vanish identically and are dropped; the finite
+    bounds of the simulated states become rows of g. ``bounds`` are (lbx, ubx, lbg, ubg) of
+    ``nlp``, ``labels`` its rows' names, ``x_index`` and ``u_index`` the places of the
+    states and inputs in its w.
+    """
+    p = nlp["p"]
+    lbx, ubx, lbg, ubg = bounds
+    simulated = [p]
+    for k, nxt in enumerate(next_states):
+        simulated.append(ca.substitute(nxt, states[k], simulated[k]))
+    x_sym, x_sim = ca.vertcat(*states), ca.vertcat(*simulated)
+    keep = np.flatnonzero([not lab.startswith(DYNAMICS_LABELS) for lab in labels])
+    rows = [ca.substitute(nlp["g"], x_sym, x_sim)[keep.tolist()]]
+    lo, hi, names = [lbg[keep]], [ubg[keep]], [labels[i] for i in keep]
+    for k in range(1, len(states)):
+        idx = np.asarray(x_index[k])
+        finite = np.flatnonzero(np.isfinite(lbx[idx]) | np.isfinite(ubx[idx]))
+        if finite.size:
+            rows.append(simulated[k][finite.tolist()])
+            lo.append(lbx[idx[finite]])
+            hi.append(ubx[idx[finite]])
+            names += [f"state_bound[k={k}][{i}]" for i in finite]
+    u_all = ca.vertcat(*inputs)
+    kept = np.concatenate(u_index)
+    lbg_ss, ubg_ss = np.concatenate(lo), np.concatenate(hi)
+    ss_nlp = {
+        "x": u_all,
+        "p": p,
+        "f": ca.substitute(nlp["f"], x_sym, x_sim),
+        "g": ca.vertcat(*rows),
+    }
+    return SingleShooting(
+        nlp=ss_nlp,
+        lbx=lbx[kept],
+        ubx=ubx[kept],
+        lbg=lbg_ss,
+        ubg=ubg_ss,
+        labels=names,
+        equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=True)],
+        kept=kept,
+        lift=ca.Function("lift", [u_all, p], [ca.substitute(nlp["x"], x_sym, x_sim)]),
     )

@@ -66,4 +66,9 @@ def make_problem(*overrides: str):
     validate(cfg)
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
-    return cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver)
+    return (
+        cfg,
+        scenario,
+        horizon,
+        build_ocp(horizon, scenario, cfg.solver, cfg.controller.transcription),
+    )

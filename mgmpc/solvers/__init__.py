@@ -7,6 +7,9 @@ object with ``evaluator(lbx, ubx, lbg, ubg)`` (see :func:`mgmpc.solvers.common.e
 (:class:`Structure`); backends that do not need it ignore it.
 A backend that cannot be built raises :class:`SolverBuildError` (a one-line
 :class:`~mgmpc.config.ConfigError`) naming what is missing or wrong.
+
+Backends that need the stage-wise multiple-shooting layout (the stages of w and g) refuse a
+single-shooting NLP (:func:`check_transcription`); the others take either.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import casadi as ca
 from mgmpc.solvers import codegen, fatrop, fatrop_c, gurobi, ipopt, sqp, sqp_hpipm
 from mgmpc.solvers.common import SolverBuildError, Structure, plain
 
-__all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver"]
+__all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver", "check_transcription"]
 
 SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "ipopt": ipopt.build,
@@ -29,6 +32,29 @@ SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "sqp_hpipm": sqp_hpipm.build,
     "global": gurobi.build,
 }
+
+
+# Backends that solve the OCP stage by stage (fatrop's structure detection, hpipm's stage sizes)
+STAGEWISE = ("fatrop", "fatrop_c", "sqp_hpipm")
+
+
+def needs_stages(name: str, options) -> bool:
+    """Whether backend ``name`` with ``options`` needs the stage-wise multiple-shooting layout."""
+    if name == "codegen":
+        return ((options or {}).get("backend") or codegen.DEFAULTS["backend"]) in STAGEWISE
+    return name in STAGEWISE
+
+
+def check_transcription(name: str, options, transcription: str) -> None:
+    """Raise :class:`SolverBuildError` (one line) if backend ``name`` cannot solve the OCP in
+    ``transcription``."""
+    if transcription == "single_shooting" and needs_stages(name, options):
+        takers = sorted(n for n in SOLVERS if not needs_stages(n, {}))
+        raise SolverBuildError(
+            f"solver {name}: needs the stage-wise multiple-shooting layout, which "
+            f"controller.transcription=single_shooting does not have (single shooting works "
+            f"with {', '.join(takers)}, and codegen with backend ipopt or sqp)"
+        )
 
 
 def build_solver(
