@@ -34,12 +34,14 @@ reproduce: $(STAMP)
 		hydra.sweep.dir="$$d/global" hydra.callbacks.aggregate.enabled=false) && \
 	$(PY) -m mgmpc.report "$$d" --out reports
 
-## Fast test suite (slow tests and benchmarks skipped).
+## Fast test suite (slow tests and benchmarks skipped). BLAS single-threaded as in `make bench`:
+## the dense backends' (fmincon_like, slsqp) small factorisations ran 10-30x slower with OpenBLAS
+## threads competing for the 2 shared cores.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(BENCH_ENV) $(PY) -m pytest -q
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q -m ''
+	$(BENCH_ENV) $(PY) -m pytest -q -m ''
 
 ## One closed loop: make run CONTROLLER=gran
 run: $(STAMP)

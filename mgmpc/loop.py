@@ -13,6 +13,7 @@ from mgmpc.certificate import Certificate
 from mgmpc.guess import initial_guesses, sample_plan
 from mgmpc.ocp import OCP, Plan, SolveResult
 from mgmpc.scenario import Scenario
+from mgmpc.solvers.common import EFFORT_INFO
 
 # Set by the signal handler of ``mgmpc.__main__``. CasADi turns a KeyboardInterrupt raised during a
 # solve into a stopped solve and swallows it, so the loop checks this flag after every solve.
@@ -181,7 +182,8 @@ def _closed_loop(records: list[StepRecord], scenario: Scenario) -> ClosedLoop:
 
 
 def _best(results: list[SolveResult]) -> SolveResult:
-    """The successful result of least objective (else the first), with summed effort."""
+    """The successful result of least objective (else the first), with summed effort (times,
+    iterations, evaluations)."""
     ok = [r for r in results if r.success]
     best = min(ok, key=lambda r: r.objective) if ok else results[0]
     if len(results) == 1:
@@ -191,4 +193,8 @@ def _best(results: list[SolveResult]) -> SolveResult:
         solve_time=sum(r.solve_time for r in results),
         t_wall_total=sum(r.t_wall_total for r in results),
         iterations=sum(r.iterations for r in results),
+        info={
+            **best.info,
+            **{k: sum(r.info[k] for r in results) for k in EFFORT_INFO if k in best.info},
+        },
     )

@@ -25,6 +25,7 @@ from mgmpc.horizon import Horizon
 from mgmpc.loop import ClosedLoop
 from mgmpc.metrics import min_clearance, penetration, side_passed, stage_costs
 from mgmpc.scenario import Scenario
+from mgmpc.solvers.common import EFFORT_INFO
 
 SUMMARY = "summary.json"
 STEPS = "steps.parquet"
@@ -141,6 +142,12 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: fl
         "solver_ms_median": float(np.median(wall_ms)),
         "iters_mean": float(iters.mean()),
         "iters_max": int(iters.max()),
+        # e.g. func_count_mean: evaluations of objective and constraints per step (fmincon_like)
+        **{
+            f"{key}_mean": float(np.mean([r.result.info[key] for r in cl.records]))
+            for key in EFFORT_INFO
+            if key in cl.records[0].result.info
+        },
         "failures": int(sum(not r.result.success for r in cl.records)),
         # failed solves of an OCP that Theorem 1's candidate shows feasible: solver failures
         "failures_feasible": int(

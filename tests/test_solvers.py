@@ -30,7 +30,7 @@ def _private_codegen_cache(tmp_path_factory, monkeypatch):
 
 
 def test_every_backend_is_registered_and_has_a_config():
-    assert set(SOLVERS) == {"ipopt", "global", *BACKENDS}
+    assert set(SOLVERS) == {"ipopt", "global", "fmincon_like", "slsqp", *BACKENDS}
     for name in SOLVERS:
         assert make_cfg(f"solver={name}").solver.name == name
 

@@ -1,8 +1,9 @@
 """Solver backends: each module builds a CasADi ``nlpsol`` from the NLP and its config options.
 
 ``SOLVERS`` maps the names accepted in ``solver.name`` to their build functions
-``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``) an
-object with ``evaluator(lbx, ubx, lbg, ubg)`` (see :func:`mgmpc.solvers.common.evaluator`).
+``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``,
+``global``, ``fmincon_like``, ``slsqp``) an object with ``evaluator(lbx, ubx, lbg, ubg)`` (see
+:func:`mgmpc.solvers.common.evaluator`).
 ``structure`` carries what structure-exploiting backends need beyond the NLP itself
 (:class:`Structure`); backends that do not need it ignore it.
 A backend that cannot be built raises :class:`SolverBuildError` (a one-line
@@ -18,7 +19,17 @@ from collections.abc import Callable
 
 import casadi as ca
 
-from mgmpc.solvers import codegen, fatrop, fatrop_c, gurobi, ipopt, sqp, sqp_hpipm
+from mgmpc.solvers import (
+    codegen,
+    fatrop,
+    fatrop_c,
+    fmincon_like,
+    gurobi,
+    ipopt,
+    slsqp,
+    sqp,
+    sqp_hpipm,
+)
 from mgmpc.solvers.common import SolverBuildError, Structure, plain
 
 __all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver", "check_transcription"]
@@ -31,6 +42,8 @@ SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "fatrop_c": fatrop_c.build,
     "sqp_hpipm": sqp_hpipm.build,
     "global": gurobi.build,
+    "fmincon_like": fmincon_like.build,
+    "slsqp": slsqp.build,
 }
 
 

@@ -19,6 +19,11 @@ from mgmpc.config import ConfigError
 TIMED = {"print_time": False, "record_time": True, "calc_lam_p": False}
 
 
+# Keys of a solve's statistics (SolveResult.info) that count work like the iterations: summed over
+# the starts of a closed-loop step, averaged per step in summary.json (``<key>_mean``)
+EFFORT_INFO = ("func_count",)
+
+
 class SolverBuildError(ConfigError):
     """A backend cannot be built; the message is one line naming what is missing."""
 
