@@ -35,7 +35,11 @@ from mgmpc.solvers import SOLVERS
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
 ROWS = list(TABLE1_ROWS)
-BACKENDS = list(SOLVERS)
+# The fmincon-class backends (dense, finite differences: ~1 s a step) have their own, shorter
+# benchmark (test_bench_fmincon.py); the global one certifies optima and is not a speed contender
+# (and its size-limited licence refuses the long horizons of the scaling study).
+DENSE = ("fmincon_like", "slsqp")
+BACKENDS = [be for be in SOLVERS if be not in (*DENSE, "global")]
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)
@@ -118,6 +122,7 @@ def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> 
         "solve_s": solve.tolist(),
         "t_wall_total_s": t_wall.tolist(),
         "iterations": [int(r.iterations) for r in res],
+        "func_count": [float(r.info.get("func_count", np.nan)) for r in res],
         "failures": int(sum(not r.success for r in res)),
         "cost": float(stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref)[0].sum()),
         "side": side_passed(positions, scenario.obstacles[scenario.side_obstacle]),
