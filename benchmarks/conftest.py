@@ -129,6 +129,39 @@ def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> 
     }
 
 
+def interleaved_effort(benchmark, built: dict, n_rounds: int) -> None:
+    """The effort benchmark of one backend: each round runs every row's 50-step closed loop
+    (``built``: row -> problem), the row order rotated from round to round so that a change of
+    machine load hits all rows of a round alike; per-row figures of every round go into
+    ``extra_info["rounds"]`` (the report bootstraps rounds)."""
+    rows = list(built)
+    rounds: list[dict] = []
+
+    def one_round():
+        shift = len(rounds) % len(rows)
+        result = {}
+        for row in rows[shift:] + rows[:shift]:
+            _, scenario, _, ocp = built[row]
+            r = loop_round(ocp, scenario)
+            result[row] = {
+                "mean_solve_s": float(np.mean(r["solve_s"])),
+                "median_solve_s": float(np.median(r["solve_s"])),
+                "iterations_mean": float(np.mean(r["iterations"])),
+                "func_count_mean": float(np.mean(r["func_count"])),
+                "failures": r["failures"],
+                "cost": r["cost"],
+                "side": r["side"],
+            }
+        rounds.append(result)
+
+    for row in rows:  # warm-up outside the record
+        _, scenario, _, ocp = built[row]
+        loop_round(ocp, scenario, steps=2)
+    benchmark.extra_info["n_vars"] = {row: built[row][3].n_vars for row in rows}
+    calibrated(benchmark, one_round, n_rounds)
+    benchmark.extra_info["rounds"] = rounds
+
+
 def calibration() -> float:
     """Seconds of a fixed workload (~1.5 ms: an interpreted loop and small matrix products, the mix
     of a closed-loop step): how fast the machine runs right now."""

@@ -5,34 +5,12 @@ rows of a round alike (the effort ratios are paired within a round; the report b
 
 from __future__ import annotations
 
-import numpy as np
-from conftest import ROWS, calibrated, loop_round, problem
+from conftest import ROWS, interleaved_effort, problem
 
 EFFORT_ROUNDS = 10
 
 
 def test_effort_interleaved(benchmark, backend):
-    built = {row: problem(row, backend) for row in ROWS}
-    rounds: list[dict] = []
-
-    def one_round():
-        shift = len(rounds) % len(ROWS)
-        result = {}
-        for row in ROWS[shift:] + ROWS[:shift]:
-            _, scenario, _, ocp = built[row]
-            r = loop_round(ocp, scenario)
-            result[row] = {
-                "mean_solve_s": float(np.mean(r["solve_s"])),
-                "median_solve_s": float(np.median(r["solve_s"])),
-                "iterations_mean": float(np.mean(r["iterations"])),
-                "failures": r["failures"],
-            }
-        rounds.append(result)
-
-    for row in ROWS:  # warm-up outside the record
-        _, scenario, _, ocp = built[row]
-        loop_round(ocp, scenario, steps=3)
     benchmark.group = f"effort:{backend}"
-    benchmark.extra_info.update(backend=backend, n_vars={row: built[row][3].n_vars for row in ROWS})
-    calibrated(benchmark, one_round, EFFORT_ROUNDS)
-    benchmark.extra_info["rounds"] = rounds
+    benchmark.extra_info["backend"] = backend
+    interleaved_effort(benchmark, {row: problem(row, backend) for row in ROWS}, EFFORT_ROUNDS)

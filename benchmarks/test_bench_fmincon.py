@@ -9,9 +9,8 @@ they run fewer rounds than the sparse backends.
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from conftest import ROWS, calibrated, loop_round, problem, reference_problems
+from conftest import ROWS, interleaved_effort, problem, reference_problems
 
 from mgmpc.solvers.fmincon_like import METHODS as CANDIDATES
 
@@ -27,37 +26,10 @@ def _problem(row, backend, transcription):
 @pytest.mark.parametrize("transcription", TRANSCRIPTIONS)
 @pytest.mark.parametrize("backend", list(ROUNDS))
 def test_effort_fmincon_class(benchmark, backend, transcription):
-    built = {row: _problem(row, backend, transcription) for row in ROWS}
-    rounds: list[dict] = []
-
-    def one_round():
-        shift = len(rounds) % len(ROWS)
-        result = {}
-        for row in ROWS[shift:] + ROWS[:shift]:
-            _, scenario, _, ocp = built[row]
-            r = loop_round(ocp, scenario)
-            result[row] = {
-                "mean_solve_s": float(np.mean(r["solve_s"])),
-                "median_solve_s": float(np.median(r["solve_s"])),
-                "iterations_mean": float(np.mean(r["iterations"])),
-                "func_count_mean": float(np.mean(r["func_count"])),
-                "failures": r["failures"],
-                "cost": r["cost"],
-                "side": r["side"],
-            }
-        rounds.append(result)
-
-    for row in ROWS:  # warm-up outside the record
-        _, scenario, _, ocp = built[row]
-        loop_round(ocp, scenario, steps=2)
     benchmark.group = f"effort_tr:{backend}:{transcription}"
-    benchmark.extra_info.update(
-        backend=backend,
-        transcription=transcription,
-        n_vars={row: built[row][3].n_vars for row in ROWS},
-    )
-    calibrated(benchmark, one_round, ROUNDS[backend])
-    benchmark.extra_info["rounds"] = rounds
+    benchmark.extra_info.update(backend=backend, transcription=transcription)
+    built = {row: _problem(row, backend, transcription) for row in ROWS}
+    interleaved_effort(benchmark, built, ROUNDS[backend])
 
 
 @pytest.mark.parametrize("transcription", TRANSCRIPTIONS)
