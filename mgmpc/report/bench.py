@@ -60,6 +60,8 @@ def load(path: Path) -> dict:
         "peers": {},
         "effort": {},
         "versus": {},
+        "effort_tr": {},
+        "candidates": {},
         "meta": {},
     }
     for b in data["benchmarks"]:
@@ -80,6 +82,10 @@ def load(path: Path) -> dict:
             out["versus"][info["row"]] = info
         elif kind == "effort":
             out["effort"][info["backend"]] = info
+        elif kind == "effort_tr":
+            out["effort_tr"][(info["backend"], info["transcription"])] = info
+        elif kind == "candidates":
+            out["candidates"][(info["row"], info["transcription"])] = info
         elif kind == "peers":
             out["peers"][info["name"]] = {**info, "stats": b["stats"]}
     mi = data.get("machine_info", {})
@@ -157,32 +163,38 @@ def per_step_table(stats: dict, rows, backends) -> pd.DataFrame:
     return t
 
 
+def _against(stats: dict, rows, names, reference: str):
+    """(row, name, figures, relative V* difference, reference figures) of every row x name
+    present in ``stats``, against ``reference`` of the same row (NaN, None without)."""
+    for row in rows:
+        ref = stats.get((row, reference))
+        for name in names:
+            s = stats.get((row, name))
+            if s is not None:
+                d = (s["cost"] - ref["cost"]) / ref["cost"] if ref else math.nan
+                yield row, name, s, d, ref
+
+
 def agreement_table(stats: dict, rows, backends) -> pd.DataFrame:
     recs = []
-    for row in rows:
-        ref = stats.get((row, "ipopt"))
-        for be in backends:
-            s = stats.get((row, be))
-            if s is None:
-                continue
-            d = (s["cost"] - ref["cost"]) / ref["cost"] if ref else math.nan
-            same = ref is not None and s["side"] == ref["side"]
-            recs.append(
-                {
-                    "row": row,
-                    "backend": be,
-                    "n_vars": s["n_vars"],
-                    "V*": f"{s['cost']:.1f}",
-                    "dV_vs_ipopt_pct": f"{100 * d:+.3f}",
-                    "side": s["side"],
-                    "agrees": bool(same and abs(d) <= AGREE_REL),
-                    "iters_mean": s["iters"],
-                    "ms_per_iter": s["ms_per_iter"],
-                    "failures": s["failures"],
-                    "overhead_call_pct": 100 * s["overhead_call"],
-                    "overhead_loop_pct": 100 * s["overhead_loop"],
-                }
-            )
+    for row, be, s, d, ref in _against(stats, rows, backends, "ipopt"):
+        same = ref is not None and s["side"] == ref["side"]
+        recs.append(
+            {
+                "row": row,
+                "backend": be,
+                "n_vars": s["n_vars"],
+                "V*": f"{s['cost']:.1f}",
+                "dV_vs_ipopt_pct": f"{100 * d:+.3f}",
+                "side": s["side"],
+                "agrees": bool(same and abs(d) <= AGREE_REL),
+                "iters_mean": s["iters"],
+                "ms_per_iter": s["ms_per_iter"],
+                "failures": s["failures"],
+                "overhead_call_pct": 100 * s["overhead_call"],
+                "overhead_loop_pct": 100 * s["overhead_loop"],
+            }
+        )
     return pd.DataFrame(recs)
 
 
@@ -254,6 +266,7 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
             iter_ratio = p["iters"] / g["iters"]
             ms_iter = tuple(1e3 * x["per_round_mean"].mean() / x["iters"] for x in (p, g))
             ratios[be] = {
+                "fevals": (p.get("fevals", math.nan), g.get("fevals", math.nan)),
                 "ratio": r,
                 "ci": (lo, hi),
                 "iter_ratio": iter_ratio,
@@ -269,7 +282,7 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
 
 
 def _pct(v: float) -> str:
-    return "– (no significant saving)" if math.isnan(v) else f"{100 * v:.0f} %"
+    return "– (no significant saving)" if math.isnan(v) else f"{round(100 * v):d} %"
 
 
 def _share(part: float, total: float) -> float:
@@ -281,6 +294,40 @@ def _share(part: float, total: float) -> float:
 
 def _change(ratio: float, less: str, more: str) -> str:
     return f"{100 * abs(1 - ratio):.0f} % {less if ratio < 1 else more}"
+
+
+def ratio_table(ratios: dict) -> list[str]:
+    """proposed/gran per backend with its split into fewer iterations and cheaper iterations
+    (and the evaluations per step where the backend counts them), and how to read it."""
+    evals = any(math.isfinite(r["fevals"][0]) for r in ratios.values())
+    L = [
+        "| backend | proposed / gran | 95 % CI | paper | iterations / step (proposed, gran) | "
+        + ("evaluations / step (proposed, gran) | " if evals else "")
+        + "ms / iteration (proposed, gran) | n_vars (proposed, gran) | "
+        "share of the log-ratio from fewer iterations | from cheaper iterations |",
+        "|:--|--:|:--|--:|:--|" + (":--|" if evals else "") + ":--|:--|--:|--:|",
+    ]
+    for be, r in ratios.items():
+        s_it = _share(r["iter_ratio"], r["ratio"])
+        s_var = _share(r["per_iter_ratio"], r["ratio"])
+        if r["ci"][0] <= 1.0 <= r["ci"][1]:  # no saving to split
+            s_it = s_var = math.nan
+        fe = f"{r['fevals'][0]:.0f}, {r['fevals'][1]:.0f} | " if evals else ""
+        L.append(
+            f"| {be} | {r['ratio']:.2f} | [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] | "
+            f"{PAPER_RATIO:.2f} | {r['iters'][0]:.1f}, {r['iters'][1]:.1f} | {fe}"
+            f"{r['ms_per_iter'][0]:.3f}, {r['ms_per_iter'][1]:.3f} | "
+            f"{r['n_vars'][0]}, {r['n_vars'][1]} | {_pct(s_it)} | {_pct(s_var)} |"
+        )
+    return [
+        *L,
+        "",
+        "Reading: proposed/gran time = (iterations ratio) × (time-per-iteration ratio). The "
+        "time-per-iteration ratio is what fewer decision variables (and constraints) buy; the "
+        "iterations ratio is what a better-conditioned problem buys. The last two columns "
+        "split log(time ratio) between the two (they add up to 100 %; a negative share means "
+        "that factor works against the saving).",
+    ]
 
 
 def explain(ratios: dict) -> list[str]:
@@ -395,6 +442,237 @@ def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None
     plt.close(fig)
 
 
+# --- the fmincon class (benchmarks/test_bench_fmincon.py) ---------------------------------------
+
+TRANSCRIPTION_SHORT = {"multiple_shooting": "MS", "single_shooting": "SS"}
+DENSE_ORDER = ("ipopt", "slsqp", "fmincon_like")  # the sparse reference first
+
+
+def fmincon_inputs(data: dict) -> tuple[dict, list[str]]:
+    """Per (row, label) of the interleaved fmincon-class loops (label: backend and MS/SS): the
+    per-round mean solve time and iterations, the evaluations per step, n_vars, and the loop's
+    V*, side and failures (the same in every round: the loops are deterministic)."""
+    out = {}
+    for (be, tr), info in data["effort_tr"].items():
+        label = f"{be} {TRANSCRIPTION_SHORT.get(tr, tr)}"
+        for row, n in info["n_vars"].items():
+            rs = [r[row] for r in info["rounds"]]
+            out[(row, label)] = {
+                "per_round_mean": np.array([r["mean_solve_s"] for r in rs]),
+                "per_round_iters": np.array([r["iterations_mean"] for r in rs]),
+                "iters": float(np.mean([r["iterations_mean"] for r in rs])),
+                "fevals": float(np.mean([r["func_count_mean"] for r in rs])),
+                "n_vars": int(n),
+                "cost": float(rs[0]["cost"]),
+                "side": rs[0]["side"],
+                "failures": int(rs[0]["failures"]),
+                "rounds": len(rs),
+            }
+    order = [f"{be} {t}" for be in DENSE_ORDER for t in ("MS", "SS")]
+    labels = _present({lab for _, lab in out}, order)
+    return out, labels
+
+
+def per_iteration_fits(src: dict, labels, rows, seed: int = 0, n: int = 2000) -> dict:
+    """Fitted exponent of the time per iteration over n_vars across the rows, per label and per
+    backend (both transcriptions pooled), with a 95 % bootstrap interval over rounds (resampled
+    jointly for all rows: they ran in the same rounds)."""
+    rng = np.random.default_rng(seed)
+    groups = {lab: [lab] for lab in labels}
+    for be in {lab.rsplit(" ", 1)[0] for lab in labels}:
+        both = [lab for lab in labels if lab.rsplit(" ", 1)[0] == be]
+        if len(both) > 1:
+            groups[f"{be} (MS and SS)"] = both
+    out = {}
+    for name, labs in groups.items():
+        pts = [src[(row, lab)] for lab in labs for row in rows if (row, lab) in src]
+        if len(pts) < 2:
+            continue
+        nv = np.array([p["n_vars"] for p in pts], float)
+        per_iter = [1e3 * p["per_round_mean"] / p["per_round_iters"] for p in pts]
+        k = min(v.size for v in per_iter)
+        est = fit_exponent(nv, [float(np.mean(v)) for v in per_iter])
+        idx = rng.integers(0, k, (n, k))
+        boot = np.array([[np.mean(v[:k][i]) for v in per_iter] for i in idx])
+        slopes = np.polyfit(np.log(nv), np.log(boot.T), 1)[0]
+        lo, hi = np.percentile(slopes, [2.5, 97.5])
+        evals = [p["fevals"] / p["iters"] for p in pts if math.isfinite(p["fevals"])]
+        out[name] = {
+            "exponent": est,
+            "ci": (float(lo), float(hi)),
+            "n_vars": (int(nv.min()), int(nv.max())),
+            "evals_per_iter": (min(evals), max(evals)) if evals else None,
+        }
+    return out
+
+
+def quality_table(src: dict, labels, rows) -> pd.DataFrame:
+    """V*, its difference from IPOPT's (multiple shooting, the Table I runs), side and failed
+    solves of every row's 50-step closed loop per label."""
+    t = pd.DataFrame(index=rows, columns=labels, dtype=object)
+    for row, lab, s, d, _ in _against(src, rows, labels, "ipopt MS"):
+        vs = f" ({100 * d:+.2f} %)" if math.isfinite(d) else ""
+        t.loc[row, lab] = f"{s['cost']:.0f}{vs} {s['side']}, {s['failures']} failed"
+    t.index.name = "V* (vs ipopt MS), side, failed solves"
+    return t
+
+
+def candidates_table(cands: dict) -> pd.DataFrame:
+    """The two fmincon_like methods on the same replayed OCPs."""
+    recs = []
+    for (row, tr), info in sorted(cands.items()):
+        for method, r in info["methods"].items():
+            ok = np.array(r["success"])
+            rel = np.abs(np.array(r["objective_rel"]))[ok]
+            stops = sorted({st for st, good in zip(r["status"], ok, strict=True) if not good})
+            recs.append(
+                {
+                    "row": row,
+                    "transcription": TRANSCRIPTION_SHORT.get(tr, tr),
+                    "n_vars": info["n_vars"],
+                    "method": method,
+                    "converged": f"{int(ok.sum())}/{ok.size}",
+                    "iterations (median)": float(np.median(r["iterations"])),
+                    "evaluations (median)": float(np.median(r["evaluations"])),
+                    "max |V/V_ipopt - 1| (converged)": f"{rel.max():.1e}" if rel.size else "–",
+                    "median ms / solve": 1e3 * float(np.median(r["solve_s"])),
+                    "stopped by": ", ".join(stops) or "–",
+                }
+            )
+    return pd.DataFrame(recs)
+
+
+def _against_paper(r: float, ci: tuple[float, float], paper: float) -> str:
+    if ci[0] <= paper <= ci[1]:
+        return "the paper's value lies in the interval"
+    return f"{round(100 * (r / paper - 1)):+d} % from the paper's"
+
+
+def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]:
+    """The paper's 151 % / 226 % / 0.67 against each fmincon-class label, in words."""
+    rng = np.random.default_rng(seed)
+    p151, p226 = PAPER_EFFORT["proposed"] / 100, PAPER_EFFORT["gran"] / 100
+    L = ["**Is the paper's effort claim reproduced by this solver class?**", ""]
+    closest = None
+    for lab in labels:
+        keys = [(row, lab) for row in ("proposed", "gran", "standard_n10")]
+        if lab not in ratios or not all(k in src for k in keys):
+            continue
+        p, g, s10 = (src[k]["per_round_mean"] for k in keys)
+        rp, rg = p.mean() / s10.mean(), g.mean() / s10.mean()
+        cp, cg = bootstrap_paired(p, s10, rng), bootstrap_paired(g, s10, rng)
+        r = ratios[lab]
+        L.append(
+            f"- {lab}: proposed {100 * rp:.0f} % [{100 * cp[0]:.0f}, {100 * cp[1]:.0f}] of "
+            f"standard_n10 (paper {100 * p151:.0f} %: {_against_paper(rp, cp, p151)}), gran "
+            f"{100 * rg:.0f} % [{100 * cg[0]:.0f}, {100 * cg[1]:.0f}] (paper {100 * p226:.0f} %: "
+            f"{_against_paper(rg, cg, p226)}), proposed/gran {r['ratio']:.2f} "
+            f"[{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] (paper {PAPER_RATIO:.2f}: "
+            f"{_against_paper(r['ratio'], r['ci'], PAPER_RATIO)})."
+        )
+        if lab.split(" ")[0] != "ipopt":
+            dist = abs(math.log(r["ratio"] / PAPER_RATIO)) + abs(math.log(rg / p226))
+            if closest is None or dist < closest[0]:
+                closest = (dist, lab, r)
+    if closest is not None:
+        _, lab, r = closest
+        s_it, s_var = _share(r["iter_ratio"], r["ratio"]), _share(r["per_iter_ratio"], r["ratio"])
+        saving = r["ci"][1] < 1.0
+        L += [
+            "",
+            f"Closest to the paper's pattern (proposed/gran and gran/standard_n10 together): "
+            f"**{lab}**. Its proposed/gran ratio {r['ratio']:.2f} is iterations "
+            f"{r['iters'][0]:.1f} / {r['iters'][1]:.1f} per step × time per iteration "
+            f"{r['ms_per_iter'][0]:.1f} / {r['ms_per_iter'][1]:.1f} ms"
+            + (
+                f": {_pct(s_var)} of the log-ratio comes from the cheaper iteration of the "
+                f"smaller problem ({r['n_vars'][0]} against {r['n_vars'][1]} variables, "
+                f"{r['fevals'][0]:.0f} against {r['fevals'][1]:.0f} evaluations per step) and "
+                f"{_pct(s_it)} from fewer iterations."
+                if saving
+                else "; the interval reaches 1: no saving to split."
+            ),
+        ]
+    return L
+
+
+def fmincon_section(data: dict) -> list[str]:
+    """The paper's effort claim with the fmincon-class backends, both transcriptions."""
+    src, labels = fmincon_inputs(data)
+    rows = _present({r for r, _ in src}, ROWS)
+    eff, ratios = effort(src, rows, labels, paired=True)
+    fits = per_iteration_fits(src, labels, rows)
+    rounds = {lab: src[(rows[0], lab)]["rounds"] for lab in labels}
+    L = [
+        "## The effort claim with an fmincon-class solver",
+        "",
+        "The paper timed fmincon with its defaults: interior point, dense BFGS Hessian, "
+        "forward-difference gradients, its decision vector the inputs only (single shooting). "
+        "`solver=fmincon_like` is a stand-in of that algorithm class, **not fmincon** "
+        "(`mgmpc/solvers/fmincon_like.py`: IPOPT's direct-step barrier method with a full-memory "
+        "BFGS on a black box that gives only values of objective and constraints, derivatives "
+        "by forward differences with fmincon's step, every evaluation counted as fmincon's "
+        "funcCount, fmincon's tolerances and limits); `solver=slsqp` is SciPy's dense SQP on the "
+        "same black box; IPOPT (exact Hessian, sparse) is the reference. MS: multiple shooting "
+        "(states and inputs as variables), SS: single shooting (`controller.transcription="
+        "single_shooting`). Every round runs every row's 50-step closed loop in a rotated order "
+        "(`benchmarks/test_bench_fmincon.py`; rounds: "
+        + ", ".join(f"{lab} {k}" for lab, k in rounds.items())
+        + f"); intervals: paired bootstrap over rounds, {N_BOOT} resamples. Times are "
+        "Python's and IPOPT's, not MATLAB's: ratios, iterations and evaluations are what carry "
+        "over.",
+        "",
+        "Effort % of standard_n10 of the same backend and transcription, [95 % CI]:",
+        "",
+        _md(eff.fillna("")),
+        "",
+        *ratio_table(ratios),
+        "",
+        "Time per iteration against n_vars (over the seven rows; fitted exponent of ms per "
+        "iteration, 95 % bootstrap interval over rounds; with forward differences an iteration "
+        "costs about n_vars + 1 evaluations):",
+        "",
+        "| backend | n_vars | exponent [95 % CI] | evaluations per iteration |",
+        "|:--|:--|:--|:--|",
+        *[
+            f"| {name} | {f['n_vars'][0]}-{f['n_vars'][1]} | {f['exponent']:.2f} "
+            f"{_ci(f['ci'])} | "
+            + (
+                f"{f['evals_per_iter'][0]:.0f}-{f['evals_per_iter'][1]:.0f}"
+                if f["evals_per_iter"]
+                else "– (exact derivatives)"
+            )
+            + " |"
+            for name, f in fits.items()
+        ],
+        "",
+        *fmincon_verdict(src, ratios, labels),
+        "",
+        "Solution quality, every row's closed loop beside IPOPT's: a cheaper effort that came "
+        "with another path would show here (standard_n8_dt04's failed solves are OCPs without "
+        "a feasible point, the same for every solver):",
+        "",
+        _md(quality_table(src, labels, rows).fillna("")),
+        "",
+    ]
+    if data["candidates"]:
+        L += [
+            "**Which stand-in.** Two maintained open implementations of fmincon's class were "
+            "measured on the same OCPs (state and initial guess of every 5th solve of the IPOPT "
+            "reference loop), both on the same finite-difference black box with fmincon's "
+            "tolerances and limits: `method=ipopt` (the default) and `method=trust-constr` "
+            "(SciPy's Byrd-Hribar-Nocedal trust-region barrier SQP, the method MathWorks cites "
+            "for fmincon's interior point, with one damped BFGS of the Lagrangian). fmincon's "
+            "interior point takes a direct, factorised step with a line search whenever its "
+            "local model is convex, which a BFGS Hessian always is; trust-constr always takes a "
+            "projected-CG trust-region step, IPOPT a direct step. The measurement:",
+            "",
+            candidates_table(data["candidates"]).to_markdown(index=False, floatfmt=".3g"),
+            "",
+        ]
+    return L
+
+
 # --- rendering -----------------------------------------------------------------------------------
 
 
@@ -502,34 +780,13 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "",
             _md(eff.fillna("")),
             "",
-            "| backend | proposed / gran | 95 % CI | paper | iterations / step (proposed, gran) | "
-            "ms / iteration (proposed, gran) | n_vars (proposed, gran) | "
-            "share of the log-ratio from fewer iterations | from cheaper iterations |",
-            "|:--|--:|:--|--:|:--|:--|:--|--:|--:|",
-        ]
-        for be, r in ratios.items():
-            s_it = _share(r["iter_ratio"], r["ratio"])
-            s_var = _share(r["per_iter_ratio"], r["ratio"])
-            if r["ci"][0] <= 1.0 <= r["ci"][1]:  # no saving to split
-                s_it = s_var = math.nan
-            L.append(
-                f"| {be} | {r['ratio']:.2f} | [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] | "
-                f"{PAPER_RATIO:.2f} | "
-                f"{r['iters'][0]:.1f}, {r['iters'][1]:.1f} | {r['ms_per_iter'][0]:.3f}, "
-                f"{r['ms_per_iter'][1]:.3f} | {r['n_vars'][0]}, {r['n_vars'][1]} | "
-                f"{_pct(s_it)} | {_pct(s_var)} |"
-            )
-        L += [
-            "",
-            "Reading: proposed/gran time = (iterations ratio) × (time-per-iteration ratio). The "
-            "time-per-iteration ratio is what fewer decision variables (and constraints) buy; the "
-            "iterations ratio is what a better-conditioned problem buys. The last two columns "
-            "split log(time ratio) between the two (they add up to 100 %; a negative share means "
-            "that factor works against the saving).",
+            *ratio_table(ratios),
             "",
             *explain(ratios),
             "",
         ]
+    if data["effort_tr"]:
+        L += fmincon_section(data)
     L += _targets(stats, data)
     if data["scaling"]:
         L += _scaling_section(data["scaling"], out_dir)

@@ -1,0 +1,92 @@
+"""The fmincon-class section of reports/bench.md from a synthetic benchmark run."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mgmpc.report.bench import fmincon_inputs, load, per_iteration_fits, render
+from mgmpc.report.tables import TABLE1_ROWS
+
+ROWS = list(TABLE1_ROWS)
+# time per step relative to standard_n10 as the paper printed it (proposed 151 %, gran 226 %)
+SHAPE = {row: 1.0 + 0.1 * i for i, row in enumerate(ROWS)} | {"proposed": 1.51, "gran": 2.26}
+
+
+def effort_benchmark(backend, transcription, n_vars, per_iter_s, rounds=4):
+    rng = np.random.default_rng(0)
+    out = []
+    for _ in range(rounds):
+        noise = 1 + 0.002 * rng.standard_normal()  # the machine's speed, shared by the round
+        out.append(
+            {
+                row: {
+                    "mean_solve_s": per_iter_s[row] * 10 * noise,
+                    "median_solve_s": per_iter_s[row] * 10 * noise,
+                    "iterations_mean": 10.0,
+                    "func_count_mean": 10.0 * (n_vars[row] + 1),
+                    "failures": 0,
+                    "cost": 5500.0,
+                    "side": "above",
+                }
+                for row in ROWS
+            }
+        )
+    return {
+        "group": f"effort_tr:{backend}:{transcription}",
+        "stats": {},
+        "extra_info": {
+            "backend": backend,
+            "transcription": transcription,
+            "n_vars": n_vars,
+            "rounds": out,
+        },
+    }
+
+
+@pytest.fixture
+def bench_json(tmp_path):
+    # 10 iterations a step; fmincon_like: an iteration costs 1e-5 s * SHAPE (the paper's
+    # ratios exactly), ipopt: 1e-5 s * n_vars^2 (exponent 2)
+    n_vars = {row: 20 + 2 * i for i, row in enumerate(ROWS)}
+    data = {
+        "benchmarks": [
+            effort_benchmark(
+                "fmincon_like", "single_shooting", n_vars, {r: 1e-5 * SHAPE[r] for r in ROWS}
+            ),
+            effort_benchmark(
+                "ipopt", "multiple_shooting", n_vars, {r: 1e-5 * n_vars[r] ** 2 for r in ROWS}
+            ),
+        ]
+    }
+    path = tmp_path / "bench.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_exponent_and_ratios_are_recovered(bench_json):
+    data = load(bench_json)
+    src, labels = fmincon_inputs(data)
+    assert labels == ["ipopt MS", "fmincon_like SS"]
+    fits = per_iteration_fits(src, labels, ROWS)
+    assert fits["ipopt MS"]["exponent"] == pytest.approx(2.0, abs=0.01)
+    lo, hi = fits["ipopt MS"]["ci"]
+    assert lo <= 2.0 <= hi
+    assert fits["fmincon_like SS"]["evals_per_iter"] == (21.0, 33.0)  # n_vars + 1
+
+
+def test_section_says_whether_the_paper_is_reproduced(bench_json, tmp_path):
+    text = render(load(bench_json), "bench.json", tmp_path)
+    assert "## The effort claim with an fmincon-class solver" in text
+    assert "**not fmincon**" in text
+    line = next(ln for ln in text.splitlines() if ln.startswith("- fmincon_like SS:"))
+    assert "proposed 151 %" in line and "gran 226 %" in line
+    assert "proposed/gran 0.67" in line and "the paper's value lies in the interval" in line
+    # all of the saving from the cheaper iteration: same iterations per step
+    assert (
+        "Closest to the paper's pattern (proposed/gran and gran/standard_n10 together): "
+        "**fmincon_like SS**" in text
+    )
+    assert "100 % of the log-ratio comes from the cheaper iteration" in text
