@@ -196,7 +196,13 @@ def render_readme(
             f"proposed/gran mean solve time: {ratio:.2f} (paper: {paper_ratio:.2f})."
             if math.isfinite(ratio)
             else "proposed/gran: not both in this sweep."
-        ),
+        )
+        + " Whether the paper's effort figures come from its solver class: [bench.md, "
+        "The effort claim with an fmincon-class solver](bench.md#the-effort-claim-with-an-"
+        "fmincon-class-solver) (`solver=fmincon_like`, a dense quasi-Newton interior point on "
+        "forward-difference gradients: a stand-in of fmincon, not fmincon; with the paper's "
+        "single shooting and with multiple shooting); those loops' side and V* beside IPOPT's: "
+        "`make sweep EXP=effort` ([effort/sweep.md](effort/sweep.md)).",
         f"- **Failures.** {n_fail_runs} of {n_runs} runs had failed solves; in Table I: "
         + (
             ", ".join(
