@@ -90,3 +90,6 @@ def test_section_says_whether_the_paper_is_reproduced(bench_json, tmp_path):
         "**fmincon_like SS**" in text
     )
     assert "100 % of the log-ratio comes from the cheaper iteration" in text
+    # evaluations: 10 iterations of n_vars + 1 each
+    assert "| fmincon_like SS | 1.57 | 1.48 | 1.06 |" in text
+    assert "In evaluations per step (below) the closest is" in text

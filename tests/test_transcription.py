@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import ROWS, make_cfg, make_problem, run_python
+from test_ocp import N_VARS
 
 from mgmpc.certificate import check
 from mgmpc.config import ConfigError, config_hash, validate
@@ -34,10 +35,9 @@ SS_CONSTRAINTS = {
 
 @pytest.mark.parametrize("row", ROWS)
 def test_single_shooting_variables_are_the_inputs(row):
-    *_, ms = make_problem(f"controller={row}")
     *_, ss = make_problem(f"controller={row}", SS)
     assert ss.n_vars == SS_VARS[row]
-    assert ss.n_w == ms.n_w == ms.n_vars  # plans keep the multiple-shooting layout
+    assert ss.n_w == N_VARS[row]  # plans keep the multiple-shooting layout
     if row in SS_CONSTRAINTS:
         assert ss.n_constraints == SS_CONSTRAINTS[row]
     assert not any(lab.startswith(("gap", "init")) for lab in ss.transcription.labels)

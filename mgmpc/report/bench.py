@@ -542,6 +542,45 @@ def candidates_table(cands: dict) -> pd.DataFrame:
     return pd.DataFrame(recs)
 
 
+def evaluation_effort(src: dict, labels, rows) -> tuple[pd.DataFrame, list[str]]:
+    """Evaluations of objective and constraints per step relative to standard_n10 (the work
+    fmincon's time follows when a function call dominates an iteration; machine-independent:
+    the loops are deterministic), and proposed/gran split into fewer iterations and fewer
+    evaluations per iteration."""
+    counted = [
+        lab for lab in labels if math.isfinite(src.get((rows[0], lab), {}).get("fevals", math.nan))
+    ]
+    t = pd.DataFrame(index=rows, columns=counted, dtype=object)
+    lines = [
+        "| backend | proposed / standard_n10 | gran / standard_n10 | proposed / gran | paper | "
+        "iterations / step (proposed, gran) | evaluations / iteration (proposed, gran) | share "
+        "of the log-ratio from fewer iterations | from fewer evaluations per iteration |",
+        "|:--|--:|--:|--:|:--|:--|:--|--:|--:|",
+    ]
+    for lab in counted:
+        ref = src.get(("standard_n10", lab))
+        for row in rows:
+            if (row, lab) in src and ref:
+                t.loc[row, lab] = f"{100 * src[(row, lab)]['fevals'] / ref['fevals']:.0f}"
+        p, g = src.get(("proposed", lab)), src.get(("gran", lab))
+        if not (p and g and ref):
+            continue
+        ratio, it = p["fevals"] / g["fevals"], p["iters"] / g["iters"]
+        per = (p["fevals"] / p["iters"], g["fevals"] / g["iters"])
+        lines.append(
+            f"| {lab} | {p['fevals'] / ref['fevals']:.2f} | {g['fevals'] / ref['fevals']:.2f} | "
+            f"{ratio:.2f} | {PAPER_EFFORT['proposed'] / 100:.2f}, "
+            f"{PAPER_EFFORT['gran'] / 100:.2f}, {PAPER_RATIO:.2f} | {p['iters']:.1f}, "
+            f"{g['iters']:.1f} | {per[0]:.1f}, {per[1]:.1f} | {_pct(_share(it, ratio))} | "
+            f"{_pct(_share(per[0] / per[1], ratio))} |"
+        )
+    t["paper (fmincon, time)"] = [
+        f"{PAPER_EFFORT[r]:.0f}" if r in PAPER_EFFORT else "" for r in rows
+    ]
+    t.index.name = "evaluations per step, % of standard_n10"
+    return t, lines
+
+
 def _against_paper(r: float, ci: tuple[float, float], paper: float) -> str:
     if ci[0] <= paper <= ci[1]:
         return "the paper's value lies in the interval"
@@ -593,6 +632,21 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
                 else "; the interval reaches 1: no saving to split."
             ),
         ]
+    by_evals = []
+    for lab in labels:
+        keys = [(row, lab) for row in ("proposed", "gran", "standard_n10")]
+        if all(k in src and math.isfinite(src[k]["fevals"]) for k in keys):
+            p, g, s10 = (src[k]["fevals"] for k in keys)
+            dist = abs(math.log(p / g / PAPER_RATIO)) + abs(math.log(g / s10 / p226))
+            by_evals.append((dist, lab, p / s10, g / s10, p / g))
+    if by_evals:
+        _, lab, rp, rg, rpg = min(by_evals)
+        L += [
+            "",
+            f"In evaluations per step (below) the closest is **{lab}**: proposed "
+            f"{100 * rp:.0f} %, gran {100 * rg:.0f} % of standard_n10, proposed/gran {rpg:.2f} "
+            f"(paper, in time: {100 * p151:.0f} %, {100 * p226:.0f} %, {PAPER_RATIO:.2f}).",
+        ]
     return L
 
 
@@ -602,6 +656,7 @@ def fmincon_section(data: dict) -> list[str]:
     rows = _present({r for r, _ in src}, ROWS)
     eff, ratios = effort(src, rows, labels, paired=True)
     fits = per_iteration_fits(src, labels, rows)
+    eval_table, eval_lines = evaluation_effort(src, labels, rows)
     rounds = {lab: src[(rows[0], lab)]["rounds"] for lab in labels}
     L = [
         "## The effort claim with an fmincon-class solver",
@@ -647,6 +702,16 @@ def fmincon_section(data: dict) -> list[str]:
         ],
         "",
         *fmincon_verdict(src, ratios, labels),
+        "",
+        "The same comparison in evaluations of objective and constraints per step (the finite "
+        "differences included, as fmincon's funcCount): machine-independent, and what fmincon's "
+        "time follows where calling the user's MATLAB function dominates an iteration (a "
+        "hypothesis about the paper's set-up, not measured here). An evaluation costs more on a "
+        "longer horizon (one simulation of every node), which this count leaves out:",
+        "",
+        _md(eval_table.fillna("")),
+        "",
+        *eval_lines,
         "",
         "Solution quality, every row's closed loop beside IPOPT's: a cheaper effort that came "
         "with another path would show here (standard_n8_dt04's failed solves are OCPs without "
