@@ -4,7 +4,9 @@ Reads one pytest-benchmark JSON file of the suite in ``benchmarks/`` (``make ben
 ``reports/bench/latest.json``) and renders, per solver backend: per-step solve times of every
 Table I row, agreement with IPOPT, the paper's computational comparison (effort relative to
 standard_n10 with bootstrap 95 % intervals over the repeated closed loops, proposed/gran ratio),
-its split into fewer variables and fewer iterations, the targets of issue 4, and the
+its split into fewer variables and fewer iterations, the same claim with the fmincon-class
+backends in both transcriptions (time and evaluations per step, time per iteration against
+n_vars, solution quality, the two stand-in candidates), the targets of issue 4, and the
 horizon-scaling study.
 """
 
