@@ -314,7 +314,14 @@ def ratio_table(ratios: dict) -> list[str]:
         s_var = _share(r["per_iter_ratio"], r["ratio"])
         if r["ci"][0] <= 1.0 <= r["ci"][1]:  # no saving to split
             s_it = s_var = math.nan
-        fe = f"{r['fevals'][0]:.0f}, {r['fevals'][1]:.0f} | " if evals else ""
+        counted = all(math.isfinite(v) for v in r["fevals"])
+        fe = (
+            ""
+            if not evals
+            else f"{r['fevals'][0]:.0f}, {r['fevals'][1]:.0f} | "
+            if counted
+            else "– | "
+        )
         L.append(
             f"| {be} | {r['ratio']:.2f} | [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] | "
             f"{PAPER_RATIO:.2f} | {r['iters'][0]:.1f}, {r['iters'][1]:.1f} | {fe}"
@@ -544,6 +551,16 @@ def candidates_table(cands: dict) -> pd.DataFrame:
     return pd.DataFrame(recs)
 
 
+def work_table(src: dict, labels, rows) -> pd.DataFrame:
+    """Iterations and evaluations per closed-loop step of every row and label."""
+    t = pd.DataFrame(index=rows, columns=labels, dtype=object)
+    for (row, lab), s in src.items():
+        fe = f" / {s['fevals']:.0f}" if math.isfinite(s["fevals"]) else ""
+        t.loc[row, lab] = f"{s['iters']:.1f}{fe}"
+    t.index.name = "iterations / evaluations per step"
+    return t
+
+
 def evaluation_effort(src: dict, labels, rows) -> tuple[pd.DataFrame, list[str]]:
     """Evaluations of objective and constraints per step relative to standard_n10 (the work
     fmincon's time follows when a function call dominates an iteration; machine-independent:
@@ -684,6 +701,11 @@ def fmincon_section(data: dict) -> list[str]:
         _md(eff.fillna("")),
         "",
         *ratio_table(ratios),
+        "",
+        "Iterations and evaluations of objective and constraints (finite differences included) "
+        "per step, every row:",
+        "",
+        _md(work_table(src, labels, rows).loc[rows].fillna("")),
         "",
         "Time per iteration against n_vars (over the seven rows; fitted exponent of ms per "
         "iteration, 95 % bootstrap interval over rounds; with forward differences an iteration "

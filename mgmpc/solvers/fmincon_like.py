@@ -20,9 +20,10 @@ Two candidates were measured (``method``; benchmarks/test_bench_fmincon.py, repo
 - ``trust-constr``: SciPy's trust-region barrier SQP of Byrd, Hribar and Nocedal (the paper
   MathWorks cites for fmincon's interior point) with one damped BFGS of the whole Lagrangian
   (:class:`LagrangianBFGS`), but every step a projected-CG trust-region step. On the OCPs of the
-  IPOPT reference loops it needed 2-4 times the iterations of the direct-step method and stopped
-  at MaxFunctionEvaluations on most gran OCPs (single shooting: 6 of 10; multiple shooting: 10 of
-  10), where the direct-step method converged on all.
+  IPOPT reference loops (standard_n10, gran, proposed, both transcriptions) it needed 1.6-5 times
+  the iterations of the direct-step method and stopped at MaxFunctionEvaluations on 1 to 10 of
+  the 10 OCPs of each (gran: 6 of 10 with single shooting, 10 of 10 with multiple), where the
+  direct-step method converged on all but 2 (gran, multiple shooting).
 
 So ``ipopt`` is the one closer to fmincon's behaviour with its defaults: the same kind of step,
 a dense quasi-Newton Hessian, the same derivatives and counting. Around either:
