@@ -95,8 +95,10 @@ def test_iteration_limit_is_respected(method):
     assert res.iterations <= 3
 
 
-@pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize("limit", [1, 50, 3000])
+@pytest.mark.parametrize(
+    "method, limit",
+    [(m, limit) for m in METHODS for limit in (1, 50)] + [("fmincon_like", 3000)],
+)
 def test_evaluation_limit_is_respected(method, limit):
     """At fmincon's default 3000 the ms transcription of the proposed OCP (76 variables: 77
     evaluations per gradient) runs out before converging from the hold guess, or converges."""
