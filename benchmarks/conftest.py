@@ -35,7 +35,11 @@ from mgmpc.solvers import SOLVERS
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
 ROWS = list(TABLE1_ROWS)
-BACKENDS = list(SOLVERS)
+# The fmincon-class backends (dense, finite differences: ~1 s a step) have their own, shorter
+# benchmark (test_bench_fmincon.py); the global one certifies optima and is not a speed contender
+# (and its size-limited licence refuses the long horizons of the scaling study).
+DENSE = ("fmincon_like", "slsqp")
+BACKENDS = [be for be in SOLVERS if be not in (*DENSE, "global")]
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)
@@ -59,7 +63,8 @@ def problem(row: str, backend: str, *overrides: str):
         validate(cfg)
         scenario = build_scenario(cfg.scenario)
         horizon = build_horizon(cfg.controller, scenario)
-        _PROBLEMS[key] = (cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver))
+        ocp = build_ocp(horizon, scenario, cfg.solver, cfg.controller.transcription)
+        _PROBLEMS[key] = (cfg, scenario, horizon, ocp)
     return _PROBLEMS[key]
 
 
@@ -118,12 +123,46 @@ def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> 
         "solve_s": solve.tolist(),
         "t_wall_total_s": t_wall.tolist(),
         "iterations": [int(r.iterations) for r in res],
+        "func_count": [float(r.info.get("func_count", np.nan)) for r in res],
         "failures": int(sum(not r.success for r in res)),
         "cost": float(
             stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref, scenario.u_ref)[0].sum()
         ),
         "side": side_passed(positions, scenario.obstacles[scenario.side_obstacle], times),
     }
+
+
+def interleaved_effort(benchmark, built: dict, n_rounds: int) -> None:
+    """The effort benchmark of one backend: each round runs every row's 50-step closed loop
+    (``built``: row -> problem), the row order rotated from round to round so that a change of
+    machine load hits all rows of a round alike; per-row figures of every round go into
+    ``extra_info["rounds"]`` (the report bootstraps rounds)."""
+    rows = list(built)
+    rounds: list[dict] = []
+
+    def one_round():
+        shift = len(rounds) % len(rows)
+        result = {}
+        for row in rows[shift:] + rows[:shift]:
+            _, scenario, _, ocp = built[row]
+            r = loop_round(ocp, scenario)
+            result[row] = {
+                "mean_solve_s": float(np.mean(r["solve_s"])),
+                "median_solve_s": float(np.median(r["solve_s"])),
+                "iterations_mean": float(np.mean(r["iterations"])),
+                "func_count_mean": float(np.mean(r["func_count"])),
+                "failures": r["failures"],
+                "cost": r["cost"],
+                "side": r["side"],
+            }
+        rounds.append(result)
+
+    for row in rows:  # warm-up outside the record
+        _, scenario, _, ocp = built[row]
+        loop_round(ocp, scenario, steps=2)
+    benchmark.extra_info["n_vars"] = {row: built[row][3].n_vars for row in rows}
+    calibrated(benchmark, one_round, n_rounds)
+    benchmark.extra_info["rounds"] = rounds
 
 
 def calibration() -> float:

@@ -105,7 +105,10 @@ def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) 
     wall0 = time.perf_counter()
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
-    ocp = build_ocp(horizon, scenario, cfg.solver, cfg.controller.scenario_parameters)
+    ocp = build_ocp(
+        horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,
+        cfg.controller.transcription,
+    )  # fmt: skip
     build_s = time.perf_counter() - wall0
     rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
     steps_bar = bar(
@@ -166,6 +169,7 @@ def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) 
         "label": cfg.controller.label,
         "scenario": cfg.scenario.name,
         "solver": cfg.solver.name,
+        "transcription": cfg.controller.transcription,
         "n_vars": ocp.n_vars,
         "n_constraints": ocp.n_constraints,
         "plant_dt": cfg.closed_loop.dt,

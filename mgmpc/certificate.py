@@ -75,7 +75,7 @@ def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
         else:
             z, v = xk, u
         states.append(s.model.discrete()(z, v, s.dt))
-    w = ca.SX.zeros(ocp.n_vars)
+    w = ca.SX.zeros(ocp.n_w)
     for idx, value in (
         *zip(ocp.x_index, states, strict=True),
         *zip(ocp.u_index, inputs, strict=True),
@@ -98,7 +98,7 @@ def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
     p the OCP's parameter at the measured state (:meth:`mgmpc.ocp.OCP.parameter`)."""
 
     def build() -> ca.Function:
-        w = ca.SX.sym("w", ocp.n_vars)
+        w = ca.SX.sym("w", ocp.n_w)
         p = ca.SX.sym("p", ocp.layout.size)
         if kind == "check":
             out = _violation_exprs(ocp, w, p)
@@ -131,7 +131,7 @@ def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 
 
 def _variable_labels(ocp: OCP) -> list[str]:
     def build() -> list[str]:
-        labels = [f"bound w[{i}]" for i in range(ocp.n_vars)]
+        labels = [f"bound w[{i}]" for i in range(ocp.n_w)]
         for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
             for k, idx in enumerate(index):
                 for c, i in enumerate(idx):

@@ -25,6 +25,7 @@ FIRST_GUESSES = ("hold", "multistart")
 HOLD_MODES = ("state", "rest")
 TERMINAL_SETS = ("none", "ci")
 FALLBACKS = ("previous_plan", "solver_output")
+TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.ocp.single_shooting
 
 # Upper bounds on sizes far beyond any use (the paper: 50 closed-loop steps, 10 + 3 horizon
 # steps; the scaling benchmark: 160): a typo such as steps=5000000 would otherwise build an
@@ -127,6 +128,9 @@ class ControllerConf:
     # compiled) solver serves every scenario of a sweep with the same shape (mgmpc.ocp); the
     # derivatives are then evaluated in another order, which moves rounding-sensitive solves.
     scenario_parameters: bool = False
+    # The NLP the solver sees: states and inputs as variables (multiple_shooting), or the inputs
+    # only with the states simulated from them (single_shooting, the paper's decision vector)
+    transcription: str = "multiple_shooting"
     # Free numbers for interpolations in controller files (e.g. conf/controller/h_gran.yaml
     # derives its segments from k_s, n_long, dt2 so a sweep varies one horizon for all rows).
     params: dict[str, Any] = field(default_factory=dict)
@@ -348,6 +352,11 @@ def validate_controller(c: Any, s: Any) -> None:
                     f"{key}.model: no projection from '{prev}' to '{seg.model}' "
                     "in scenario.projections"
                 )
+    if c.transcription not in TRANSCRIPTIONS:
+        raise ConfigError(
+            f"controller.transcription: unknown '{c.transcription}', expected one of "
+            f"{TRANSCRIPTIONS}"
+        )
     total = sum(seg.steps for seg in c.segments)
     if total > MAX_HORIZON_STEPS:
         raise ConfigError(
@@ -375,7 +384,7 @@ def validate(cfg: DictConfig) -> None:
         One line naming the offending key and what was expected.
     """
     from mgmpc.scenario import build_scenario  # models and projections check themselves
-    from mgmpc.solvers import SOLVERS  # the registry of backends lives with the backends
+    from mgmpc.solvers import SOLVERS, check_transcription  # the registry lives with the backends
 
     check_keys(cfg)
     validate_perturbation(cfg.scenario.perturbation)
@@ -385,6 +394,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"solver.name: unknown solver '{cfg.solver.name}', expected one of {sorted(SOLVERS)}"
         )
+    check_transcription(cfg.solver.name, cfg.solver.options, cfg.controller.transcription)
     if cfg.guess.strategy not in GUESS_STRATEGIES:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
@@ -428,6 +438,8 @@ def config_hash(cfg: DictConfig) -> str:
         data.get("scenario", {}).pop("perturbation", None)
     if not data.get("controller", {}).get("params"):
         data.get("controller", {}).pop("params", None)
+    if data.get("controller", {}).get("transcription") == "multiple_shooting":
+        data["controller"].pop("transcription")
     if not data.get("analysis", {}).get("global_reference", False):
         data.pop("analysis", None)
     blob = json.dumps(data, sort_keys=True, separators=(",", ":"))

@@ -113,7 +113,7 @@ def shifted(ocp: OCP, previous: np.ndarray, x: np.ndarray, delta: float) -> np.n
     if ocp.horizon.linear:
         S = ocp.derived_value(
             ("shifted", round(float(delta), 12)),
-            lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_vars)), delta)),
+            lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_w)), delta)),
         )
         w = S @ previous
     else:  # a nonlinear projection: no matrix, the nodes one by one

@@ -1,12 +1,16 @@
 """Solver backends: each module builds a CasADi ``nlpsol`` from the NLP and its config options.
 
 ``SOLVERS`` maps the names accepted in ``solver.name`` to their build functions
-``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``) an
-object with ``evaluator(lbx, ubx, lbg, ubg)`` (see :func:`mgmpc.solvers.common.evaluator`).
+``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``,
+``global``, ``fmincon_like``, ``slsqp``) an object with ``evaluator(lbx, ubx, lbg, ubg)`` (see
+:func:`mgmpc.solvers.common.evaluator`).
 ``structure`` carries what structure-exploiting backends need beyond the NLP itself
 (:class:`Structure`); backends that do not need it ignore it.
 A backend that cannot be built raises :class:`SolverBuildError` (a one-line
 :class:`~mgmpc.config.ConfigError`) naming what is missing or wrong.
+
+Backends that need the stage-wise multiple-shooting layout (the stages of w and g) refuse a
+single-shooting NLP (:func:`check_transcription`); the others take either.
 """
 
 from __future__ import annotations
@@ -15,10 +19,20 @@ from collections.abc import Callable
 
 import casadi as ca
 
-from mgmpc.solvers import codegen, fatrop, fatrop_c, gurobi, ipopt, sqp, sqp_hpipm
+from mgmpc.solvers import (
+    codegen,
+    fatrop,
+    fatrop_c,
+    fmincon_like,
+    gurobi,
+    ipopt,
+    slsqp,
+    sqp,
+    sqp_hpipm,
+)
 from mgmpc.solvers.common import SolverBuildError, Structure, plain
 
-__all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver"]
+__all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver", "check_transcription"]
 
 SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "ipopt": ipopt.build,
@@ -28,7 +42,32 @@ SOLVERS: dict[str, Callable[..., ca.Function]] = {
     "fatrop_c": fatrop_c.build,
     "sqp_hpipm": sqp_hpipm.build,
     "global": gurobi.build,
+    "fmincon_like": fmincon_like.build,
+    "slsqp": slsqp.build,
 }
+
+
+# Backends that solve the OCP stage by stage (fatrop's structure detection, hpipm's stage sizes)
+STAGEWISE = ("fatrop", "fatrop_c", "sqp_hpipm")
+
+
+def needs_stages(name: str, options) -> bool:
+    """Whether backend ``name`` with ``options`` needs the stage-wise multiple-shooting layout."""
+    if name == "codegen":
+        return ((options or {}).get("backend") or codegen.DEFAULTS["backend"]) in STAGEWISE
+    return name in STAGEWISE
+
+
+def check_transcription(name: str, options, transcription: str) -> None:
+    """Raise :class:`SolverBuildError` (one line) if backend ``name`` cannot solve the OCP in
+    ``transcription``."""
+    if transcription == "single_shooting" and needs_stages(name, options):
+        takers = sorted(n for n in SOLVERS if not needs_stages(n, {}))
+        raise SolverBuildError(
+            f"solver {name}: needs the stage-wise multiple-shooting layout, which "
+            f"controller.transcription=single_shooting does not have (single shooting works "
+            f"with {', '.join(takers)}, and codegen with backend ipopt or sqp)"
+        )
 
 
 def build_solver(
