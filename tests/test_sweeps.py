@@ -24,7 +24,8 @@ from mgmpc.config import ConfigError, validate
 from mgmpc.horizon import build_horizon
 from mgmpc.perturb import perturb
 from mgmpc.progress import SWEEP_BAR_ENV, bar
-from mgmpc.report.aggregate import bootstrap_ci, montecarlo, pareto_front
+from mgmpc.report.aggregate import montecarlo
+from mgmpc.report.stats import bootstrap_ci, pareto_front, ratio_of_means
 from mgmpc.scenario import build_scenario
 
 # Our launcher files share the plugins' names (see mgmpc.config.register_resolvers).
@@ -239,9 +240,20 @@ def test_montecarlo_statistics_pair_runs_by_scenario():
     assert stats.loc["time_ratio_proposed_gran", "mean"] == pytest.approx(0.75)
     assert stats.loc["path_changed_proposed_vs_standard", "mean"] == pytest.approx(0.25)
     assert stats.loc["reached_proposed_minus_standard", "mean"] == pytest.approx(1 / 40)
-    m, lo, hi = bootstrap_ci(np.arange(100.0))
+    m, lo, hi = bootstrap_ci((np.arange(100.0),))
     assert lo < m < hi and m == pytest.approx(49.5)
     assert pareto_front([1, 2, 3], [3, 1, 4]).tolist() == [True, True, False]
+    assert pareto_front([1, 1, 2], [2, 2, 1]).tolist() == [True, True, True]  # ties beat nothing
+
+
+def test_paired_bootstrap_keeps_pairs_together():
+    rng = np.random.default_rng(3)
+    common = rng.lognormal(0.0, 0.5, 30)  # round-to-round speed of the machine, shared by a pair
+    a, b = 1.2 * common, common * (1 + 0.01 * rng.standard_normal(30))
+    r, lo, hi = bootstrap_ci((a, b), ratio_of_means, paired=True)
+    _, ulo, uhi = bootstrap_ci((a, b), ratio_of_means, paired=False)
+    assert lo < r < hi and r == pytest.approx(1.2, rel=0.01)
+    assert hi - lo < 0.2 * (uhi - ulo)  # pairing removes the shared noise
 
 
 def _sweep(root, log, **kw):

@@ -35,6 +35,7 @@ import yaml
 from omegaconf import OmegaConf
 
 from mgmpc.records import SUMMARY, read_summary, write_parquet
+from mgmpc.report.stats import bootstrap_ci, pareto_front
 from mgmpc.report.tables import ReportError, summary_paths
 
 log = logging.getLogger("mgmpc.report")
@@ -193,34 +194,6 @@ def swept_keys(runs: pd.DataFrame) -> list[str]:
 # --- statistics ------------------------------------------------------------------------------
 
 
-def bootstrap_ci(
-    values, stat=np.mean, n: int = N_BOOT, seed: int = 0, level: float = 0.95
-) -> tuple[float, float, float]:
-    """``(stat(values), low, high)``: percentile bootstrap confidence interval.
-
-    Parameters
-    ----------
-    values : array_like
-        Finite samples (NaN are dropped).
-    stat : callable
-        Statistic of a sample, vectorised over axis 1 (``np.mean``, ``np.median``).
-    n : int
-        Bootstrap resamples.
-    seed : int
-        Seed of the resampling, so reports are reproducible.
-    level : float
-        Confidence level.
-    """
-    x = np.asarray(values, float)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    rng = np.random.default_rng(seed)
-    boots = stat(x[rng.integers(0, x.size, size=(n, x.size))], axis=1)
-    lo, hi = np.percentile(boots, [50 * (1 - level), 50 * (1 + level)])
-    return float(stat(x)), float(lo), float(hi)
-
-
 def _short(key: str) -> str:
     return key.rsplit(".", 1)[-1]
 
@@ -268,16 +241,6 @@ def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
         t.insert(t.columns.get_loc("solve_ms_median") + 1, "effort_pct", math.nan)
         t["effort_pct"] = 100.0 * t["solve_ms_mean"] / float(base["solve_ms_mean"].iloc[0])
     return t
-
-
-def pareto_front(cost, effort) -> np.ndarray:
-    """Boolean mask of the points no other point beats in both cost and effort."""
-    c, e = np.asarray(cost, float), np.asarray(effort, float)
-    keep = np.ones(c.size, bool)
-    for i in range(c.size):
-        better = (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
-        keep[i] = not better.any()
-    return keep
 
 
 def montecarlo(runs: pd.DataFrame) -> dict:
@@ -339,8 +302,8 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     stats = []
     for name, col in frame.items():
         col = col.dropna()
-        m, lo, hi = bootstrap_ci(col, np.mean)
-        md, mlo, mhi = bootstrap_ci(col, np.median, seed=1)
+        m, lo, hi = bootstrap_ci((col,), np.mean, n_resamples=N_BOOT)
+        md, mlo, mhi = bootstrap_ci((col,), np.median, n_resamples=N_BOOT, seed=1)
         stats.append(
             {
                 "quantity": name,

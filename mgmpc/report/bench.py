@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from mgmpc.report.stats import bootstrap_ci, ratio_of_means
 from mgmpc.report.tables import TABLE1_ROWS, load_paper
 from mgmpc.solvers import SOLVERS
 
@@ -128,15 +129,6 @@ def loop_stats(info: dict) -> dict:
     }
 
 
-def bootstrap_ratio(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
-    """95 % percentile interval of mean(a)/mean(b), resampling the loops of each independently."""
-    ia = rng.integers(0, a.size, (n, a.size))
-    ib = rng.integers(0, b.size, (n, b.size))
-    ratios = a[ia].mean(axis=1) / b[ib].mean(axis=1)
-    lo, hi = np.percentile(ratios, [2.5, 97.5])
-    return float(lo), float(hi)
-
-
 def fit_exponent(n_vars, times) -> float:
     """Slope of log(time) over log(n_vars) (least squares)."""
     return float(np.polyfit(np.log(n_vars), np.log(times), 1)[0])
@@ -223,17 +215,14 @@ def effort_inputs(data: dict, stats: dict) -> tuple[dict, bool]:
     return stats, False
 
 
-def bootstrap_paired(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
-    """95 % percentile interval of mean(a)/mean(b), resampling rounds (pairs) jointly."""
-    idx = rng.integers(0, a.size, (n, a.size))
-    ratios = a[idx].mean(axis=1) / b[idx].mean(axis=1)
-    lo, hi = np.percentile(ratios, [2.5, 97.5])
-    return float(lo), float(hi)
+def _ratio_ci(a: np.ndarray, b: np.ndarray, paired: bool, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile interval of mean(a)/mean(b): rounds resampled jointly when ``paired``
+    (the rows of a round ran back to back), else the loops of each independently."""
+    _, lo, hi = bootstrap_ci((a, b), ratio_of_means, paired=paired, n_resamples=N_BOOT, seed=seed)
+    return lo, hi
 
 
 def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.DataFrame, dict]:
-    rng = np.random.default_rng(seed)
-    boot = bootstrap_paired if paired else bootstrap_ratio
     table = pd.DataFrame(index=rows, columns=backends, dtype=object)
     ratios = {}
     for be in backends:
@@ -245,12 +234,12 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
             if s is None:
                 continue
             r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
-            lo, hi = boot(s["per_round_mean"], ref["per_round_mean"], rng)
+            lo, hi = _ratio_ci(s["per_round_mean"], ref["per_round_mean"], paired, seed)
             table.loc[row, be] = f"{100 * r:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
         p, g = src.get(("proposed", be)), src.get(("gran", be))
         if p and g:
             r = p["per_round_mean"].mean() / g["per_round_mean"].mean()
-            lo, hi = boot(p["per_round_mean"], g["per_round_mean"], rng)
+            lo, hi = _ratio_ci(p["per_round_mean"], g["per_round_mean"], paired, seed)
             iter_ratio = p["iters"] / g["iters"]
             ms_iter = tuple(1e3 * x["per_round_mean"].mean() / x["iters"] for x in (p, g))
             ratios[be] = {
@@ -348,8 +337,7 @@ def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
 
 def exponent_intervals(scal: dict, seed: int = 0, n: int = 2000) -> dict:
     """95 % bootstrap interval of each backend's fitted exponent: the per-step solve times at
-    every k_s resampled, their medians refitted."""
-    rng = np.random.default_rng(seed)
+    every k_s resampled independently, their medians refitted."""
     out = {}
     for be in {b for b, _ in scal}:
         pts = sorted(
@@ -358,11 +346,13 @@ def exponent_intervals(scal: dict, seed: int = 0, n: int = 2000) -> dict:
         if len(pts) < 2 or any(t.size == 0 for _, t in pts):
             continue
         x = np.log([p[0] for p in pts])
-        meds = np.array(
-            [np.median(t[rng.integers(0, t.size, (n, t.size))], axis=1) for _, t in pts]
-        )  # (points, n)
-        slopes = np.polyfit(x, np.log(meds), 1)[0]
-        out[be] = tuple(float(v) for v in np.percentile(slopes, [2.5, 97.5]))
+
+        def slope(*times, axis=-1, x=x):
+            logs = np.log(np.stack([np.median(t, axis=axis) for t in times]))  # (points, ...)
+            return np.polyfit(x, logs.reshape(len(x), -1), 1)[0].reshape(logs.shape[1:])
+
+        _, lo, hi = bootstrap_ci([t for _, t in pts], slope, n_resamples=n, seed=seed)
+        out[be] = (lo, hi)
     return out
 
 
@@ -602,7 +592,6 @@ def _scaling_section(scal_by_first: dict, out_dir: Path) -> list[str]:
 def versus(info: dict, seed: int = 0) -> dict:
     """Paired per-round figures of one row: median per-step solve of every runner, the fastest
     mgmpc backend, its ratio to IPOPT and to do-mpc with bootstrap intervals, its overheads."""
-    rng = np.random.default_rng(seed)
     names = info["names"]
     med = {n: np.array([r[n]["median_solve_s"] for r in info["rounds"]]) for n in names}
     ours = [n for n in names if n in BACKENDS or "wall_s" in info["rounds"][0][n]]
@@ -611,7 +600,7 @@ def versus(info: dict, seed: int = 0) -> dict:
     for other in ("ipopt", "do-mpc"):
         if other in med:
             r = float(np.mean(med[fast]) / np.mean(med[other]))
-            out[f"vs_{other}"] = (r, bootstrap_paired(med[fast], med[other], rng))
+            out[f"vs_{other}"] = (r, _ratio_ci(med[fast], med[other], paired=True, seed=seed))
     rounds = [r[fast] for r in info["rounds"]]
     solve = sum(r["sum_solve_s"] for r in rounds)
     t_wall = sum(r["sum_t_wall_total_s"] for r in rounds)
