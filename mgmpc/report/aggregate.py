@@ -22,20 +22,16 @@ from __future__ import annotations
 import json
 import logging
 import math
-from itertools import combinations
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import yaml
 from omegaconf import OmegaConf
 
 from mgmpc.records import SUMMARY, read_summary, write_parquet
-from mgmpc.report.stats import bootstrap_ci, pareto_front
+from mgmpc.report.figures import plot_heatmaps, plot_montecarlo, plot_pareto
+from mgmpc.report.stats import bootstrap_ci
 from mgmpc.report.tables import ReportError, summary_paths
 
 log = logging.getLogger("mgmpc.report")
@@ -48,10 +44,6 @@ BASELINE = "standard_n10"
 PROPOSED = "proposed"
 GRAN = "gran"
 N_BOOT = 2000
-METRICS = {
-    "cost": "V* (closed-loop cost)",
-    "solve_ms_mean": "mean solve time (ms)",
-}
 
 
 # --- reading ---------------------------------------------------------------------------------
@@ -194,14 +186,6 @@ def swept_keys(runs: pd.DataFrame) -> list[str]:
 # --- statistics ------------------------------------------------------------------------------
 
 
-def _short(key: str) -> str:
-    return key.rsplit(".", 1)[-1]
-
-
-def _label(row, keys) -> str:
-    return ", ".join(f"{_short(k)}={row[k]}" for k in keys)
-
-
 def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     """One row per combination of ``keys`` over the runs that were solved."""
     ok = runs[runs["status"] != "rejected"].copy()
@@ -327,144 +311,6 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     return out
 
 
-# --- plots -----------------------------------------------------------------------------------
-
-
-def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> None:
-    """Cost against mean solve time, one point per group, Pareto-efficient ones filled."""
-    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
-    x, y = table["solve_ms_mean"].to_numpy(), table["cost_mean"].to_numpy()
-    front = pareto_front(y, x)
-    ctrl = table[keys[0]].astype(str) if keys else pd.Series(["all"] * len(table))
-    cmap = plt.get_cmap("tab10")
-    colours = {c: cmap(i % 10) for i, c in enumerate(dict.fromkeys(ctrl))}
-    for c in colours:
-        sel = (ctrl == c).to_numpy()
-        ax.scatter(x[sel & ~front], y[sel & ~front], facecolors="none", edgecolors=[colours[c]])
-        ax.scatter(x[sel & front], y[sel & front], color=colours[c], label=c)
-    order = np.argsort(x[front])
-    ax.plot(x[front][order], y[front][order], color="0.4", lw=0.8, ls="--", zorder=0)
-    if len(table) <= 40:
-        for xi, yi, (_, row) in zip(x, y, table.iterrows(), strict=True):
-            ax.annotate(
-                _label(row, keys[1:]) if len(keys) > 1 else "",
-                (xi, yi),
-                fontsize=6,
-                xytext=(3, 3),
-                textcoords="offset points",
-            )
-    ax.set_xlabel("mean solve time per step (ms)" + (f" — {note}" if note else ""))
-    ax.set_ylabel("V* (closed-loop cost, mean over the group)")
-    ax.set_title("Cost vs computational effort (filled: Pareto-efficient, dashed: front)")
-    ax.legend(fontsize=7, title=keys[0] if keys else None)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
-    """Per metric one figure: rows = controllers, columns = pairs of the other swept keys."""
-    ok = runs[runs["status"] != "rejected"]
-    others = [k for k in keys if k not in ("controller", INDEX_KEY)]
-    pairs = list(combinations(others, 2))[:3]
-    if not pairs:
-        return []
-    ctrls = list(dict.fromkeys(ok["ov.controller"])) if "ov.controller" in ok else ["all"]
-    paths = []
-    for metric, title in METRICS.items():
-        fig, axes = plt.subplots(
-            len(ctrls),
-            len(pairs),
-            figsize=(4.2 * len(pairs), 3.4 * len(ctrls)),
-            squeeze=False,
-            constrained_layout=True,
-        )
-        for i, c in enumerate(ctrls):
-            sub = ok if c == "all" else ok[ok["ov.controller"] == c]
-            for j, (a, b) in enumerate(pairs):
-                ax = axes[i, j]
-                grid = sub.pivot_table(
-                    index=f"ov.{a}", columns=f"ov.{b}", values=metric, aggfunc="median"
-                )
-                grid = _sorted(grid)
-                im = ax.imshow(grid.to_numpy(float), cmap="viridis", aspect="auto")
-                ax.set_xticks(range(grid.shape[1]), grid.columns, fontsize=7)
-                ax.set_yticks(range(grid.shape[0]), grid.index, fontsize=7)
-                ax.set_xlabel(_short(b), fontsize=8)
-                ax.set_ylabel(_short(a), fontsize=8)
-                for (r, q), v in np.ndenumerate(grid.to_numpy(float)):
-                    if np.isfinite(v):
-                        ax.text(q, r, f"{v:.0f}" if v >= 100 else f"{v:.1f}", ha="center",
-                                va="center", fontsize=6, color="w")  # fmt: skip
-                ax.set_title(f"{c}", fontsize=8)
-                fig.colorbar(im, ax=ax, shrink=0.8)
-        fig.suptitle(f"{title}, median over the other swept keys")
-        path = out / f"heatmap_{metric}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
-def _order(values) -> list:
-    """Numbers in numeric order, anything else as given."""
-    try:
-        return sorted(values, key=float)
-    except (TypeError, ValueError):
-        return list(values)
-
-
-def _sorted(grid: pd.DataFrame) -> pd.DataFrame:
-    return grid.loc[_order(grid.index), _order(grid.columns)]
-
-
-def plot_montecarlo(mc: dict, path: Path) -> None:
-    """Histograms of the per-scenario ratios (mean and bootstrap 95 % CI), and the shares of
-    scenarios where two controllers pass the circle on different sides."""
-    frame, stats = mc["per_scenario"], mc["stats"].set_index("quantity")
-    ratios = [c for c in frame.columns if "ratio" in c]
-    shares = [c for c in frame.columns if c.startswith("path_changed")]
-    n = len(ratios) + bool(shares)
-    ncols = min(3, max(n, 1))
-    nrows = max(1, math.ceil(n / ncols))
-    fig, axes = plt.subplots(
-        nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), squeeze=False, constrained_layout=True
-    )
-    flat = list(axes.ravel())
-    for ax, name in zip(flat, ratios, strict=False):
-        col = frame[name].dropna()
-        col = col[col > 0]
-        log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
-        bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
-        ax.hist(col, bins=bins, color="tab:blue", alpha=0.75)
-        if log_x:
-            ax.set_xscale("log")
-        s = stats.loc[name]
-        ax.axvline(s["mean"], color="k", lw=1.2, label=f"mean {s['mean']:.3f}")
-        ax.axvspan(s["mean_ci_low"], s["mean_ci_high"], color="k", alpha=0.2, label="95 % CI")
-        ax.axvline(s["median"], color="tab:orange", ls="--", label=f"median {s['median']:.3f}")
-        ax.axvline(1.0, color="tab:red", ls=":", lw=1)
-        ax.set_title(name.replace("_", " "), fontsize=9)
-        ax.set_xlabel("ratio per scenario" + (" (log)" if log_x else ""))
-        ax.legend(fontsize=7)
-    if shares:
-        ax = flat[len(ratios)]
-        st = stats.loc[shares]
-        err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
-        ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color="tab:green", capsize=4)
-        labels = [c.replace("path_changed_", "") for c in shares]
-        ax.set_xticks(range(len(shares)), labels, fontsize=7)
-        ax.set_ylabel("% of scenarios (both passed the circle)")
-        ax.set_title("other side of the circle (95 % CI)", fontsize=9)
-    for ax in flat[n:]:
-        ax.axis("off")
-    fig.suptitle(
-        f"Monte-Carlo: {len(frame)} scenarios solved by every controller, "
-        f"{mc['rejected']} draws rejected"
-    )
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 # --- the report ------------------------------------------------------------------------------
 
 
@@ -562,7 +408,7 @@ def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
     if len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
-    heat = plot_heatmaps(runs, keys, out)
+    heat = plot_heatmaps(runs, [k for k in keys if k not in REPLICATE_KEYS], out)
     n_ok = int((runs["status"] != "rejected").sum())
     wall = _span(runs)
     lines = [

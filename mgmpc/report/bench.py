@@ -365,7 +365,8 @@ def per_iteration_exponents(df: pd.DataFrame) -> dict:
     }
 
 
-def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None:
+def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> plt.Figure:
+    """Median solve time over decision variables per backend (log-log); saved to ``out``."""
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for be in _present(df["backend"].unique(), BACKENDS):
         g = df[df["backend"] == be]
@@ -383,6 +384,7 @@ def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
+    return fig
 
 
 # --- rendering -----------------------------------------------------------------------------------

@@ -1,20 +1,42 @@
-"""Fig. 2 of the paper: closed-loop paths around the two obstacles."""
+"""Every figure of the reports: Fig. 2 of the paper (closed-loop paths around the obstacles),
+paths per initial guess, and the Pareto plots, heatmaps and Monte-Carlo histograms of a sweep.
+
+Each function saves a PNG and returns the closed Figure (tests inspect its axes); colours and
+markers come from :mod:`mgmpc.report.style`.
+"""
 
 from __future__ import annotations
 
+import math
+from itertools import combinations
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import LogNorm, Normalize
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Ellipse
+from matplotlib.ticker import LogFormatter
 
 from mgmpc.records import STEPS
+from mgmpc.report.stats import pareto_front
+from mgmpc.report.style import (
+    MARKERS,
+    NEUTRAL,
+    log_axis,
+    plain_numbers,
+    robust_upper,
+    row_color,
+    short_labels,
+)
 
-FIG2_ROWS = {"standard_n10": "tab:red", "gran": "tab:blue", "proposed": "tab:green"}
+FIG2_ROWS = ("standard_n10", "gran", "proposed")
+# Paths that coincide stay visible: the first drawn is the widest, each next one narrower.
+WIDTHS = (5.0, 3.0, 1.3)
+MARGIN = 0.8  # m around the corridor and the start/target
 
 
 def load_path(run_dir: Path) -> np.ndarray:
@@ -26,7 +48,8 @@ def load_path(run_dir: Path) -> np.ndarray:
     return np.vstack([first, df[["x_next_p_x", "x_next_p_y"]].to_numpy()])
 
 
-def _scene(ax, obstacles, target, y_bound):
+def _scene(ax, obstacles, start, target, y_bound, labels: bool = True) -> None:
+    """Obstacles, the corridor |p_y| <= y_bound (outside shaded), start and target."""
     for ob in obstacles:
         ax.add_patch(
             Ellipse(
@@ -38,57 +61,439 @@ def _scene(ax, obstacles, target, y_bound):
                 zorder=1,
             )
         )
-    ax.axhline(y_bound, color="0.5", ls=":", lw=0.8)
-    ax.axhline(-y_bound, color="0.5", ls=":", lw=0.8)
-    ax.plot(*target, marker="*", color="k", ms=10, ls="none", label="target", zorder=4)
+    x_lo, x_hi = min(start[0], target[0]) - MARGIN, max(start[0], target[0]) + 2 * MARGIN
+    for sign in (1, -1):
+        ax.axhspan(sign * y_bound, sign * (y_bound + MARGIN), color="0.92", zorder=0)
+        ax.axhline(sign * y_bound, color="0.5", lw=0.8, zorder=1)
+    ax.plot(*start, marker="o", mfc="w", mec="k", ms=7, ls="none", zorder=5)
+    ax.plot(*target, marker="*", color="k", ms=11, ls="none", zorder=5)
+    if labels:
+        ax.annotate("start", start, xytext=(0, -12), textcoords="offset points", ha="center")
+        ax.annotate("target", target, xytext=(0, -14), textcoords="offset points", ha="center")
+        ax.text(
+            x_lo + 0.2, y_bound - 0.15, f"corridor $p_y = \\pm{y_bound:g}$", va="top", fontsize=7
+        )
     ax.set_xlabel("$p_x$ (m)")
     ax.set_ylabel("$p_y$ (m)")
     ax.set_aspect("equal")
-    ax.set_xlim(-1, 22)
-    ax.set_ylim(-4, 5.5)
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(-y_bound - MARGIN, y_bound + MARGIN)
+
+
+def _overlay(ax, paths: dict[str, np.ndarray]) -> list[Line2D]:
+    """Paths of several rows in one panel, widest first so that coinciding ones stay visible."""
+    handles = []
+    for (row, p), lw in zip(paths.items(), WIDTHS, strict=False):
+        color = row_color(row)
+        (h,) = ax.plot(p[:, 0], p[:, 1], "-", lw=lw, color=color, alpha=0.85, label=row, zorder=3)
+        handles.append(h)
+    return handles
+
+
+def _paths(run_of: dict, rows) -> dict[str, np.ndarray]:
+    return {row: load_path(run_of[row]) for row in rows if row in run_of}
+
+
+def _start(paths: dict[str, np.ndarray]) -> np.ndarray:
+    return next(iter(paths.values()))[0]
 
 
 def trajectories(
     table: pd.DataFrame, runs: pd.DataFrame, obstacles, target, y_bound, path: Path, title: str
-) -> None:
-    """Two panels: the paper's Fig. 2 rows, and every row, for the runs listed in ``table``."""
-    fig, axes = plt.subplots(2, 1, figsize=(8, 7.5), constrained_layout=True)
+) -> Figure:
+    """Fig. 2 (its three rows overlaid) above one small panel per Table I row, the other rows in
+    grey behind it; saved to ``path``.
+
+    Returns
+    -------
+    Figure
+        The (closed) figure, for inspection.
+    """
     run_of = dict(zip(runs["controller"], runs["run_dir"], strict=True))
-    cmap = plt.get_cmap("tab10")
-    for ax, rows in ((axes[0], list(FIG2_ROWS)), (axes[1], list(table["controller"]))):
-        _scene(ax, obstacles, target, y_bound)
-        for i, row in enumerate(rows):
-            if row not in run_of:
-                continue
-            p = load_path(run_of[row])
-            color = FIG2_ROWS.get(row, cmap(i)) if ax is axes[0] else cmap(i)
-            ax.plot(p[:, 0], p[:, 1], ".-", ms=3, lw=1.2, color=color, label=row, zorder=3)
-        ax.legend(loc="lower right", fontsize=7, ncol=2)
-    axes[0].set_title(f"Fig. 2 rows — {title}", fontsize=9)
-    axes[1].set_title("all Table I rows", fontsize=9)
-    fig.savefig(path, dpi=130)
+    rows = [r for r in table["controller"] if r in run_of]
+    paths = _paths(run_of, rows)
+    start = _start(paths)
+    ncols = 4
+    nrows = -(-len(rows) // ncols)
+    fig = plt.figure(figsize=(12, 4.6 + 1.9 * nrows), layout="constrained")
+    grid = fig.add_gridspec(nrows + 1, ncols, height_ratios=[2.6] + [1] * nrows)
+    top = fig.add_subplot(grid[0, :])
+    _scene(top, obstacles, start, target, y_bound)
+    _overlay(top, {r: paths[r] for r in FIG2_ROWS if r in paths})
+    top.legend(loc="lower right", fontsize=8, title="widest drawn first")
+    top.set_title(f"Fig. 2 rows, {title}")
+    cost = dict(zip(table["controller"], table["cost"], strict=True))
+    side = dict(zip(table["controller"], table["side"], strict=True))
+    for i, row in enumerate(rows):
+        ax = fig.add_subplot(grid[1 + i // ncols, i % ncols])
+        _scene(ax, obstacles, start, target, y_bound, labels=False)
+        for other in rows:
+            if other != row:
+                ax.plot(*paths[other].T, color="0.7", lw=0.8, zorder=2)
+        ax.plot(*paths[row].T, ".-", ms=2.5, lw=1.4, color=row_color(row), zorder=3)
+        ax.set_title(f"{row}: {side[row]}, V* {cost[row]:.0f}", color=row_color(row), fontsize=9)
+        ax.tick_params(labelsize=7)
+    fig.suptitle("Closed-loop paths (50 steps of 0.2 s); small panels: each row, others grey")
+    fig.savefig(path)
     plt.close(fig)
+    return fig
 
 
-def guess_paths(runs: pd.DataFrame, obstacles, target, y_bound, path: Path) -> None:
-    """One panel per initial-guess strategy with the paths of the paper's Fig. 2 rows."""
+def guess_paths(runs: pd.DataFrame, obstacles, target, y_bound, path: Path) -> Figure:
+    """One panel per initial-guess strategy with the paths of the paper's Fig. 2 rows; saved to
+    ``path``.
+
+    Returns
+    -------
+    Figure
+        The (closed) figure, for inspection.
+    """
     strategies = sorted(set(runs["guess"]))
+    ncols = min(2, len(strategies))
+    nrows = -(-len(strategies) // ncols)
     fig, axes = plt.subplots(
-        len(strategies),
-        1,
-        figsize=(8, 3.2 * len(strategies)),
-        constrained_layout=True,
-        squeeze=False,
+        nrows, ncols, figsize=(5.4 * ncols, 0.9 + 3.0 * nrows), layout="compressed", squeeze=False
     )
-    for ax, guess in zip(axes[:, 0], strategies, strict=True):
-        _scene(ax, obstacles, target, y_bound)
+    handles: list[Line2D] = []
+    for ax, guess in zip(axes.ravel(), strategies, strict=False):
         sel = runs[runs["guess"] == guess].drop_duplicates("controller", keep="last")
-        run_of = dict(zip(sel["controller"], sel["run_dir"], strict=True))
-        for row, color in FIG2_ROWS.items():
-            if row in run_of:
-                p = load_path(run_of[row])
-                ax.plot(p[:, 0], p[:, 1], ".-", ms=3, lw=1.2, color=color, label=row, zorder=3)
-        ax.set_title(f"initial guess '{guess}'", fontsize=9)
-        ax.legend(loc="lower right", fontsize=7, ncol=2)
-    fig.savefig(path, dpi=110)
+        paths = _paths(dict(zip(sel["controller"], sel["run_dir"], strict=True)), FIG2_ROWS)
+        if not paths:
+            ax.set_axis_off()
+            continue
+        _scene(ax, obstacles, _start(paths), target, y_bound, labels=False)
+        drawn = _overlay(ax, paths)
+        handles = drawn if len(drawn) > len(handles) else handles
+        ax.set_title(f"initial guess '{guess}'")
+    for ax in axes.ravel()[len(strategies) :]:
+        ax.set_axis_off()
+    fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
+    fig.suptitle("Paths of the Fig. 2 rows per initial-guess strategy (widest drawn first)")
+    fig.savefig(path)
     plt.close(fig)
+    return fig
+
+
+# --- sweeps ------------------------------------------------------------------------------------
+
+# Heatmap metrics: title and format of a cell.
+METRICS = {
+    "cost": ("V* (closed-loop cost)", "{:.0f}"),
+    "solve_ms_mean": ("mean solve time per step (ms, timing)", "{:.1f}"),
+}
+MAX_MARKERS = len(MARKERS)
+
+
+def _variants(table: pd.DataFrame, keys: list[str]) -> tuple[pd.Series, str]:
+    """A marker class per group: the combination of ``keys`` when few, else the first key."""
+    labels = short_labels(keys)
+    if not keys:
+        return pd.Series([""] * len(table), index=table.index), ""
+    combo = table[keys].astype(str).agg(" / ".join, axis=1)
+    if combo.nunique() <= MAX_MARKERS:
+        return combo, " / ".join(labels[k] for k in keys)
+    first = table[keys[0]].astype(str)
+    if first.nunique() <= MAX_MARKERS:
+        return first, labels[keys[0]]
+    return pd.Series([""] * len(table), index=table.index), ""
+
+
+def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> Figure:
+    """V* against mean solve time, one point per group (colour: the controller, marker: the
+    other swept keys); Pareto-efficient groups filled, numbered and listed beside the plot.
+
+    Parameters
+    ----------
+    table : DataFrame
+        One row per group (:func:`mgmpc.report.aggregate.group_table`).
+    keys : list of str
+        The group keys, the controller first if it was swept.
+    path : Path
+        Where the PNG goes.
+    note : str
+        Appended to the x label (e.g. "contended cores").
+
+    Returns
+    -------
+    Figure
+        The (closed) figure, for inspection.
+    """
+    x, y = table["solve_ms_mean"].to_numpy(float), table["cost_mean"].to_numpy(float)
+    front = pareto_front(y, x)
+    by_ctrl = bool(keys) and keys[0] == "controller"
+    variant_keys = keys[1:] if by_ctrl else list(keys)
+    variant, variant_title = _variants(table, variant_keys)
+    ctrl = table["controller"].astype(str) if by_ctrl else pd.Series([""] * len(table))
+    others: list[str] = []
+    colour = {c: (row_color(c, others) if c else NEUTRAL) for c in dict.fromkeys(ctrl)}
+    marker = {v: MARKERS[i % MAX_MARKERS] for i, v in enumerate(dict.fromkeys(variant))}
+    fig = plt.figure(figsize=(11, 6), layout="constrained")
+    grid = fig.add_gridspec(1, 2, width_ratios=[2.2, 1])
+    ax, side = fig.add_subplot(grid[0]), fig.add_subplot(grid[1])
+    for c, v in dict.fromkeys(zip(ctrl, variant, strict=True)):
+        sel = ((ctrl == c) & (variant == v)).to_numpy()
+        for on_front in (False, True):
+            pick = sel & (front == on_front)
+            ax.scatter(
+                x[pick],
+                y[pick],
+                marker=marker[v],
+                s=46,
+                facecolors=colour[c] if on_front else "none",
+                edgecolors=colour[c],
+                linewidths=1.2,
+                zorder=3 if on_front else 2,
+            )
+    top = robust_upper(y)
+    above = y > top
+    if above.any():  # outliers would squeeze the rest into a line: drawn on the top edge
+        pad = 0.04 * (top - y.min())
+        ax.set_ylim(y.min() - pad, top + 2 * pad)
+        ax.scatter(x[above], np.full(above.sum(), top + 1.6 * pad), marker="^", s=30,
+                   color=[colour[c] for c in ctrl[above]], zorder=3)  # fmt: skip
+        ax.text(0.01, 0.99, f"▲ {above.sum()} groups above the plot (V* up to {y.max():.0f})",
+                transform=ax.transAxes, va="top", fontsize=7)  # fmt: skip
+    order = np.flatnonzero(front)[np.argsort(x[front])]
+    ax.plot(x[order], y[order], color="0.4", lw=0.8, ls="--", zorder=1)
+    listing = []
+    for n, i in enumerate(order, 1):
+        ax.annotate(
+            str(n),
+            (x[i], y[i]),
+            xytext=(5, 4 if n % 2 else -11),
+            textcoords="offset points",
+            fontsize=8,
+        )
+        row = table.iloc[i]
+        what = " / ".join(str(row[k]) for k in variant_keys)
+        who = f"{row['controller']}: {what}" if by_ctrl and what else (what or "all")
+        listing.append(f"{n}. {who}\n    {x[i]:.3g} ms, V* {y[i]:.0f}")
+    log_x = x.min() > 0 and x.max() / x.min() > 5
+    if log_x:
+        log_axis(ax)
+    else:
+        plain_numbers(ax.xaxis)
+    plain_numbers(ax.yaxis)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.set_xlabel(
+        "mean solve time per step (ms" + (", log scale" if log_x else "") + "; timing, varies "
+        "between runs" + (f"; {note}" if note else "") + ")"
+    )
+    ax.set_ylabel("V* (closed-loop cost, mean over the group)")
+    ax.set_title("Cost against computational effort (filled: Pareto-efficient, dashed: front)")
+    side.set_axis_off()
+    handles = [Line2D([], [], ls="none", marker="o", color=colour[c], label=c) for c in colour if c]
+    if handles:
+        first = side.legend(
+            handles=handles, loc="upper left", title="controller", fontsize=8, frameon=False
+        )
+        side.add_artist(first)
+    shapes = [
+        Line2D([], [], ls="none", marker=marker[v], mfc="none", mec="0.2", label=v)
+        for v in marker
+        if v
+    ]
+    if shapes:
+        side.legend(
+            handles=shapes,
+            loc="center left",
+            title=variant_title,
+            fontsize=7,
+            frameon=False,
+            bbox_to_anchor=(0, 0.45),
+        )
+    side.text(
+        0,
+        0.22,
+        "Pareto front (numbers in the plot)"
+        + (f"\n({' / '.join(short_labels(variant_keys).values())})" if variant_keys else "")
+        + ":\n"
+        + "\n".join(listing[:12]),
+        va="top",
+        fontsize=7,
+        family="monospace",
+        transform=side.transAxes,
+    )
+    fig.savefig(path)
+    plt.close(fig)
+    return fig
+
+
+def _order(values) -> list:
+    """Numbers in numeric order, anything else as given."""
+    try:
+        return sorted(values, key=float)
+    except (TypeError, ValueError):
+        return list(values)
+
+
+def _sorted(grid: pd.DataFrame) -> pd.DataFrame:
+    return grid.loc[_order(grid.index), _order(grid.columns)]
+
+
+def _text_colour(rgba) -> str:
+    """Black on light cells, white on dark ones (relative luminance)."""
+    r, g, b = rgba[:3]
+    return "k" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5 else "w"
+
+
+def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
+    """Per metric one figure of median values over every pair of swept keys besides the
+    controller (up to three pairs), one panel per controller and pair, one colour scale for all
+    panels of a figure.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The runs (:func:`mgmpc.report.aggregate.load_runs`).
+    keys : list of str
+        Swept keys; replicate keys (Monte-Carlo index, seeds) must be left out by the caller.
+
+    Returns
+    -------
+    dict
+        Metric -> open Figure (empty when fewer than two keys besides the controller were
+        swept).
+    """
+    ok = runs[runs["status"] != "rejected"]
+    others = [k for k in keys if k != "controller"]
+    pairs = list(combinations(others, 2))[:3]
+    if not pairs:
+        return {}
+    labels = short_labels(others)
+    ctrls = list(dict.fromkeys(ok["ov.controller"])) if "ov.controller" in ok else ["all"]
+    panels = [(c, p) for c in ctrls for p in pairs]
+    ncols = len(pairs) if len(pairs) > 1 else min(4, len(panels))
+    nrows = -(-len(panels) // ncols)
+    out = {}
+    for metric, (title, cell) in METRICS.items():
+        grids = []
+        for c, (a, b) in panels:
+            sub = ok if c == "all" else ok[ok["ov.controller"] == c]
+            grid = sub.pivot_table(
+                index=f"ov.{a}", columns=f"ov.{b}", values=metric, aggfunc="median"
+            )
+            grids.append(_sorted(grid))
+        values = np.concatenate([g.to_numpy(float).ravel() for g in grids])
+        values = values[np.isfinite(values)]
+        lo, hi = float(values.min()), robust_upper(values)
+        clipped = bool((values > hi).any())
+        norm = (
+            LogNorm(lo, hi) if lo > 0 and hi / lo > 10 else Normalize(lo, hi if hi > lo else lo + 1)
+        )
+        cmap = plt.get_cmap("viridis")
+        fig, axes = plt.subplots(
+            nrows,
+            ncols,
+            figsize=(3.6 * ncols + 1.2, 2.9 * nrows + 0.8),
+            squeeze=False,
+            layout="constrained",
+        )
+        for ax, (c, (a, b)), grid in zip(axes.ravel(), panels, grids, strict=False):
+            data = grid.to_numpy(float)
+            ax.imshow(data, cmap=cmap, norm=norm, aspect="auto")
+            ax.set_xticks(range(grid.shape[1]), [str(v) for v in grid.columns], fontsize=7)
+            ax.set_yticks(range(grid.shape[0]), [str(v) for v in grid.index], fontsize=7)
+            ax.set_xlabel(labels[b], fontsize=8)
+            ax.set_ylabel(labels[a], fontsize=8)
+            for (r, q), v in np.ndenumerate(data):
+                if np.isfinite(v):
+                    ax.text(q, r, cell.format(v), ha="center", va="center", fontsize=7,
+                            color=_text_colour(cmap(norm(v))))  # fmt: skip
+            ax.set_title(c, fontsize=9, color=row_color(c) if c != "all" else "k")
+        for ax in axes.ravel()[len(panels) :]:
+            ax.set_axis_off()
+        bar = fig.colorbar(
+            ScalarMappable(norm, cmap),
+            ax=axes,
+            shrink=0.7,
+            extend="max" if clipped else "neither",
+            label=title + (f" (cells above {cell.format(hi)}: top colour)" if clipped else ""),
+        )
+        if isinstance(norm, LogNorm):
+            bar.ax.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
+        else:
+            plain_numbers(bar.ax.yaxis)
+        fig.suptitle(f"{title}: median per cell, one colour scale for every panel")
+        out[metric] = fig
+    return out
+
+
+def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
+    """Save :func:`heatmaps` as ``out/heatmap_<metric>.png``; return the files written."""
+    paths = []
+    for metric, fig in heatmaps(runs, keys).items():
+        paths.append(out / f"heatmap_{metric}.png")
+        fig.savefig(paths[-1])
+        plt.close(fig)
+    return paths
+
+
+# Titles of the Monte-Carlo quantities, and the row whose colour they take.
+MC_TITLES = {
+    "cost_ratio_proposed_standard": ("V*(proposed) / V*(standard_n10)", "proposed"),
+    "cost_ratio_gran_standard": ("V*(gran) / V*(standard_n10)", "gran"),
+    "cost_ratio_proposed_gran": ("V*(proposed) / V*(gran)", "proposed"),
+    "time_ratio_proposed_gran": ("solve time proposed / gran (timing)", "proposed"),
+    "time_ratio_proposed_standard": ("solve time proposed / standard_n10 (timing)", "proposed"),
+}
+
+
+def plot_montecarlo(mc: dict, path: Path) -> Figure:
+    """Histograms of the per-scenario ratios (mean and bootstrap 95 % CI), and the shares of
+    scenarios where two controllers pass the circle on different sides; saved to ``path``.
+
+    Returns
+    -------
+    Figure
+        The (closed) figure, for inspection.
+    """
+    frame, stats = mc["per_scenario"], mc["stats"].set_index("quantity")
+    ratios = [c for c in frame.columns if "ratio" in c]
+    shares = [c for c in frame.columns if c.startswith("path_changed")]
+    n = len(ratios) + bool(shares)
+    ncols = min(3, max(n, 1))
+    nrows = max(1, math.ceil(n / ncols))
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), squeeze=False, layout="constrained"
+    )
+    flat = list(axes.ravel())
+    for ax, name in zip(flat, ratios, strict=False):
+        col = frame[name].dropna()
+        col = col[col > 0]
+        title, row = MC_TITLES.get(name, (name.replace("_", " "), ""))
+        log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
+        bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
+        ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.7)
+        if log_x:
+            log_axis(ax)
+        else:
+            plain_numbers(ax.xaxis)
+        s = stats.loc[name]
+        ax.axvspan(s["mean_ci_low"], s["mean_ci_high"], color="k", alpha=0.2, label="95 % CI")
+        ax.axvline(s["mean"], color="k", lw=1.2, label=f"mean {s['mean']:.3f}")
+        ax.axvline(s["median"], color="k", ls="--", lw=1, label=f"median {s['median']:.3f}")
+        ax.axvline(1.0, color="0.3", ls=":", lw=1, label="1 (equal)")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("ratio per scenario" + (" (log scale)" if log_x else ""))
+        ax.set_ylabel("scenarios")
+        ax.legend(fontsize=7)
+    if shares:
+        ax = flat[len(ratios)]
+        st = stats.loc[shares]
+        err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
+        ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color=NEUTRAL, capsize=4)
+        labels = [c.replace("path_changed_", "").replace("_vs_", " vs ") for c in shares]
+        ax.set_xticks(range(len(shares)), labels, fontsize=7)
+        ax.set_xlabel("pair of controllers")
+        ax.set_ylabel("% of scenarios (both passed the circle)")
+        ax.set_title("other side of the circle (bars: 95 % CI)", fontsize=9)
+    for ax in flat[n:]:
+        ax.set_axis_off()
+    fig.suptitle(
+        f"Monte-Carlo: {len(frame)} scenarios solved by every controller, "
+        f"{mc['rejected']} draws rejected"
+    )
+    fig.savefig(path)
+    plt.close(fig)
+    return fig
