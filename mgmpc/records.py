@@ -49,8 +49,10 @@ def write_json(path: Path, data: dict) -> None:
     _atomic(Path(path), lambda p: p.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n"))
 
 
-def write_parquet(path: Path, df: pd.DataFrame) -> None:
-    _atomic(Path(path), lambda p: df.to_parquet(p, index=False))
+def write_parquet(path: Path, df: pd.DataFrame, schema=None) -> None:
+    """Write ``df`` atomically; ``schema`` (a ``pyarrow.Schema``) fixes column types that
+    inference cannot (a column of empty lists)."""
+    _atomic(Path(path), lambda p: df.to_parquet(p, index=False, schema=schema))
 
 
 def steps_frame(cl: ClosedLoop, scenario: Scenario) -> pd.DataFrame:

@@ -1,11 +1,15 @@
 """End to end through the real entry points: a small sweep, its report, and bad input."""
 
 import json
+import re
 import subprocess
 
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
-from conftest import run_python
+from conftest import ROOT, run_python
+
+from mgmpc.report.aggregate import SCHEMA, SCHEMA_VERSION, _segments
 
 SPEC_COLUMNS = [
     "controller",
@@ -122,3 +126,43 @@ def test_bad_config_fails_before_any_work(tmp_path):
     )
     assert not (run_dir / "summary.json").exists()
     assert not (run_dir / "steps.parquet").exists()
+
+
+def _arrow_type(t) -> str:
+    """``list<element: large_string>`` -> ``list<string>``: the README's spelling."""
+    return re.sub(r"element: |large_", "", str(t))
+
+
+def test_results_parquet_is_typed_and_documented(sweep, tmp_path):
+    out = tmp_path / "reports"
+    assert run("-m", "mgmpc.report", str(sweep), "--out", str(out)).returncode == 0
+    table = pq.read_table(out / "results.parquet")
+    types = {f.name: _arrow_type(f.type) for f in table.schema}
+    documented = {name: kind for name, kind, _, _ in SCHEMA}
+    for name, kind in types.items():
+        if name in documented:
+            assert kind == documented[name], name
+        else:  # a family of columns: ov.<key>, cfg.<key>, prov.pkg.<package>
+            assert any(name.startswith(p.split("<")[0].split("{")[0]) for p in documented), name
+    assert set(table.column("schema_version").to_pylist()) == {SCHEMA_VERSION}
+    assert types["ov.guess.strategy"] == "string" and types["cfg.scenario.x0"] == "list<double>"
+    assert types["cfg.closed_loop.steps"] == "int64" and types["cfg.logging.rerun"] == "bool"
+    rows = table.to_pandas()
+    assert rows["reached"].map(type).eq(bool).all()
+    assert {tuple(s) for s in rows["segments"]} >= {("detailed:10×0.2", "coarse:3×0.4")}
+    readme = (ROOT / "README.md").read_text()
+    for name, kind, _, _ in SCHEMA:
+        assert f"| `{name}` | {kind} |" in readme, name
+
+
+def test_every_segment_of_a_long_horizon_is_listed():
+    cfg = {
+        "controller": {
+            "segments": [
+                {"model": "detailed", "dt": 0.2, "steps": 10},
+                {"model": "coarse", "dt": 0.4, "steps": 3},
+                {"model": "coarse", "dt": 0.8, "steps": 2},
+            ]
+        }
+    }
+    assert _segments(cfg) == ["detailed:10×0.2", "coarse:3×0.4", "coarse:2×0.8"]

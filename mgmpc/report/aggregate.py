@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import yaml
 from omegaconf import OmegaConf
 
@@ -44,33 +45,147 @@ BASELINE = "standard_n10"
 PROPOSED = "proposed"
 GRAN = "gran"
 N_BOOT = 2000
+SCHEMA_VERSION = 2  # of results.parquet: raise it when a column changes meaning or type
+
+
+# results.parquet, one row per run: (column, Parquet type, unit, meaning). The README's schema
+# table is this list; tests/test_cli_report.py reads the types back. "<key>" stands for any key.
+SCHEMA = [
+    ("schema_version", "int64", "", f"version of this schema ({SCHEMA_VERSION})"),
+    ("controller", "string", "", "Table I row or controller config name (`controller.name`)"),
+    ("guess", "string", "", "initial-guess strategy (`guess.strategy`)"),
+    ("config_hash", "string", "", "hash of the resolved config: the run's identity"),
+    ("code_version", "string", "", "git commit without dirty flag (resuming matches on it)"),
+    ("label", "string", "", "the controller's display label"),
+    ("scenario", "string", "", "scenario name"),
+    ("solver", "string", "", "solver backend (`solver.name`)"),
+    ("status", "string", "", "`ok`, or `rejected` for a Monte-Carlo draw that was not solved"),
+    ("reason", "string", "", "why a draw was rejected (rejected rows only)"),
+    ("complete", "bool", "", "the record is complete (always true here)"),
+    ("n_vars", "int64", "", "decision variables of the OCP"),
+    ("n_constraints", "int64", "", "constraints of the OCP"),
+    ("plant_dt", "double", "s", "plant step"),
+    ("n_steps", "int64", "", "closed-loop steps"),
+    ("cost", "double", "", "V* = sum of l_s(x_{k+1}, u_k) over the loop (the paper's)"),
+    ("cost_alt", "double", "", "sum of l_s(x_k, u_k) (the other bookkeeping)"),
+    ("solve_ms_mean", "double", "ms", "mean solve time per step (timing)"),
+    ("solve_ms_median", "double", "ms", "median solve time per step (timing)"),
+    ("solve_ms_p95", "double", "ms", "95th percentile of the solve time (timing)"),
+    ("solve_ms_max", "double", "ms", "largest solve time (timing)"),
+    ("solver_ms_mean", "double", "ms", "mean of the solver's own t_wall_total (timing)"),
+    ("solver_ms_median", "double", "ms", "median of the solver's own t_wall_total (timing)"),
+    ("iters_mean", "double", "", "mean solver iterations per step"),
+    ("iters_max", "int64", "", "most solver iterations in one step"),
+    ("failures", "int64", "", "failed solves in the loop"),
+    ("failures_feasible", "int64", "", "failed solves whose Theorem 1 candidate was feasible"),
+    ("failed_steps", "list<int64>", "", "steps whose solve failed"),
+    ("fallbacks", "int64", "", "steps that applied the fallback input"),
+    ("side", "string", "", "side of the circular obstacle passed: above, below or none"),
+    (
+        "reached",
+        "bool",
+        "",
+        "within `scenario.reach_tol` of the target at the end (null: rejected)",
+    ),
+    ("final_distance", "double", "m", "distance to the target at the end"),
+    ("min_clearance", "double", "", "smallest ellipse level at a sample (< 1: inside an obstacle)"),
+    ("max_penetration_m", "double", "m", "deepest penetration of an obstacle between samples"),
+    ("time_inside_s", "double", "s", "time inside an obstacle between samples"),
+    ("certificate_held", "int64", "", "steps whose Theorem 1 candidate was feasible"),
+    ("certificate_checked", "int64", "", "steps whose Theorem 1 candidate was checked"),
+    ("certificate_max_violation", "double", "", "largest constraint violation of a candidate"),
+    (
+        "candidate_below_optimum",
+        "int64",
+        "",
+        "feasible candidates cheaper than the solve's optimum",
+    ),
+    ("k_s", "int64", "steps", "steps of the first segment"),
+    ("dt1", "double", "s", "step of the first segment"),
+    ("n_long", "int64", "steps", "steps of all later segments together (Table I's k_f - k_s)"),
+    ("dt2", "double", "s", "step of the second segment (Table I's Delta t_2; null: one segment)"),
+    ("long_model", "string", "", "model of the second segment"),
+    ("segments", "list<string>", "", "every segment as `model:steps×dt`, e.g. `coarse:3×0.4`"),
+    ("covered_s", "double", "s", "time the horizon covers"),
+    ("build_s", "double", "s", "time to build the OCP and solver (timing)"),
+    ("wall_s", "double", "s", "wall time of the run (timing)"),
+    ("mc.obstacle<i>.{x,y,a,b}", "double", "m", "a Monte-Carlo draw's obstacle i"),
+    ("mc.x0", "list<double>", "", "a Monte-Carlo draw's start state"),
+    ("prov.git_sha", "string", "", "git commit of the run, `-dirty` with uncommitted changes"),
+    ("prov.pkg.<package>", "string", "", "version of each pinned package"),
+    ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
+    ("prov.cpu_count", "int64", "", "cores of the host"),
+    ("ov.<key>", "as parsed", "", "the run's override `<key>=<value>`, typed as Hydra parses it"),
+    ("cfg.<key>", "as in the config", "", "the whole resolved config, dotted keys; vectors lists"),
+    ("job", "string", "", "the run's directory name"),
+    ("job_num", "int64", "", "the job number of the sweep (-1: none)"),
+]
 
 
 # --- reading ---------------------------------------------------------------------------------
 
 
 def _flatten(data, prefix: str, out: dict) -> None:
+    """Dotted keys of a config: mappings and lists of mappings by key or index, a vector or a
+    matrix (list of numbers or of lists) one cell, as a list."""
     if isinstance(data, dict):
         for k, v in data.items():
             _flatten(v, f"{prefix}.{k}" if prefix else str(k), out)
-    elif isinstance(data, list) and any(isinstance(v, dict | list) for v in data):
+    elif isinstance(data, list) and any(isinstance(v, dict) for v in data):
         for i, v in enumerate(data):
             _flatten(v, f"{prefix}.{i}", out)
-    elif isinstance(data, list):
-        out[prefix] = json.dumps(data)  # a vector stays one cell: Parquet needs one type
     else:
         out[prefix] = data
 
 
 def _overrides(run_dir: Path) -> dict:
+    """The run's command-line overrides, key -> value typed as Hydra parses it (``k_s=5`` is
+    an int, ``guess.jitter=1e-13`` a float, ``scale_weights=true`` a bool)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
     path = run_dir / ".hydra" / "overrides.yaml"
     if not path.exists():
         return {}
+    parser = OverridesParser.create()
     out = {}
     for item in yaml.safe_load(path.read_text()) or []:
-        key, _, value = str(item).partition("=")
-        out[key.lstrip("+~")] = value
+        try:
+            o = parser.parse_override(str(item))
+            out[o.key_or_group] = o.value()
+        except Exception:  # a grammar Hydra's parser does not take: keep the text
+            key, _, value = str(item).partition("=")
+            out[key.lstrip("+~")] = value
     return out
+
+
+def _segments(cfg: dict) -> list[str] | None:
+    """Every segment of the run's horizon as ``"model:steps×dt"`` (``"coarse:3×0.4"``)."""
+    segs = (cfg.get("controller") or {}).get("segments")
+    if not isinstance(segs, list):
+        return None
+    return [f"{s.get('model')}:{s.get('steps')}×{s.get('dt'):g}" for s in segs]
+
+
+def _typed(col: pd.Series) -> pd.Series:
+    """One Parquet type per column: booleans (nullable), integers, floats, lists, text; a
+    column mixing kinds (numbers and text) becomes text."""
+    present = [v for v in col if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    kinds = {type(v) for v in present}
+    if not present or kinds == {str}:
+        return col
+    if kinds == {bool}:
+        return col.astype("boolean")
+    if kinds == {int}:
+        return col.astype("int64" if len(present) == len(col) else "Int64")
+    if kinds <= {int, float}:
+        return col.astype(float)
+    if kinds == {list}:
+        try:
+            pa.array(list(col))
+            return col
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            pass
+    return pd.Series([None if v is None else str(v) for v in col], index=col.index, dtype=object)
 
 
 def _config(run_dir: Path) -> dict:
@@ -117,13 +232,14 @@ def load_runs(sweep_dir: Path) -> pd.DataFrame:
         row: dict = {}
         prov = s.pop("provenance", {}) or {}
         drawn = s.pop("perturbation", None)
+        row["schema_version"] = SCHEMA_VERSION
         for k, v in s.items():
-            row[k] = json.dumps(v) if isinstance(v, dict | list) else v
+            row[k] = json.dumps(v) if isinstance(v, dict) else v
         if drawn:
             for i, o in enumerate(drawn.get("obstacles", [])):
                 for k in ("x", "y", "a", "b"):
                     row[f"mc.obstacle{i}.{k}"] = o[k]
-            row["mc.x0"] = json.dumps(drawn.get("x0"))
+            row["mc.x0"] = drawn.get("x0")
         for k, v in prov.items():
             if k == "packages":
                 for pkg, ver in (v or {}).items():
@@ -132,8 +248,10 @@ def load_runs(sweep_dir: Path) -> pd.DataFrame:
                 row[f"prov.{k}"] = v
         for k, v in _overrides(run_dir).items():
             row[f"ov.{k}"] = v
+        config = _config(run_dir)
+        row["segments"] = _segments(config)
         flat: dict = {}
-        _flatten(_config(run_dir), "", flat)
+        _flatten(config, "", flat)
         row |= {f"cfg.{k}": v for k, v in flat.items()}
         row["job"] = run_dir.name
         head = run_dir.name.split("_", 1)[0]
@@ -144,12 +262,43 @@ def load_runs(sweep_dir: Path) -> pd.DataFrame:
         raise ReportError(f"{sweep_dir}: holds no complete run (no readable {SUMMARY})")
     df = pd.DataFrame(rows).sort_values(["job_num", "run_dir"], kind="stable")
     df = df.reset_index(drop=True)
-    for col in df.columns:  # mixed None/str/number columns break Parquet: make them text
+    for col in df.columns:
         if df[col].dtype == object:
-            kinds = {type(v) for v in df[col] if v is not None and v == v}
-            if len(kinds) > 1:
-                df[col] = [None if v is None else str(v) for v in df[col]]
+            df[col] = _typed(df[col])
+    return _conform(df)
+
+
+# SCHEMA's types: a column that happens to be empty or null in one sweep (no failed steps, no
+# second segment) keeps its declared type in results.parquet
+_DTYPES = {"int64": "Int64", "double": "float64", "bool": "boolean", "string": "string"}
+_LISTS = {
+    "list<int64>": pa.list_(pa.int64()),
+    "list<double>": pa.list_(pa.float64()),
+    "list<string>": pa.list_(pa.string()),
+}
+
+
+def _conform(df: pd.DataFrame) -> pd.DataFrame:
+    """Cast the scalar columns SCHEMA names to their declared types (integers without nulls
+    stay plain ``int64``); list columns get theirs from :func:`arrow_schema`."""
+    for name, kind, _, _ in SCHEMA:
+        if name not in df or kind not in _DTYPES:
+            continue
+        if kind == "int64" and df[name].notna().all():
+            df[name] = df[name].astype("int64")
+        else:
+            df[name] = df[name].astype(_DTYPES[kind])
     return df
+
+
+def arrow_schema(df: pd.DataFrame) -> pa.Schema:
+    """The Parquet schema of ``df``, list columns of SCHEMA typed as declared."""
+    schema = pa.Schema.from_pandas(df, preserve_index=False)
+    for name, kind, _, _ in SCHEMA:
+        if name in df and kind in _LISTS:
+            i = schema.get_field_index(name)
+            schema = schema.set(i, pa.field(name, _LISTS[kind]))
+    return schema
 
 
 def sweep_meta(sweep_dir: Path) -> dict:
@@ -400,7 +549,8 @@ def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
     keys = swept_keys(runs)
     if "controller" in keys:  # the controller first: it colours and labels every plot
         keys = ["controller"] + [k for k in keys if k != "controller"]
-    write_parquet(out / "results.parquet", runs.drop(columns=["run_dir"]))
+    table_of_runs = runs.drop(columns=["run_dir"])
+    write_parquet(out / "results.parquet", table_of_runs, schema=arrow_schema(table_of_runs))
     group_keys = [k for k in keys if k not in REPLICATE_KEYS]
     table = group_table(runs, group_keys)
     table.to_csv(out / "summary.csv", index=False)
