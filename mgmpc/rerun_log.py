@@ -11,6 +11,7 @@ is removed when the log is garbage-collected or the interpreter exits).
 
 Entity layout (what the tests and the blueprint rely on):
 
+- ``world`` (static): :data:`MAP_UP`, the flip that draws p_y upwards
 - ``world/obstacles/<name>``, ``world/corridor``, ``world/start``, ``world/target`` (static)
 - ``world/robot``, ``world/path``, ``world/input`` (applied input as an arrow)
 - ``world/prediction/segment_<j>`` (line plus a marker at every predicted sample)
@@ -45,6 +46,9 @@ INPUT_SCALE = 0.5  # m of arrow per N (or m/s) of applied input
 SEGMENT_COLORS = [(235, 120, 20), (30, 110, 230), (40, 170, 80), (150, 70, 200)]
 OBSTACLE_COLOR = (200, 40, 40)
 _OFF = {"0", "off", "false", "no"}
+# Rerun's 2D views draw y downwards; the map is logged in (p_x, p_y) under this flip of /world,
+# so that p_y points up as in the paper's Fig. 2 while the logged values stay p_x, p_y.
+MAP_UP = rr.Transform3D(scale=[1.0, -1.0, 1.0])
 # Time series (entity -> legend name), one value per closed-loop step.
 SERIES = {
     "metrics/stage_cost": "l_s(x_k+1, u_k)",
@@ -112,21 +116,33 @@ def blueprint() -> rrb.Blueprint:
     -------
     rrb.Blueprint
     """
+    # One series per view: its name says what it is, a legend would only cover the line.
+    hidden = rrb.PlotLegend(visible=False)
     series = [
-        rrb.TimeSeriesView(origin="/metrics/stage_cost", name="stage cost l_s"),
-        rrb.TimeSeriesView(origin="/metrics/cost_cumulative", name="cumulative V*"),
-        rrb.TimeSeriesView(origin="/solver/solve_ms", name="solve time (ms)"),
-        rrb.TimeSeriesView(origin="/solver/iterations", name="iterations"),
-        rrb.TimeSeriesView(origin="/solver/success", name="solver success (0/1)"),
-        rrb.TimeSeriesView(origin="/objective", name="objective share per segment"),
+        rrb.TimeSeriesView(origin="/metrics/stage_cost", name="stage cost l_s", plot_legend=hidden),
+        rrb.TimeSeriesView(
+            origin="/metrics/cost_cumulative", name="cumulative V*", plot_legend=hidden
+        ),
+        rrb.TimeSeriesView(origin="/solver/solve_ms", name="solve time (ms)", plot_legend=hidden),
+        rrb.TimeSeriesView(origin="/solver/iterations", name="iterations", plot_legend=hidden),
+        rrb.TimeSeriesView(
+            origin="/solver/success", name="solver success (0/1)", plot_legend=hidden
+        ),
+        rrb.TimeSeriesView(
+            origin="/objective",
+            name="objective share per segment",
+            plot_legend=rrb.PlotLegend(corner="RightTop"),  # the shares fall towards the end
+        ),
     ]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="/world", name="map (p_x, p_y)"),
+            # origin "/", not "/world": the view then applies MAP_UP, logged on /world
+            rrb.Spatial2DView(origin="/", contents="/world/**", name="map (p_x right, p_y up)"),
             rrb.Vertical(*series),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline="step"),
+        rrb.TimePanel(timeline="step", play_state="following"),
+        rrb.SelectionPanel(state="collapsed"),
         collapse_panels=False,
     )
 
@@ -198,6 +214,7 @@ class RunLog:
 
     def _static(self) -> None:
         s, rec = self._scenario, self.rec
+        rec.log("world", MAP_UP, static=True)
         for i, ob in enumerate(s.obstacles):
             name = ob.name or f"obstacle_{i}"
             rec.log(
@@ -259,6 +276,7 @@ class RunLog:
                 radii=[0.05],
                 colors=[(200, 0, 120)],
                 labels=[f"applied input ({INPUT_SCALE:g} m per unit)"],
+                show_labels=False,
                 draw_order=45,
             ),
             static=True,
@@ -270,7 +288,7 @@ class RunLog:
             rec.log(
                 f"world/prediction/segment_{j}",
                 rr.LineStrips2D.from_fields(
-                    colors=[color], radii=[0.03], labels=[label], draw_order=30
+                    colors=[color], radii=[0.03], labels=[label], show_labels=False, draw_order=30
                 ),
                 rr.Points2D.from_fields(colors=[color], radii=[0.09], draw_order=31),
                 static=True,
@@ -286,7 +304,11 @@ class RunLog:
             rec.log(
                 "world/ci_set",
                 rr.Points2D.from_fields(
-                    radii=[0.18], colors=[(250, 200, 0)], labels=ci_labels, draw_order=35
+                    radii=[0.18],
+                    colors=[(250, 200, 0)],
+                    labels=ci_labels,
+                    show_labels=False,
+                    draw_order=35,
                 ),
                 static=True,
             )

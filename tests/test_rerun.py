@@ -66,6 +66,7 @@ def test_run_writes_a_verified_recording_with_the_expected_entities(proposed_run
     printed = rerun_cli("rrd", "print", str(rrd))
     paths = set(re.findall(r" - (/\S+) - data columns", printed))
     expected = {
+        "/world",
         "/world/obstacles/circle",
         "/world/obstacles/ellipse",
         "/world/corridor",
@@ -197,7 +198,38 @@ def test_recording_carries_the_default_blueprint(proposed_run):
             shares = rb.column("ContainerBlueprint:col_shares").to_pylist()[0]
         if "TimePanelBlueprint:timeline" in cols:
             timeline = rb.column("TimePanelBlueprint:timeline").to_pylist()[0][0]
-    assert views["2D"] == {"/world"}
+    assert views["2D"] == {"/"}  # above /world, so the view applies the flip logged there
     assert views["TimeSeries"] == {f"/{p}" for p in SERIES} | {"/objective"}
     assert shares == [3.0, 2.0]  # the map takes the larger column
     assert timeline == "step"
+
+
+def _drawn_y(ents: dict, entity: str, column: str) -> np.ndarray:
+    """Screen-down coordinate of an entity's points as Rerun's 2D view draws them: the logged
+    y through the scale of every Transform3D logged on the entity's ancestors."""
+    rb = ents[entity]["static"][0]
+    pts = np.array([p for strip in rb.column(column).to_pylist()[0] for p in strip], float)
+    y_scale = 1.0
+    parts = entity.strip("/").split("/")
+    for i in range(len(parts)):
+        parent = ents.get("/" + "/".join(parts[: i + 1]), {"static": []})
+        for batch in parent["static"]:
+            if "Transform3D:scale" in batch.schema.names:
+                y_scale *= batch.column("Transform3D:scale").to_pylist()[0][0][1]
+    return y_scale * pts[:, 1]
+
+
+def test_map_is_drawn_with_p_y_up(proposed_run):
+    """Read from the recording: what lies higher in p_y is drawn higher (smaller screen y) in the
+    2D view, as in the paper's Fig. 2; the logged values themselves stay (p_x, p_y)."""
+    _, _, ents = proposed_run
+    circle = _drawn_y(ents, "/world/obstacles/circle", "LineStrips2D:strips")
+    ellipse = _drawn_y(ents, "/world/obstacles/ellipse", "LineStrips2D:strips")
+    assert ellipse.mean() < circle.mean()  # the ellipse (centre p_y = 1.3) above the circle
+    corridor = ents["/world/corridor"]["static"][0]
+    labels = corridor.column("LineStrips2D:labels").to_pylist()[0]
+    drawn = _drawn_y(ents, "/world/corridor", "LineStrips2D:strips").reshape(2, 2)[:, 0]
+    top = labels[int(np.argmin(drawn))]
+    assert top == "p_y = 5"
+    logged = np.array(corridor.column("LineStrips2D:strips").to_pylist()[0])[:, 0, 1]
+    assert sorted(logged) == [-5.0, 5.0]  # values as p_y, only the drawing is flipped
