@@ -169,7 +169,9 @@ def _segments(cfg: dict) -> list[str] | None:
 def _typed(col: pd.Series) -> pd.Series:
     """One Parquet type per column: booleans (nullable), integers, floats, lists, text; a
     column mixing kinds (numbers and text) becomes text."""
-    present = [v for v in col if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    missing = [v is None or (isinstance(v, float) and math.isnan(v)) for v in col]
+    col = col.where(~pd.Series(missing, index=col.index), None)  # NaN of a missing key: None
+    present = [v for v, m in zip(col, missing, strict=True) if not m]
     kinds = {type(v) for v in present}
     if not present or kinds == {str}:
         return col
