@@ -2,6 +2,7 @@
 
 import json
 import re
+import shutil
 import subprocess
 
 import pandas as pd
@@ -10,6 +11,7 @@ import pytest
 from conftest import ROOT, run_python
 
 from mgmpc.report.aggregate import SCHEMA, SCHEMA_VERSION, _segments
+from mgmpc.report.tables import TIMING_COLUMNS, commit_note
 
 SPEC_COLUMNS = [
     "controller",
@@ -90,7 +92,48 @@ def test_report_from_a_small_sweep(sweep, tmp_path):
     assert list(t["n_vars"]) == [64, 88, 76]
     readme = (out / "README.md").read_text()
     assert "## Deviations from the paper" in readme and "`shifted`" in readme
+    assert "SPEC" not in readme and "§" not in readme
     assert len(pd.read_csv(out / "guesses.csv")) == 3
+    sha = json.loads(next(sweep.rglob("summary.json")).read_text())["provenance"]["git_sha"]
+    assert f"closed loops of commit `{sha[:12]}" in readme
+    assert ("**Warning: produced from a working tree" in readme) == sha.endswith("-dirty")
+    # single-loop timings stay in the CSV, out of the committed Markdown
+    md = (out / "table1.md").read_text() + readme
+    assert not any(re.search(rf"\b{c}\b", md.split("Timing:")[0]) for c in TIMING_COLUMNS)
+    assert "effort_bench" in md
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex not installed")
+def test_table1_tex_compiles(sweep, tmp_path):
+    out = tmp_path / "reports"
+    assert run("-m", "mgmpc.report", str(sweep), "--out", str(out)).returncode == 0
+    doc = tmp_path / "doc.tex"
+    doc.write_text(
+        "\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n"
+        "\\begin{table}\\centering\n\\input{reports/table1.tex}\n\\end{table}\n"
+        "\\end{document}\n"
+    )
+    proc = subprocess.run(
+        ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    assert "Output written on doc.pdf (1 page" in proc.stdout
+    log = (tmp_path / "doc.log").read_text()
+    assert "Overfull" not in log and "Missing $" not in log
+    tex = (out / "table1.tex").read_text()
+    assert "\\toprule" in tex and "standard\\_n10" not in tex  # the paper's row names
+    assert tex.count("\\\\") == 2 + 3  # two header rows, one per row of the sweep
+
+
+def test_commit_note_is_loud_about_a_dirty_tree():
+    clean, warning = commit_note(["0123456789abcdef0123"])
+    assert clean == "commit `0123456789ab`" and warning == ""
+    text, warning = commit_note(["0123456789abcdef0123-dirty", "0123456789abcdef0123"])
+    assert "`0123456789ab-dirty`" in text and warning.startswith("**Warning")
 
 
 def test_report_skips_a_corrupt_run_with_a_warning(sweep, tmp_path):

@@ -33,7 +33,7 @@ from omegaconf import OmegaConf
 from mgmpc.records import SUMMARY, read_summary, write_parquet
 from mgmpc.report.figures import plot_heatmaps, plot_montecarlo, plot_pareto
 from mgmpc.report.stats import bootstrap_ci
-from mgmpc.report.tables import ReportError, summary_paths
+from mgmpc.report.tables import ReportError, commit_note, summary_paths
 
 log = logging.getLogger("mgmpc.report")
 
@@ -46,6 +46,8 @@ PROPOSED = "proposed"
 GRAN = "gran"
 N_BOOT = 2000
 SCHEMA_VERSION = 2  # of results.parquet: raise it when a column changes meaning or type
+# Columns of the per-group table that are timings (they vary between identical runs)
+TIMING = ("solve_ms_mean", "solve_ms_median", "effort_pct")
 
 
 # results.parquet, one row per run: (column, Parquet type, unit, meaning). The README's schema
@@ -563,28 +565,38 @@ def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
     heat = plot_heatmaps(runs, [k for k in keys if k not in REPLICATE_KEYS], out)
     n_ok = int((runs["status"] != "rejected").sum())
     wall = _span(runs)
+    commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [
         f"# Sweep report: {meta['experiment'] or sweep_dir.name}",
         "",
-        f"Sweep `{sweep_dir}`: {len(runs)} records ({n_ok} solved, "
+        f"{len(runs)} records ({n_ok} solved, "
         f"{len(runs) - n_ok} rejected by the Monte-Carlo draw), swept keys: "
         + (", ".join(f"`{k}`" for k in keys) or "none")
         + f". Launcher `{meta['launcher']}`"
         + (f" with {meta['n_jobs']} parallel jobs" if meta["n_jobs"] else "")
-        + (f"; {wall / 60:.1f} min from the first run's start to the last record" if wall else "")
-        + ".",
+        + f". Code: {commit}. Which sweep, and when: at the end.",
+        "",
+        *([dirty, ""] if dirty else []),
+    ]
+    timing = [c for c in TIMING if c in table]
+    lines += ["## Per group", "", _md(table.drop(columns=timing)), ""]
+    lines += ["`certificate` is held/checked steps of the Theorem 1 candidate (recursive "]
+    lines += ["feasibility certificate); `collisions` counts runs that entered an obstacle.", ""]
+    lines += [
+        "Timing (solve times per group, `effort_pct` relative to standard_n10): measured once "
+        "per run, so they vary between identical runs; every other figure here is the same "
+        "on every run of the same commit.",
+        "",
+        _md(table[group_keys + timing] if group_keys else table[timing]),
         "",
     ]
     if meta["contended"]:
         lines += [
-            "**Solve times below were measured by jobs running in parallel on shared cores "
+            "**These solve times were measured by jobs running in parallel on shared cores "
             "(contended): compare them within this sweep only. `make reproduce` times with "
             "one job.**",
             "",
         ]
-    lines += ["## Per group", "", _md(table), ""]
-    lines += ["`certificate` is held/checked steps of the Theorem 1 candidate (recursive "]
-    lines += ["feasibility certificate); `collisions` counts runs that entered an obstacle.", ""]
     if len(table) >= 2:
         lines += ["![pareto](pareto.png)", ""]
     for p in heat:
@@ -623,5 +635,13 @@ def aggregate(sweep_dir: Path, out: Path, paper: dict | None = None) -> dict:
             "![montecarlo](montecarlo.png)",
             "",
         ]
+    lines += [
+        "## Which sweep, and when",
+        "",
+        f"Sweep `{sweep_dir}`"
+        + (f"; {wall / 60:.1f} min from the first run's start to the last record" if wall else "")
+        + ".",
+        "",
+    ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result

@@ -4,7 +4,7 @@ Reads one pytest-benchmark JSON file of the suite in ``benchmarks/`` (``make ben
 ``reports/bench/latest.json``) and renders, per solver backend: per-step solve times of every
 Table I row, agreement with IPOPT, the paper's computational comparison (effort relative to
 standard_n10 with bootstrap 95 % intervals over the repeated closed loops, proposed/gran ratio),
-its split into fewer variables and fewer iterations, the targets of issue 4, and the
+its split into fewer variables and fewer iterations, the speed targets, and the
 horizon-scaling study.
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from mgmpc.report.stats import bootstrap_ci, ratio_of_means
-from mgmpc.report.tables import TABLE1_ROWS, load_paper
+from mgmpc.report.tables import TABLE1_ROWS, commit_note, load_paper
 from mgmpc.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -222,19 +222,26 @@ def _ratio_ci(a: np.ndarray, b: np.ndarray, paired: bool, seed: int = 0) -> tupl
     return lo, hi
 
 
+def effort_intervals(
+    src: dict, rows, backend: str, paired: bool, seed: int = 0
+) -> dict[str, tuple[float, float, float]]:
+    """Per row: mean solve time relative to standard_n10 of ``backend``, with its 95 % interval
+    (``(ratio, low, high)``; rows without data left out)."""
+    ref = src.get(("standard_n10", backend))
+    out = {}
+    for row in rows if ref is not None else ():
+        s = src.get((row, backend))
+        if s is not None:
+            r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
+            out[row] = (r, *_ratio_ci(s["per_round_mean"], ref["per_round_mean"], paired, seed))
+    return out
+
+
 def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.DataFrame, dict]:
     table = pd.DataFrame(index=rows, columns=backends, dtype=object)
     ratios = {}
     for be in backends:
-        ref = src.get(("standard_n10", be))
-        if ref is None:
-            continue
-        for row in rows:
-            s = src.get((row, be))
-            if s is None:
-                continue
-            r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
-            lo, hi = _ratio_ci(s["per_round_mean"], ref["per_round_mean"], paired, seed)
+        for row, (r, lo, hi) in effort_intervals(src, rows, be, paired, seed).items():
             table.loc[row, be] = f"{100 * r:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
         p, g = src.get(("proposed", be)), src.get(("gran", be))
         if p and g:
@@ -255,6 +262,48 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
     table["paper (fmincon)"] = [f"{PAPER_EFFORT[r]:.0f}" if r in PAPER_EFFORT else "" for r in rows]
     table.index.name = "effort % of standard_n10 [95 % CI]"
     return table, ratios
+
+
+def table1_effort(path: Path = DEFAULT_JSON, backend: str = "ipopt") -> dict | None:
+    """The paper's computational comparison from a saved ``make bench`` run, for Table I.
+
+    Parameters
+    ----------
+    path : Path
+        pytest-benchmark JSON (``reports/bench/latest.json``).
+    backend : str
+        The backend of the Table I sweep.
+
+    Returns
+    -------
+    dict or None
+        ``rows`` (row -> effort % of standard_n10 with its 95 % interval), ``ratio``
+        (proposed/gran with its interval, or None), ``rounds``, ``paired``, ``commit``, ``date``;
+        None when the file is missing or holds no closed loops of ``backend``.
+    """
+    if not Path(path).is_file():
+        return None
+    data = load(path)
+    stats = {k: loop_stats(v) for k, v in data["loop"].items()}
+    src, paired = effort_inputs(data, stats)
+    rows = effort_intervals(src, ROWS, backend, paired)
+    if not rows:
+        return None
+    pct = {row: tuple(100 * float(v) for v in vals) for row, vals in rows.items()}
+    p, g = src.get(("proposed", backend)), src.get(("gran", backend))
+    ratio = None
+    if p and g:
+        r = p["per_round_mean"].mean() / g["per_round_mean"].mean()
+        ratio = (float(r), *_ratio_ci(p["per_round_mean"], g["per_round_mean"], paired))
+    m = data["meta"]
+    return {
+        "rows": pct,
+        "ratio": ratio,
+        "rounds": len(src[("standard_n10", backend)]["per_round_mean"]),
+        "paired": paired,
+        "commit": m["commit"] + ("-dirty" if m["dirty"] else ""),
+        "date": m["datetime"][:10],
+    }
 
 
 def _pct(v: float) -> str:
@@ -396,6 +445,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     backends = _present({b for _, b in stats} | {b for _, b in data["solve"]}, BACKENDS)
     m = data["meta"]
     dirty = " + local changes" if m["dirty"] else ""
+    _, warning = commit_note([m["commit"] + ("-dirty" if m["dirty"] else "")])
     L = [
         "# Solver backends and benchmarks",
         "",
@@ -418,6 +468,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             else ""
         ),
         "",
+        *([warning, ""] if warning else []),
         "Per-step figures come from the closed-loop benchmark (every row × backend: "
         f"{next(iter(stats.values()))['rounds'] if stats else 0} repeated 50-step closed loops, "
         "default initial guess). *Solve time* is `perf_counter` around the solver call "
@@ -626,7 +677,7 @@ def _yes(ok: bool, ci: tuple[float, float] | None = None, threshold: float | Non
 
 def _targets(stats: dict, data: dict) -> list[str]:
     L = [
-        "## Targets (issue 4)",
+        "## Speed targets",
         "",
         "Speed-ups come from the interleaved comparison (`benchmarks/test_bench_versus.py`: "
         "every round runs the row's 50-step closed loop with each backend, and do-mpc on "

@@ -57,6 +57,10 @@ TABLE1_COLUMNS = [
     "flags",
 ]
 INSIDE_TOL = 1e-6  # an ellipse level below 1 - tol at a closed-loop sample is inside
+# Single-loop timings: they move by tens of percent between identical runs, so they stay in the
+# CSV files and out of the committed Markdown, where the bench's intervals stand instead.
+TIMING_COLUMNS = ("solve_ms_mean", "solve_ms_median", "solve_ms_p95", "effort_pct")
+BENCH_COLUMNS = ("effort_bench_pct", "effort_bench_low", "effort_bench_high")
 
 
 class ReportError(ValueError):
@@ -106,6 +110,23 @@ def collect(sweep_dir: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def commit_note(shas) -> tuple[str, str]:
+    """What produced a report: ``"commit `abc…`"`` (every distinct commit of its runs), and a
+    loud Markdown warning when any of them ran in a working tree with uncommitted changes
+    (``-dirty``), else ``""``."""
+    shas = sorted({str(s) for s in shas if isinstance(s, str) and s})
+    short = [s.removesuffix("-dirty")[:12] + s[len(s.removesuffix("-dirty")) :] for s in shas]
+    text = ("commit " if len(short) == 1 else "commits ") + ", ".join(f"`{s}`" for s in short)
+    dirty = [s for s in short if s.endswith("-dirty")]
+    warning = (
+        f"**Warning: produced from a working tree with uncommitted changes ({', '.join(dirty)}): "
+        "the commit alone may not give these numbers. Commit, then run again.**"
+        if dirty
+        else ""
+    )
+    return (text if shas else "an unknown commit"), warning
+
+
 def _pct(ours: float, ref: float | None) -> float:
     if ref is None or not math.isfinite(ref) or ref == 0:
         return math.nan
@@ -139,6 +160,34 @@ def table1(runs: pd.DataFrame, paper: dict, guess: str) -> pd.DataFrame:
     base = t.loc[t["controller"] == BASELINE, "solve_ms_mean"]
     t["effort_pct"] = 100.0 * t["solve_ms_mean"] / base.iloc[0] if len(base) else math.nan
     return t[TABLE1_COLUMNS]
+
+
+def with_bench_effort(t: pd.DataFrame, bench: dict | None) -> pd.DataFrame:
+    """``t`` with the effort of every row from ``make bench`` (% of standard_n10 and its 95 %
+    interval, :func:`mgmpc.report.bench.table1_effort`; NaN without a bench run)."""
+    rows = (bench or {}).get("rows", {})
+    t = t.copy()
+    for i, col in enumerate(BENCH_COLUMNS):
+        t[col] = [rows[c][i] if c in rows else math.nan for c in t["controller"]]
+    return t
+
+
+def effort_cells(t: pd.DataFrame) -> list[str]:
+    """``"128 [127, 130]"`` per row: the bench's effort % and its 95 % interval."""
+    return [
+        f"{m:.0f} [{lo:.0f}, {hi:.0f}]" if math.isfinite(m) else "–"
+        for m, lo, hi in zip(*(t[c] for c in BENCH_COLUMNS), strict=True)
+    ]
+
+
+def results_view(t: pd.DataFrame, columns: list[str] | None = None) -> pd.DataFrame:
+    """The reproducible columns of Table I for Markdown: no single-loop timing, the bench's
+    effort as one ``effort_bench`` cell before ``paper_effort_pct``."""
+    cols = [c for c in (columns or list(t.columns)) if c not in TIMING_COLUMNS + BENCH_COLUMNS]
+    out = t[cols].copy()
+    where = cols.index("paper_effort_pct") if "paper_effort_pct" in cols else len(cols)
+    out.insert(where, "effort_bench", effort_cells(t))
+    return out
 
 
 def flags(run) -> str:
@@ -229,3 +278,89 @@ def to_markdown(df: pd.DataFrame) -> str:
     """Markdown table of ``fmt(df)`` with missing values shown as a dash."""
     shown = fmt(df)
     return shown.astype(object).where(shown.notna(), "–").to_markdown(index=False)
+
+
+# The paper's names of the rows (its Table I tells the standard rows apart by k_s and Delta t_1).
+PAPER_NAMES = {
+    "standard_n10": "standard",
+    "standard_n13": "standard",
+    "standard_n16": "standard",
+    "standard_n8_dt04": "standard",
+    "nush": "NUSH",
+    "gran": "gran.",
+    "proposed": "proposed",
+}
+
+
+def _horizon_cells(t: pd.DataFrame) -> tuple[list[str], list[str]]:
+    """The paper's k_f - k_s and Delta t_2 cells: "3 (cor.)" / "0.4", blank for standard MPC."""
+    long = [
+        f"{int(n)} ({'cor.' if m == 'coarse' else 'det.'})" if n else ""
+        for n, m in zip(t["n_long"], t["long_model"], strict=True)
+    ]
+    dt2 = [f"{d:g}" if n else "" for n, d in zip(t["n_long"], t["dt2"], strict=True)]
+    return long, dt2
+
+
+def table1_latex(t: pd.DataFrame, note: str) -> str:
+    """Table I as a booktabs ``tabular``: the paper's columns (horizon, cost) and its effort
+    beside mgmpc's V*, side passed and effort from ``make bench``, with its 95 % interval.
+
+    Parameters
+    ----------
+    t : DataFrame
+        :func:`table1` with :func:`with_bench_effort`.
+    note : str
+        A LaTeX comment line (provenance) written above the table.
+
+    Returns
+    -------
+    str
+        The ``tabular`` in a group setting small type (needs ``\\usepackage{booktabs}``); cell
+        text is escaped for LaTeX.
+    """
+    long, dt2 = _horizon_cells(t)
+    paper_effort = [f"{v:.0f}" if pd.notna(v) else "" for v in t["paper_effort_pct"]]
+    cols = pd.MultiIndex.from_tuples(
+        [
+            ("", "MPC"),
+            ("horizon", "$k_\\mathrm{s}$"),
+            ("horizon", "$\\Delta t_1$"),
+            ("horizon", "$k_\\mathrm{f} - k_\\mathrm{s}$"),
+            ("horizon", "$\\Delta t_2$"),
+            ("cost $V^*$", "paper"),
+            ("cost $V^*$", "mgmpc"),
+            ("side", "paper"),
+            ("side", "mgmpc"),
+            ("effort (\\%)", "paper"),
+            ("effort (\\%)", "mgmpc"),
+        ]
+    )
+    body = pd.DataFrame(
+        list(
+            zip(
+                [PAPER_NAMES.get(c, c) for c in t["controller"]],
+                [f"{int(k)}" for k in t["k_s"]],
+                [f"{d:g}" for d in t["dt1"]],
+                long,
+                dt2,
+                [f"{c:.0f}" for c in t["paper_cost"]],
+                [f"{c:.0f}" for c in t["cost"]],
+                t["paper_side"],
+                t["side"],
+                paper_effort,
+                effort_cells(t),
+                strict=True,
+            )
+        ),
+        columns=cols,
+    )
+    styler = body.style.hide(axis="index").format(escape="latex")
+    latex = styler.to_latex(column_format="l" + "r" * 4 + "rr" + "ll" + "rr", hrules=True,
+                            multicol_align="c")  # fmt: skip
+    # small type and narrow columns: eleven columns fit the text width of a one-column article
+    return (
+        f"% {note}\n{{\\footnotesize\\setlength{{\\tabcolsep}}{{3pt}}\n"
+        + latex.replace("–", "--")
+        + "}\n"
+    )
