@@ -94,18 +94,20 @@ bench-compare: $(STAMP)
 		$(PY) -m mgmpc.report.regression $(BENCH_DIR)/confirm.json $(GATE_ARGS); \
 	else exit $$rc; fi
 
-## A preset of conf/experiment/ and its report in reports/$(EXP)/:
+## A preset of conf/experiment/ and its report in reports/$(EXP)/ (Table I's: reports/, as
+## `make reproduce`, its one home):
 ##   make sweep EXP=montecarlo [JOBS=2] [SWEEP_DIR=runs/montecarlo/<stamp>] [ARGS='k=v ...']
 ## Re-running with the SWEEP_DIR of an interrupted sweep finishes only its missing runs.
 EXP  ?= table1
 JOBS ?=
 ARGS ?=
+REPORT_DIR = $(if $(filter table1,$(EXP)),reports,reports/$(EXP))
 ifeq ($(SWEEP_DIR),)
 SWEEP_DIR := runs/$(EXP)/$(shell date +%Y-%m-%d_%H-%M-%S)
 endif
 sweep: $(STAMP)
 	$(PY) -m mgmpc -m experiment=$(EXP) hydra.sweep.dir=$(SWEEP_DIR) \
-		hydra.callbacks.aggregate.out=reports/$(EXP) \
+		hydra.callbacks.aggregate.out=$(REPORT_DIR) \
 		$(if $(JOBS),hydra/launcher=joblib hydra.launcher.n_jobs=$(JOBS)) $(ARGS)
 
 ## Resume the latest sweep of a preset: make resume EXP=montecarlo
