@@ -1,4 +1,4 @@
-"""Initial guesses for each OCP solve (SPEC §4.3: the paper does not state fmincon's).
+"""Initial guesses for each OCP solve (the paper does not state fmincon's).
 
 - ``hold``: every predicted state is the current state (projected into each segment's space),
   every input zero.

@@ -1,6 +1,6 @@
 # @package _global_
 # Table I: the seven rows, each with every initial-guess strategy (the paper does not state
-# fmincon's; SPEC §4.3). Run with `python -m mgmpc -m experiment=table1` or `make reproduce`.
+# fmincon's). Run with `python -m mgmpc -m experiment=table1` or `make reproduce`.
 hydra:
   mode: MULTIRUN
   sweeper:

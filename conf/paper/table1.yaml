@@ -1,7 +1,8 @@
 # The paper's Table I and its computation times (fmincon, MATLAB, desktop PC): reference values
 # shown beside mgmpc's results, never used to compute them. Fig. 2 shows the side only for
 # standard_n10 (above), gran and proposed (below); the other rows' sides are inferred from their
-# costs, which equal standard MPC's (the path pattern SPEC §3 names).
+# costs, which equal standard MPC's (the paper's pattern: standard rows and NUSH above, gran and
+# proposed below).
 source: "Bruedigam, Prader, Wollherr, Leibold, ACC 2021, Table I and Section V-C"
 rows:
   standard_n10:     {cost: 5900.0, side: above, effort_pct: 100, solve_s: 0.27}
