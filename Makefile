@@ -13,7 +13,7 @@ RERUN := $(VENV)/bin/rerun
 RUN ?=
 VIEWER_ARGS ?=
 
-.PHONY: install reproduce test test-all run report view merge-rrd sweep resume lint bench bench-compare clean
+.PHONY: install reproduce test test-all run report view merge-rrd screenshot sweep resume lint bench bench-compare clean
 
 install: $(STAMP)
 
@@ -57,6 +57,12 @@ merge-rrd: $(STAMP)
 	set -- "$${d}"*/run.rrd; test -f "$$1" || { echo "make: no run.rrd under $$d" >&2; exit 1; }; \
 	RUST_LOG=warn $(RERUN) rrd merge -o "$${d}sweep.rrd.tmp" "$$@" && mv "$${d}sweep.rrd.tmp" "$${d}sweep.rrd" && \
 	echo "merged $$# runs into $${d}sweep.rrd"
+
+## A picture of the Rerun view of the latest Table I sweep (or SWEEP=<dir>): Rerun's web viewer
+## in headless Chromium (apt install chromium), written to reports/rerun.png.
+SWEEP ?=
+screenshot: $(STAMP)
+	$(PY) -m mgmpc.screenshot $(or $(SWEEP),$(LATEST))
 
 ## Benchmarks (pytest-benchmark, benchmarks/): single OCP solves and 50-step closed loops per
 ## Table I row x backend, horizon scaling; saves the run and renders reports/bench.md.
