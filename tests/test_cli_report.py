@@ -70,10 +70,17 @@ def test_sweep_writes_complete_run_directories(sweep):
         assert (path.parent / ".hydra" / "config.yaml").is_file()
 
 
-def test_report_from_a_small_sweep(sweep, tmp_path):
-    out = tmp_path / "reports"
+@pytest.fixture(scope="module")
+def report(sweep, tmp_path_factory):
+    """The report of the small sweep, written once by the real entry point."""
+    out = tmp_path_factory.mktemp("report") / "reports"
     proc = run("-m", "mgmpc.report", str(sweep), "--out", str(out))
     assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_report_from_a_small_sweep(sweep, report):
+    out = report
     for name in (
         "table1.md",
         "table1.csv",
@@ -104,9 +111,9 @@ def test_report_from_a_small_sweep(sweep, tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex not installed")
-def test_table1_tex_compiles(sweep, tmp_path):
+def test_table1_tex_compiles(report, tmp_path):
     out = tmp_path / "reports"
-    assert run("-m", "mgmpc.report", str(sweep), "--out", str(out)).returncode == 0
+    shutil.copytree(report, out)
     doc = tmp_path / "doc.tex"
     doc.write_text(
         "\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n"
@@ -176,10 +183,8 @@ def _arrow_type(t) -> str:
     return re.sub(r"element: |large_", "", str(t))
 
 
-def test_results_parquet_is_typed_and_documented(sweep, tmp_path):
-    out = tmp_path / "reports"
-    assert run("-m", "mgmpc.report", str(sweep), "--out", str(out)).returncode == 0
-    table = pq.read_table(out / "results.parquet")
+def test_results_parquet_is_typed_and_documented(report):
+    table = pq.read_table(report / "results.parquet")
     types = {f.name: _arrow_type(f.type) for f in table.schema}
     documented = {name: kind for name, kind, _, _ in SCHEMA}
     for name, kind in types.items():
