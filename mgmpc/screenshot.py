@@ -166,7 +166,7 @@ class Browser:
             self.proc.kill()
 
 
-def screenshot(rrd: Path, out: Path, timeout: float = 180.0, settle: float = 6.0) -> Path:
+def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0) -> Path:
     """Serve ``rrd`` with Rerun's web viewer and save what headless Chromium shows to ``out``.
 
     Parameters
@@ -176,7 +176,8 @@ def screenshot(rrd: Path, out: Path, timeout: float = 180.0, settle: float = 6.0
     out : Path
         The PNG to write.
     timeout : float
-        Seconds to wait for the viewer to load and the picture to settle.
+        Seconds to wait for the viewer to load and the picture to settle (a 28-run sweep took
+        five minutes with the software rasterizer on the shared 2-core machine).
     settle : float
         Seconds between two captures that must be identical before the picture is taken.
     """
@@ -242,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mgmpc.screenshot", description=__doc__)
     parser.add_argument("sweep_dir", nargs="?", type=Path, help="default: latest runs/table1/*")
     parser.add_argument("--out", type=Path, default=ROOT / "reports" / "rerun.png")
-    parser.add_argument("--timeout", type=float, default=180.0)
+    parser.add_argument("--timeout", type=float, default=600.0)
     args = parser.parse_args(argv)
     try:
         sweep = args.sweep_dir or latest_sweep()
