@@ -14,7 +14,7 @@ RERUN := $(VENV)/bin/rerun
 # `make view` opens $(RUN)/run.rrd when RUN is given, else the latest sweep merged into one file.
 RUN ?=
 VIEWER_ARGS ?=
-EXP  ?= table1
+EXP  ?=
 JOBS ?=
 ARGS ?=
 SWEEP_DIR ?=
@@ -22,7 +22,7 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd sweep resume lint bench bench-compare clean
+.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare clean
 
 install: $(STAMP)
 
@@ -125,6 +125,14 @@ bench-compare: $(STAMP)
 		$(PY) -m mgmpc.report.regression $(BENCH_DIR)/confirm.json $(GATE_ARGS); \
 	else exit $$rc; fi
 
+## A picture of the Rerun view of the latest Table I sweep (or SWEEP=<dir>): Rerun's web viewer
+## in headless Chromium (apt install chromium), written to reports/rerun.png.
+SWEEP ?=
+export SWEEP
+screenshot: $(STAMP)
+	@d="$${SWEEP:-$(LATEST_SH)}"; test -n "$$d" || { echo "make: no sweep under $(SWEEP_ROOT)/" >&2; exit 1; }; \
+	$(PY) -m mgmpc.screenshot "$${d%/}"
+
 ## A preset of conf/experiment/ and its report:
 ##   make sweep EXP=montecarlo [JOBS=2] [SWEEP_DIR=runs/montecarlo/<stamp>] [ARGS='k=v ...']
 ## The report goes to reports/$(EXP)/ only for the whole preset with every run verified; a
@@ -133,7 +141,9 @@ bench-compare: $(STAMP)
 ## globs or $$(...) inside it). Re-running with the SWEEP_DIR of an interrupted sweep finishes
 ## only its missing runs.
 define run_sweep
-set -f; jobs=; if [ -n "$$JOBS" ]; then jobs="hydra/launcher=joblib hydra.launcher.n_jobs=$$JOBS"; fi; \
+set -f; if [ -z "$$EXP" ]; then echo "make: which preset? EXP=<name of conf/experiment/*.yaml>" >&2; exit 2; fi; \
+if [ "$$EXP" = table1 ]; then echo "make: Table I (its local and global rows, reports/) is make reproduce; make sweep takes the other presets" >&2; exit 2; fi; \
+jobs=; if [ -n "$$JOBS" ]; then jobs="hydra/launcher=joblib hydra.launcher.n_jobs=$$JOBS"; fi; \
 $(PY) -m mgmpc -m "experiment=$$EXP" "hydra.sweep.dir=$$d" \
 	"hydra.callbacks.aggregate.reference=reports/$$EXP" $$jobs $$ARGS
 endef
@@ -142,7 +152,8 @@ sweep: $(STAMP)
 
 ## Resume the latest sweep of a preset: make resume EXP=montecarlo
 resume: $(STAMP)
-	@d=$$(ls -dt runs/"$$EXP"/*/ 2>/dev/null | head -n 1); \
+	@test -n "$$EXP" || { echo "make resume: which preset? make resume EXP=<name>" >&2; exit 2; }; \
+	d=$$(ls -dt runs/"$$EXP"/*/ 2>/dev/null | head -n 1); \
 	test -n "$$d" || { echo "make resume: no sweep under runs/$$EXP/" >&2; exit 1; }; \
 	d="$${d%/}"; $(run_sweep)
 

@@ -66,10 +66,11 @@ def write_json(path: Path, data: dict) -> str:
     return write_atomic(Path(path), dumps(data).encode())
 
 
-def write_parquet(path: Path, df: pd.DataFrame) -> str:
-    """Write ``df`` as Parquet, durably and atomically; return its SHA-256."""
+def write_parquet(path: Path, df: pd.DataFrame, schema=None) -> str:
+    """Write ``df`` as Parquet, durably and atomically; return its SHA-256. ``schema`` (a
+    ``pyarrow.Schema``) fixes column types that inference cannot (a column of empty lists)."""
     buf = io.BytesIO()
-    df.to_parquet(buf, index=False)
+    df.to_parquet(buf, index=False, schema=schema)
     return write_atomic(Path(path), buf.getvalue())
 
 

@@ -1,13 +1,18 @@
 """End to end through the real entry points: a small sweep, its report, and bad input."""
 
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, run_python
+
+from mgmpc.report.aggregate import SCHEMA, SCHEMA_VERSION, _segments
+from mgmpc.report.tables import TIMING_COLUMNS, commit_note
 
 SPEC_COLUMNS = [
     "controller",
@@ -66,10 +71,17 @@ def test_sweep_writes_complete_run_directories(sweep):
         assert (path.parent / ".hydra" / "config.yaml").is_file()
 
 
-def test_report_from_a_small_sweep(sweep, tmp_path):
-    out = tmp_path / "reports"
+@pytest.fixture(scope="module")
+def report(sweep, tmp_path_factory):
+    """The report of the small sweep, written once by the real entry point."""
+    out = tmp_path_factory.mktemp("report") / "reports"
     proc = run("-m", "mgmpc.report", str(sweep), "--out", str(out))
     assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_report_from_a_small_sweep(sweep, report):
+    out = report
     for name in (
         "table1.md",
         "table1.csv",
@@ -88,7 +100,48 @@ def test_report_from_a_small_sweep(sweep, tmp_path):
     assert list(t["n_vars"]) == [64, 88, 76]
     readme = (out / "README.md").read_text()
     assert "## Deviations from the paper" in readme and "`shifted`" in readme
+    assert "SPEC" not in readme and "§" not in readme
     assert len(pd.read_csv(out / "guesses.csv")) == 3
+    sha = json.loads(next(sweep.rglob("summary.json")).read_text())["provenance"]["git_sha"]
+    assert f"closed loops of commit `{sha[:12]}" in readme
+    assert ("**Warning: produced from a working tree" in readme) == sha.endswith("-dirty")
+    # single-loop timings stay in the CSV, out of the committed Markdown
+    md = (out / "table1.md").read_text() + readme
+    assert not any(re.search(rf"\b{c}\b", md.split("Timing:")[0]) for c in TIMING_COLUMNS)
+    assert "effort_bench" in md
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex not installed")
+def test_table1_tex_compiles(report, tmp_path):
+    out = tmp_path / "reports"
+    shutil.copytree(report, out)
+    doc = tmp_path / "doc.tex"
+    doc.write_text(
+        "\\documentclass{article}\n\\usepackage{booktabs}\n\\begin{document}\n"
+        "\\begin{table}\\centering\n\\input{reports/table1.tex}\n\\end{table}\n"
+        "\\end{document}\n"
+    )
+    proc = subprocess.run(
+        ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", doc.name],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:]
+    assert "Output written on doc.pdf (1 page" in proc.stdout
+    log = (tmp_path / "doc.log").read_text()
+    assert "Overfull" not in log and "Missing $" not in log
+    tex = (out / "table1.tex").read_text()
+    assert "\\toprule" in tex and "standard\\_n10" not in tex  # the paper's row names
+    assert tex.count("\\\\") == 2 + 3  # two header rows, one per row of the sweep
+
+
+def test_commit_note_is_loud_about_a_dirty_tree():
+    clean, warning = commit_note(["0123456789abcdef0123"])
+    assert clean == "commit `0123456789ab`" and warning == ""
+    text, warning = commit_note(["0123456789abcdef0123-dirty", "0123456789abcdef0123"])
+    assert "`0123456789ab-dirty`" in text and warning.startswith("**Warning")
 
 
 def test_report_skips_a_corrupt_run_with_a_warning(sweep, tmp_path):
@@ -193,3 +246,41 @@ def test_a_failing_report_leaves_the_previous_one_as_it_was(sweep, tmp_path, mon
         report.report_sweep(smaller, out, guess="shifted")
     assert _tree(out) == before
     assert not [p for p in out.iterdir() if p.name.startswith(".report")]
+
+
+def _arrow_type(t) -> str:
+    """``list<element: large_string>`` -> ``list<string>``: the README's spelling."""
+    return re.sub(r"element: |large_", "", str(t))
+
+
+def test_results_parquet_is_typed_and_documented(report):
+    table = pq.read_table(report / "results.parquet")
+    types = {f.name: _arrow_type(f.type) for f in table.schema}
+    documented = {name: kind for name, kind, _, _ in SCHEMA}
+    for name, kind in types.items():
+        if name in documented:
+            assert kind == documented[name], name
+        else:  # a family of columns: ov.<key>, cfg.<key>, prov.pkg.<package>
+            assert any(name.startswith(p.split("<")[0].split("{")[0]) for p in documented), name
+    assert set(table.column("schema_version").to_pylist()) == {SCHEMA_VERSION}
+    assert types["ov.guess.strategy"] == "string" and types["cfg.scenario.x0"] == "list<double>"
+    assert types["cfg.closed_loop.steps"] == "int64" and types["cfg.logging.rerun"] == "bool"
+    rows = table.to_pandas()
+    assert rows["reached"].map(type).eq(bool).all()
+    assert {tuple(s) for s in rows["segments"]} >= {("detailed:10×0.2", "coarse:3×0.4")}
+    readme = (ROOT / "README.md").read_text()
+    for name, kind, _, _ in SCHEMA:
+        assert f"| `{name}` | {kind} |" in readme, name
+
+
+def test_every_segment_of_a_long_horizon_is_listed():
+    cfg = {
+        "controller": {
+            "segments": [
+                {"model": "detailed", "dt": 0.2, "steps": 10},
+                {"model": "coarse", "dt": 0.4, "steps": 3},
+                {"model": "coarse", "dt": 0.8, "steps": 2},
+            ]
+        }
+    }
+    assert _segments(cfg) == ["detailed:10×0.2", "coarse:3×0.4", "coarse:2×0.8"]

@@ -23,18 +23,17 @@ from __future__ import annotations
 import json
 import logging
 import math
-from itertools import combinations
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from mgmpc.records import write_parquet
+from mgmpc.report.figures import plot_heatmaps, plot_montecarlo, plot_pareto
 from mgmpc.report.scan import Scan, run_config, run_overrides, sweep_meta_data
+from mgmpc.report.stats import bootstrap_ci
+from mgmpc.report.tables import commit_note
 from mgmpc.scenario import PAPER
 
 log = logging.getLogger("mgmpc.report")
@@ -47,34 +46,168 @@ BASELINE = "standard_n10"
 PROPOSED = "proposed"
 GRAN = "gran"
 N_BOOT = 2000
-METRICS = {
-    "cost": "V* (closed-loop cost)",
-    "solve_ms_mean": "mean solve time (ms)",
-}
+SCHEMA_VERSION = 2  # of results.parquet: raise it when a column changes meaning or type
+# Columns of the per-group table that are timings (they vary between identical runs)
+TIMING = ("solve_ms_mean", "solve_ms_median", "effort_pct")
+
+
+# results.parquet, one row per run: (column, Parquet type, unit, meaning). The README's schema
+# table is this list; tests/test_cli_report.py reads the types back. "<key>" stands for any key.
+SCHEMA = [
+    ("schema_version", "int64", "", f"version of this schema ({SCHEMA_VERSION})"),
+    ("controller", "string", "", "Table I row or controller config name (`controller.name`)"),
+    ("guess", "string", "", "initial-guess strategy (`guess.strategy`)"),
+    ("config_hash", "string", "", "hash of the resolved config: the run's identity"),
+    ("code_version", "string", "", "git commit without dirty flag (resuming matches on it)"),
+    ("label", "string", "", "the controller's display label"),
+    ("scenario", "string", "", "scenario name"),
+    ("solver", "string", "", "solver backend (`solver.name`)"),
+    ("transcription", "string", "", "`multiple_shooting` or `single_shooting` of the OCP"),
+    ("status", "string", "", "`ok`, or `rejected` for a Monte-Carlo draw that was not solved"),
+    ("reason", "string", "", "why a draw was rejected (rejected rows only)"),
+    ("complete", "bool", "", "the record is complete (always true here)"),
+    ("n_vars", "int64", "", "decision variables of the OCP"),
+    ("n_constraints", "int64", "", "constraints of the OCP"),
+    ("plant_dt", "double", "s", "plant step"),
+    ("n_steps", "int64", "", "closed-loop steps"),
+    ("cost", "double", "", "V* = sum of l_s(x_{k+1}, u_k) over the loop (the paper's)"),
+    ("cost_alt", "double", "", "sum of l_s(x_k, u_k) (the other bookkeeping)"),
+    ("solve_ms_mean", "double", "ms", "mean solve time per step (timing)"),
+    ("solve_ms_median", "double", "ms", "median solve time per step (timing)"),
+    ("solve_ms_p95", "double", "ms", "95th percentile of the solve time (timing)"),
+    ("solve_ms_max", "double", "ms", "largest solve time (timing)"),
+    ("solver_ms_mean", "double", "ms", "mean of the solver's own t_wall_total (timing)"),
+    ("solver_ms_median", "double", "ms", "median of the solver's own t_wall_total (timing)"),
+    ("iters_mean", "double", "", "mean solver iterations per step"),
+    ("iters_max", "int64", "", "most solver iterations in one step"),
+    ("func_count_mean", "double", "", "function evaluations per step (black-box backends only)"),
+    ("failures", "int64", "", "failed solves in the loop"),
+    ("failures_feasible", "int64", "", "failed solves whose Theorem 1 candidate was feasible"),
+    ("failed_steps", "list<int64>", "", "steps whose solve failed"),
+    ("fallbacks", "int64", "", "steps that applied the fallback input"),
+    ("side", "string", "", "side of the circular obstacle passed: above, below or none"),
+    (
+        "reached",
+        "bool",
+        "",
+        "within `scenario.reach_tol` of the target at the end (null: rejected)",
+    ),
+    ("final_distance", "double", "m", "distance to the target at the end"),
+    ("min_clearance", "double", "", "smallest ellipse level at a sample (< 1: inside an obstacle)"),
+    ("max_penetration_m", "double", "m", "deepest penetration of an obstacle between samples"),
+    ("time_inside_s", "double", "s", "time inside an obstacle between samples"),
+    ("certificate_held", "int64", "", "steps whose Theorem 1 candidate was feasible"),
+    ("certificate_checked", "int64", "", "steps whose Theorem 1 candidate was checked"),
+    ("certificate_max_violation", "double", "", "largest constraint violation of a candidate"),
+    (
+        "candidate_below_optimum",
+        "int64",
+        "",
+        "feasible candidates cheaper than the solve's optimum",
+    ),
+    ("lanes_visited", "list<int64>", "", "lanes the plant drove in, in order (with `lanes`)"),
+    ("gt_loop_cost", "double", "", "V* of the globally optimal MPC (`analysis.global_reference`)"),
+    ("gt_loop_side", "string", "", "side the globally optimal MPC passes"),
+    ("gt_loop_failures", "int64", "", "steps the globally optimal MPC did not solve to optimality"),
+    ("gt_max_suboptimality_pct", "double", "%", "largest excess of a local solve over the optimum"),
+    ("gt_steps_other_side", "int64", "", "steps whose optimal plan passes the other side"),
+    ("gt_steps_not_optimal", "int64", "", "steps whose global solve was not certified"),
+    ("gt_not_optimal_status", "list<string>", "", "Gurobi statuses of those steps"),
+    ("gt_steps_forced_not_certified", "int64", "", "steps a forced side was not certified"),
+    ("gt_steps_side_out_of_reach", "int64", "", "steps where one side was infeasible"),
+    ("gt_max_gap", "double", "", "largest relative MIP gap of a certified solve"),
+    ("gt_deciding_step", "int64", "", "first step whose local plan passes on a definite side"),
+    ("gt_margin_at_decision_pct", "double", "%", "cost margin between the two sides there"),
+    ("gt_preferred_at_decision", "string", "", "the cheaper side (forced optima) there"),
+    ("gt_first_preferred", "string", "", "the first definite cheaper side along the loop"),
+    ("gt_flips", "int64", "", "changes of the cheaper side along the loop"),
+    ("gt_time_s", "double", "s", "time of the global solves (timing)"),
+    ("analysis_s", "double", "s", "time of the whole ground-truth analysis (timing)"),
+    ("k_s", "int64", "steps", "steps of the first segment"),
+    ("dt1", "double", "s", "step of the first segment"),
+    ("n_long", "int64", "steps", "steps of all later segments together (Table I's k_f - k_s)"),
+    ("dt2", "double", "s", "step of the second segment (Table I's Delta t_2; null: one segment)"),
+    ("long_model", "string", "", "model of the second segment"),
+    ("segments", "list<string>", "", "every segment as `model:steps×dt`, e.g. `coarse:3×0.4`"),
+    ("covered_s", "double", "s", "time the horizon covers"),
+    ("build_s", "double", "s", "time to build the OCP and solver (timing)"),
+    ("wall_s", "double", "s", "wall time of the run (timing)"),
+    ("mc.obstacle<i>.{x,y,a,b,vx}", "double", "m, m/s", "a Monte-Carlo draw's obstacle i"),
+    ("mc.x0", "list<double>", "", "a Monte-Carlo draw's start state"),
+    ("prov.git_sha", "string", "", "git commit of the run, `-dirty` with uncommitted changes"),
+    ("prov.pkg.<package>", "string", "", "version of each pinned package"),
+    ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
+    ("prov.cpu_count", "int64", "", "cores of the host"),
+    ("ov.<key>", "as parsed", "", "the run's override `<key>=<value>`, typed as Hydra parses it"),
+    ("cfg.<key>", "as in the config", "", "the whole resolved config, dotted keys; vectors lists"),
+    ("job", "string", "", "the run's directory name"),
+    ("job_num", "int64", "", "the job number of the sweep (-1: none)"),
+]
 
 
 # --- reading ---------------------------------------------------------------------------------
 
 
 def _flatten(data, prefix: str, out: dict) -> None:
+    """Dotted keys of a config: mappings and lists of mappings by key or index, a vector or a
+    matrix (list of numbers or of lists) one cell, as a list."""
     if isinstance(data, dict):
         for k, v in data.items():
             _flatten(v, f"{prefix}.{k}" if prefix else str(k), out)
-    elif isinstance(data, list) and any(isinstance(v, dict | list) for v in data):
+    elif isinstance(data, list) and any(isinstance(v, dict) for v in data):
         for i, v in enumerate(data):
             _flatten(v, f"{prefix}.{i}", out)
-    elif isinstance(data, list):
-        out[prefix] = json.dumps(data)  # a vector stays one cell: Parquet needs one type
     else:
         out[prefix] = data
 
 
 def _overrides(run_dir: Path, summary: dict) -> dict:
+    """The run's command-line overrides, key -> value typed as Hydra parses it (``k_s=5`` is
+    an int, ``guess.jitter=1e-13`` a float, ``scale_weights=true`` a bool)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
     out = {}
     for item in run_overrides(run_dir, summary):
-        key, _, value = item.partition("=")
-        out[key.lstrip("+~")] = value
+        try:
+            o = parser.parse_override(item)
+            out[o.key_or_group] = o.value()
+        except Exception:  # a grammar Hydra's parser does not take: keep the text
+            key, _, value = item.partition("=")
+            out[key.lstrip("+~")] = value
     return out
+
+
+def _segments(cfg: dict) -> list[str] | None:
+    """Every segment of the run's horizon as ``"model:steps×dt"`` (``"coarse:3×0.4"``)."""
+    segs = (cfg.get("controller") or {}).get("segments")
+    if not isinstance(segs, list):
+        return None
+    return [f"{s.get('model')}:{s.get('steps')}×{s.get('dt'):g}" for s in segs]
+
+
+def _typed(col: pd.Series) -> pd.Series:
+    """One Parquet type per column: booleans (nullable), integers, floats, lists, text; a
+    column mixing kinds (numbers and text) becomes text."""
+    missing = [v is None or (isinstance(v, float) and math.isnan(v)) for v in col]
+    col = col.where(~pd.Series(missing, index=col.index), None)  # NaN of a missing key: None
+    present = [v for v, m in zip(col, missing, strict=True) if not m]
+    kinds = {type(v) for v in present}
+    if not present or kinds == {str}:
+        return col
+    if kinds == {bool}:
+        return col.astype("boolean")
+    if kinds == {int}:
+        return col.astype("int64" if len(present) == len(col) else "Int64")
+    if kinds <= {int, float}:
+        return col.astype(float)
+    if kinds == {list}:
+        try:
+            pa.array(list(col))
+            return col
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            pass
+    return pd.Series([None if v is None else str(v) for v in col], index=col.index, dtype=object)
 
 
 def load_runs(scan: Scan) -> pd.DataFrame:
@@ -89,14 +222,15 @@ def load_runs(scan: Scan) -> pd.DataFrame:
         row: dict = {}
         prov = s.pop("provenance", {}) or {}
         drawn = s.pop("perturbation", None)
+        row["schema_version"] = SCHEMA_VERSION
         for k, v in s.items():
-            row[k] = json.dumps(v) if isinstance(v, dict | list) else v
+            row[k] = json.dumps(v) if isinstance(v, dict) else v
         if drawn:
             for i, o in enumerate(drawn.get("obstacles", [])):
                 for k in ("x", "y", "a", "b", "vx"):
                     if k in o:
                         row[f"mc.obstacle{i}.{k}"] = o[k]
-            row["mc.x0"] = json.dumps(drawn.get("x0"))
+            row["mc.x0"] = drawn.get("x0")
         for k, v in prov.items():
             if k == "packages":
                 for pkg, ver in (v or {}).items():
@@ -105,8 +239,10 @@ def load_runs(scan: Scan) -> pd.DataFrame:
                 row[f"prov.{k}"] = v
         for k, v in _overrides(run_dir, summary).items():
             row[f"ov.{k}"] = v
+        config = run_config(run_dir)
+        row["segments"] = _segments(config)
         flat: dict = {}
-        _flatten(run_config(run_dir), "", flat)
+        _flatten(config, "", flat)
         row |= {f"cfg.{k}": v for k, v in flat.items()}
         row["job"] = run_dir.name
         head = run_dir.name.split("_", 1)[0]
@@ -115,12 +251,43 @@ def load_runs(scan: Scan) -> pd.DataFrame:
         rows.append(row)
     df = pd.DataFrame(rows).sort_values(["job_num", "run_dir"], kind="stable")
     df = df.reset_index(drop=True)
-    for col in df.columns:  # mixed None/str/number columns break Parquet: make them text
+    for col in df.columns:
         if df[col].dtype == object:
-            kinds = {type(v) for v in df[col] if v is not None and v == v}
-            if len(kinds) > 1:
-                df[col] = [None if v is None else str(v) for v in df[col]]
+            df[col] = _typed(df[col])
+    return _conform(df)
+
+
+# SCHEMA's types: a column that happens to be empty or null in one sweep (no failed steps, no
+# second segment) keeps its declared type in results.parquet
+_DTYPES = {"int64": "Int64", "double": "float64", "bool": "boolean", "string": "string"}
+_LISTS = {
+    "list<int64>": pa.list_(pa.int64()),
+    "list<double>": pa.list_(pa.float64()),
+    "list<string>": pa.list_(pa.string()),
+}
+
+
+def _conform(df: pd.DataFrame) -> pd.DataFrame:
+    """Cast the scalar columns SCHEMA names to their declared types (integers without nulls
+    stay plain ``int64``); list columns get theirs from :func:`arrow_schema`."""
+    for name, kind, _, _ in SCHEMA:
+        if name not in df or kind not in _DTYPES:
+            continue
+        if kind == "int64" and df[name].notna().all():
+            df[name] = df[name].astype("int64")
+        else:
+            df[name] = df[name].astype(_DTYPES[kind])
     return df
+
+
+def arrow_schema(df: pd.DataFrame) -> pa.Schema:
+    """The Parquet schema of ``df``, list columns of SCHEMA typed as declared."""
+    schema = pa.Schema.from_pandas(df, preserve_index=False)
+    for name, kind, _, _ in SCHEMA:
+        if name in df and kind in _LISTS:
+            i = schema.get_field_index(name)
+            schema = schema.set(i, pa.field(name, _LISTS[kind]))
+    return schema
 
 
 def sweep_meta(sweep_dir: Path) -> dict:
@@ -154,42 +321,6 @@ def swept_keys(runs: pd.DataFrame) -> list[str]:
 
 
 # --- statistics ------------------------------------------------------------------------------
-
-
-def bootstrap_ci(
-    values, stat=np.mean, n: int = N_BOOT, seed: int = 0, level: float = 0.95
-) -> tuple[float, float, float]:
-    """``(stat(values), low, high)``: percentile bootstrap confidence interval.
-
-    Parameters
-    ----------
-    values : array_like
-        Finite samples (NaN are dropped).
-    stat : callable
-        Statistic of a sample, vectorised over axis 1 (``np.mean``, ``np.median``).
-    n : int
-        Bootstrap resamples.
-    seed : int
-        Seed of the resampling, so reports are reproducible.
-    level : float
-        Confidence level.
-    """
-    x = np.asarray(values, float)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    rng = np.random.default_rng(seed)
-    boots = stat(x[rng.integers(0, x.size, size=(n, x.size))], axis=1)
-    lo, hi = np.percentile(boots, [50 * (1 - level), 50 * (1 + level)])
-    return float(stat(x)), float(lo), float(hi)
-
-
-def _short(key: str) -> str:
-    return key.rsplit(".", 1)[-1]
-
-
-def _label(row, keys) -> str:
-    return ", ".join(f"{_short(k)}={row[k]}" for k in keys)
 
 
 def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
@@ -240,16 +371,6 @@ def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
         t.insert(t.columns.get_loc("solve_ms_median") + 1, "effort_pct", math.nan)
         t["effort_pct"] = 100.0 * t["solve_ms_mean"] / float(base["solve_ms_mean"].iloc[0])
     return t
-
-
-def pareto_front(cost, effort) -> np.ndarray:
-    """Boolean mask of the points no other point beats in both cost and effort."""
-    c, e = np.asarray(cost, float), np.asarray(effort, float)
-    keep = np.ones(c.size, bool)
-    for i in range(c.size):
-        better = (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
-        keep[i] = not better.any()
-    return keep
 
 
 def _pair_name(controller: str) -> str:
@@ -310,8 +431,8 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     stats = []
     for name, col in frame.items():
         col = col.dropna()
-        m, lo, hi = bootstrap_ci(col, np.mean)
-        md, mlo, mhi = bootstrap_ci(col, np.median, seed=1)
+        m, lo, hi = bootstrap_ci((col,), np.mean, n_resamples=N_BOOT)
+        md, mlo, mhi = bootstrap_ci((col,), np.median, n_resamples=N_BOOT, seed=1)
         stats.append(
             {
                 "quantity": name,
@@ -333,144 +454,6 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     clear = wide["min_clearance"]
     out["collisions"] = {c: int((clear[c] < 1 - 1e-6).sum()) for c in clear.columns}
     return out
-
-
-# --- plots -----------------------------------------------------------------------------------
-
-
-def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> None:
-    """Cost against mean solve time, one point per group, Pareto-efficient ones filled."""
-    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
-    x, y = table["solve_ms_mean"].to_numpy(), table["cost_mean"].to_numpy()
-    front = pareto_front(y, x)
-    ctrl = table[keys[0]].astype(str) if keys else pd.Series(["all"] * len(table))
-    cmap = plt.get_cmap("tab10")
-    colours = {c: cmap(i % 10) for i, c in enumerate(dict.fromkeys(ctrl))}
-    for c in colours:
-        sel = (ctrl == c).to_numpy()
-        ax.scatter(x[sel & ~front], y[sel & ~front], facecolors="none", edgecolors=[colours[c]])
-        ax.scatter(x[sel & front], y[sel & front], color=colours[c], label=c)
-    order = np.argsort(x[front])
-    ax.plot(x[front][order], y[front][order], color="0.4", lw=0.8, ls="--", zorder=0)
-    if len(table) <= 40:
-        for xi, yi, (_, row) in zip(x, y, table.iterrows(), strict=True):
-            ax.annotate(
-                _label(row, keys[1:]) if len(keys) > 1 else "",
-                (xi, yi),
-                fontsize=6,
-                xytext=(3, 3),
-                textcoords="offset points",
-            )
-    ax.set_xlabel("mean solve time per step (ms)" + (f" — {note}" if note else ""))
-    ax.set_ylabel("V* (closed-loop cost, mean over the group)")
-    ax.set_title("Cost vs computational effort (filled: Pareto-efficient, dashed: front)")
-    ax.legend(fontsize=7, title=keys[0] if keys else None)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
-    """Per metric one figure: rows = controllers, columns = pairs of the other swept keys."""
-    ok = runs[runs["status"] == "ok"]
-    others = [k for k in keys if k not in ("controller", INDEX_KEY)]
-    pairs = list(combinations(others, 2))[:3]
-    if not pairs:
-        return []
-    ctrls = list(dict.fromkeys(ok["ov.controller"])) if "ov.controller" in ok else ["all"]
-    paths = []
-    for metric, title in METRICS.items():
-        fig, axes = plt.subplots(
-            len(ctrls),
-            len(pairs),
-            figsize=(4.2 * len(pairs), 3.4 * len(ctrls)),
-            squeeze=False,
-            constrained_layout=True,
-        )
-        for i, c in enumerate(ctrls):
-            sub = ok if c == "all" else ok[ok["ov.controller"] == c]
-            for j, (a, b) in enumerate(pairs):
-                ax = axes[i, j]
-                grid = sub.pivot_table(
-                    index=f"ov.{a}", columns=f"ov.{b}", values=metric, aggfunc="median"
-                )
-                grid = _sorted(grid)
-                im = ax.imshow(grid.to_numpy(float), cmap="viridis", aspect="auto")
-                ax.set_xticks(range(grid.shape[1]), grid.columns, fontsize=7)
-                ax.set_yticks(range(grid.shape[0]), grid.index, fontsize=7)
-                ax.set_xlabel(_short(b), fontsize=8)
-                ax.set_ylabel(_short(a), fontsize=8)
-                for (r, q), v in np.ndenumerate(grid.to_numpy(float)):
-                    if np.isfinite(v):
-                        ax.text(q, r, f"{v:.0f}" if v >= 100 else f"{v:.1f}", ha="center",
-                                va="center", fontsize=6, color="w")  # fmt: skip
-                ax.set_title(f"{c}", fontsize=8)
-                fig.colorbar(im, ax=ax, shrink=0.8)
-        fig.suptitle(f"{title}, median over the other swept keys")
-        path = out / f"heatmap_{metric}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
-def _order(values) -> list:
-    """Numbers in numeric order, anything else as given."""
-    try:
-        return sorted(values, key=float)
-    except (TypeError, ValueError):
-        return list(values)
-
-
-def _sorted(grid: pd.DataFrame) -> pd.DataFrame:
-    return grid.loc[_order(grid.index), _order(grid.columns)]
-
-
-def plot_montecarlo(mc: dict, path: Path) -> None:
-    """Histograms of the per-scenario ratios (mean and bootstrap 95 % CI), and the shares of
-    scenarios where two controllers pass the circle on different sides."""
-    frame, stats = mc["per_scenario"], mc["stats"].set_index("quantity")
-    ratios = [c for c in frame.columns if "ratio" in c]
-    shares = [c for c in frame.columns if c.startswith("path_changed")]
-    n = len(ratios) + bool(shares)
-    ncols = min(3, max(n, 1))
-    nrows = max(1, math.ceil(n / ncols))
-    fig, axes = plt.subplots(
-        nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), squeeze=False, constrained_layout=True
-    )
-    flat = list(axes.ravel())
-    for ax, name in zip(flat, ratios, strict=False):
-        col = frame[name].dropna()
-        col = col[col > 0]
-        log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
-        bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
-        ax.hist(col, bins=bins, color="tab:blue", alpha=0.75)
-        if log_x:
-            ax.set_xscale("log")
-        s = stats.loc[name]
-        ax.axvline(s["mean"], color="k", lw=1.2, label=f"mean {s['mean']:.3f}")
-        ax.axvspan(s["mean_ci_low"], s["mean_ci_high"], color="k", alpha=0.2, label="95 % CI")
-        ax.axvline(s["median"], color="tab:orange", ls="--", label=f"median {s['median']:.3f}")
-        ax.axvline(1.0, color="tab:red", ls=":", lw=1)
-        ax.set_title(name.replace("_", " "), fontsize=9)
-        ax.set_xlabel("ratio per scenario" + (" (log)" if log_x else ""))
-        ax.legend(fontsize=7)
-    if shares:
-        ax = flat[len(ratios)]
-        st = stats.loc[shares]
-        err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
-        ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color="tab:green", capsize=4)
-        labels = [c.replace("path_changed_", "") for c in shares]
-        ax.set_xticks(range(len(shares)), labels, fontsize=7)
-        ax.set_ylabel("% of scenarios (both passed the circle)")
-        ax.set_title("other side of the circle (95 % CI)", fontsize=9)
-    for ax in flat[n:]:
-        ax.axis("off")
-    fig.suptitle(
-        f"Monte-Carlo: {len(frame)} scenarios solved by every controller, "
-        f"{mc['rejected']} draws rejected"
-    )
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 # --- the report ------------------------------------------------------------------------------
@@ -563,7 +546,8 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     keys = swept_keys(runs)
     if "controller" in keys:  # the controller first: it colours and labels every plot
         keys = ["controller"] + [k for k in keys if k != "controller"]
-    write_parquet(out / "results.parquet", runs.drop(columns=["run_dir"]))
+    table_of_runs = runs.drop(columns=["run_dir"])
+    write_parquet(out / "results.parquet", table_of_runs, schema=arrow_schema(table_of_runs))
     group_keys = [k for k in keys if k not in REPLICATE_KEYS]
     table = group_table(runs, group_keys)
     table.to_csv(out / "summary.csv", index=False)
@@ -571,8 +555,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
     if len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
-    heat = plot_heatmaps(runs, keys, out)
+    heat = plot_heatmaps(runs, [k for k in keys if k not in REPLICATE_KEYS], out)
     wall = _span(runs)
+    commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [
         f"# Sweep report: {meta['experiment'] or sweep_dir.name}",
         "",
@@ -582,20 +567,29 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         + (", ".join(f"`{k}`" for k in keys) or "none")
         + f". Launcher `{meta['launcher']}`"
         + (f" with {meta['n_jobs']} parallel jobs" if meta["n_jobs"] else "")
-        + (f"; {wall / 60:.1f} min from the first run's start to the last record" if wall else "")
-        + ".",
+        + f". Code: {commit}. Which sweep, and when: at the end.",
+        "",
+        *([dirty, ""] if dirty else []),
+    ]
+    timing = [c for c in TIMING if c in table]
+    lines += ["## Per group", "", _md(table.drop(columns=timing)), ""]
+    lines += ["`certificate` is held/checked steps of the Theorem 1 candidate (recursive "]
+    lines += ["feasibility certificate); `collisions` counts runs that entered an obstacle.", ""]
+    lines += [
+        "Timing (solve times per group, `effort_pct` relative to standard_n10): measured once "
+        "per run, so they vary between identical runs; every other figure here is the same "
+        "on every run of the same commit.",
+        "",
+        _md(table[group_keys + timing] if group_keys else table[timing]),
         "",
     ]
     if meta["contended"]:
         lines += [
-            "**Solve times below were measured by jobs running in parallel on shared cores "
+            "**These solve times were measured by jobs running in parallel on shared cores "
             "(contended): compare them within this sweep only. `make reproduce` times with "
             "one job.**",
             "",
         ]
-    lines += ["## Per group", "", _md(table), ""]
-    lines += ["`certificate` is held/checked steps of the Theorem 1 candidate (recursive "]
-    lines += ["feasibility certificate); `collisions` counts runs that entered an obstacle.", ""]
     if len(table) >= 2:
         lines += ["![pareto](pareto.png)", ""]
     for p in heat:
@@ -635,6 +629,14 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "",
         ]
     lines += _path_claim_sections(runs, out, result)
+    lines += [
+        "## Which sweep, and when",
+        "",
+        f"Sweep `{sweep_dir}`"
+        + (f"; {wall / 60:.1f} min from the first run's start to the last record" if wall else "")
+        + ".",
+        "",
+    ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result
 

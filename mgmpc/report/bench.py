@@ -25,7 +25,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from mgmpc.report.tables import TABLE1_ROWS, load_paper
+from mgmpc.report.stats import bootstrap_ci, ratio_of_means
+from mgmpc.report.tables import TABLE1_ROWS, commit_note, load_paper
 from mgmpc.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -136,15 +137,6 @@ def loop_stats(info: dict) -> dict:
     }
 
 
-def bootstrap_ratio(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
-    """95 % percentile interval of mean(a)/mean(b), resampling the loops of each independently."""
-    ia = rng.integers(0, a.size, (n, a.size))
-    ib = rng.integers(0, b.size, (n, b.size))
-    ratios = a[ia].mean(axis=1) / b[ib].mean(axis=1)
-    lo, hi = np.percentile(ratios, [2.5, 97.5])
-    return float(lo), float(hi)
-
-
 def fit_exponent(n_vars, times) -> float:
     """Slope of log(time) over log(n_vars) (least squares)."""
     return float(np.polyfit(np.log(n_vars), np.log(times), 1)[0])
@@ -237,34 +229,38 @@ def effort_inputs(data: dict, stats: dict) -> tuple[dict, bool]:
     return stats, False
 
 
-def bootstrap_paired(a: np.ndarray, b: np.ndarray, rng, n: int = N_BOOT) -> tuple[float, float]:
-    """95 % percentile interval of mean(a)/mean(b), resampling rounds (pairs) jointly."""
-    idx = rng.integers(0, a.size, (n, a.size))
-    ratios = a[idx].mean(axis=1) / b[idx].mean(axis=1)
-    lo, hi = np.percentile(ratios, [2.5, 97.5])
-    return float(lo), float(hi)
+def _ratio_ci(a: np.ndarray, b: np.ndarray, paired: bool, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile interval of mean(a)/mean(b): rounds resampled jointly when ``paired``
+    (the rows of a round ran back to back), else the loops of each independently."""
+    _, lo, hi = bootstrap_ci((a, b), ratio_of_means, paired=paired, n_resamples=N_BOOT, seed=seed)
+    return lo, hi
+
+
+def effort_intervals(
+    src: dict, rows, backend: str, paired: bool, seed: int = 0
+) -> dict[str, tuple[float, float, float]]:
+    """Per row: mean solve time relative to standard_n10 of ``backend``, with its 95 % interval
+    (``(ratio, low, high)``; rows without data left out)."""
+    ref = src.get(("standard_n10", backend))
+    out = {}
+    for row in rows if ref is not None else ():
+        s = src.get((row, backend))
+        if s is not None:
+            r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
+            out[row] = (r, *_ratio_ci(s["per_round_mean"], ref["per_round_mean"], paired, seed))
+    return out
 
 
 def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.DataFrame, dict]:
-    rng = np.random.default_rng(seed)
-    boot = bootstrap_paired if paired else bootstrap_ratio
     table = pd.DataFrame(index=rows, columns=backends, dtype=object)
     ratios = {}
     for be in backends:
-        ref = src.get(("standard_n10", be))
-        if ref is None:
-            continue
-        for row in rows:
-            s = src.get((row, be))
-            if s is None:
-                continue
-            r = s["per_round_mean"].mean() / ref["per_round_mean"].mean()
-            lo, hi = boot(s["per_round_mean"], ref["per_round_mean"], rng)
+        for row, (r, lo, hi) in effort_intervals(src, rows, be, paired, seed).items():
             table.loc[row, be] = f"{100 * r:.0f} [{100 * lo:.0f}, {100 * hi:.0f}]"
         p, g = src.get(("proposed", be)), src.get(("gran", be))
         if p and g:
             r = p["per_round_mean"].mean() / g["per_round_mean"].mean()
-            lo, hi = boot(p["per_round_mean"], g["per_round_mean"], rng)
+            lo, hi = _ratio_ci(p["per_round_mean"], g["per_round_mean"], paired, seed)
             iter_ratio = p["iters"] / g["iters"]
             ms_iter = tuple(1e3 * x["per_round_mean"].mean() / x["iters"] for x in (p, g))
             ratios[be] = {
@@ -281,6 +277,48 @@ def effort(src: dict, rows, backends, paired: bool, seed: int = 0) -> tuple[pd.D
     table["paper (fmincon)"] = [f"{PAPER_EFFORT[r]:.0f}" if r in PAPER_EFFORT else "" for r in rows]
     table.index.name = "effort % of standard_n10 [95 % CI]"
     return table, ratios
+
+
+def table1_effort(path: Path = DEFAULT_JSON, backend: str = "ipopt") -> dict | None:
+    """The paper's computational comparison from a saved ``make bench`` run, for Table I.
+
+    Parameters
+    ----------
+    path : Path
+        pytest-benchmark JSON (``reports/bench/latest.json``).
+    backend : str
+        The backend of the Table I sweep.
+
+    Returns
+    -------
+    dict or None
+        ``rows`` (row -> effort % of standard_n10 with its 95 % interval), ``ratio``
+        (proposed/gran with its interval, or None), ``rounds``, ``paired``, ``commit``, ``date``;
+        None when the file is missing or holds no closed loops of ``backend``.
+    """
+    if not Path(path).is_file():
+        return None
+    data = load(path)
+    stats = {k: loop_stats(v) for k, v in data["loop"].items()}
+    src, paired = effort_inputs(data, stats)
+    rows = effort_intervals(src, ROWS, backend, paired)
+    if not rows:
+        return None
+    pct = {row: tuple(100 * float(v) for v in vals) for row, vals in rows.items()}
+    p, g = src.get(("proposed", backend)), src.get(("gran", backend))
+    ratio = None
+    if p and g:
+        r = p["per_round_mean"].mean() / g["per_round_mean"].mean()
+        ratio = (float(r), *_ratio_ci(p["per_round_mean"], g["per_round_mean"], paired))
+    m = data["meta"]
+    return {
+        "rows": pct,
+        "ratio": ratio,
+        "rounds": len(src[("standard_n10", backend)]["per_round_mean"]),
+        "paired": paired,
+        "commit": m["commit"] + ("-dirty" if m["dirty"] else ""),
+        "date": m["datetime"][:10],
+    }
 
 
 def _pct(v: float) -> str:
@@ -404,8 +442,7 @@ def scaling(scal: dict) -> tuple[pd.DataFrame, dict]:
 
 def exponent_intervals(scal: dict, seed: int = 0, n: int = 2000) -> dict:
     """95 % bootstrap interval of each backend's fitted exponent: the per-step solve times at
-    every k_s resampled, their medians refitted."""
-    rng = np.random.default_rng(seed)
+    every k_s resampled independently, their medians refitted."""
     out = {}
     for be in {b for b, _ in scal}:
         pts = sorted(
@@ -414,11 +451,13 @@ def exponent_intervals(scal: dict, seed: int = 0, n: int = 2000) -> dict:
         if len(pts) < 2 or any(t.size == 0 for _, t in pts):
             continue
         x = np.log([p[0] for p in pts])
-        meds = np.array(
-            [np.median(t[rng.integers(0, t.size, (n, t.size))], axis=1) for _, t in pts]
-        )  # (points, n)
-        slopes = np.polyfit(x, np.log(meds), 1)[0]
-        out[be] = tuple(float(v) for v in np.percentile(slopes, [2.5, 97.5]))
+
+        def slope(*times, axis=-1, x=x):
+            logs = np.log(np.stack([np.median(t, axis=axis) for t in times]))  # (points, ...)
+            return np.polyfit(x, logs.reshape(len(x), -1), 1)[0].reshape(logs.shape[1:])
+
+        _, lo, hi = bootstrap_ci([t for _, t in pts], slope, n_resamples=n, seed=seed)
+        out[be] = (lo, hi)
     return out
 
 
@@ -431,7 +470,8 @@ def per_iteration_exponents(df: pd.DataFrame) -> dict:
     }
 
 
-def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None:
+def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> plt.Figure:
+    """Median solve time over decision variables per backend (log-log); saved to ``out``."""
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for be in _present(df["backend"].unique(), BACKENDS):
         g = df[df["backend"] == be]
@@ -449,6 +489,7 @@ def scaling_plot(df: pd.DataFrame, exps: dict, out: Path, protocol: str) -> None
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
+    return fig
 
 
 # --- the fmincon class (benchmarks/test_bench_fmincon.py) ---------------------------------------
@@ -608,7 +649,6 @@ def _against_paper(r: float, ci: tuple[float, float], paper: float) -> str:
 
 def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]:
     """The paper's 151 % / 226 % / 0.67 against each fmincon-class label, in words."""
-    rng = np.random.default_rng(seed)
     p151, p226 = PAPER_EFFORT["proposed"] / 100, PAPER_EFFORT["gran"] / 100
     L = ["**Is the paper's effort claim reproduced by this solver class?**", ""]
     closest = None
@@ -618,7 +658,7 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
             continue
         p, g, s10 = (src[k]["per_round_mean"] for k in keys)
         rp, rg = p.mean() / s10.mean(), g.mean() / s10.mean()
-        cp, cg = bootstrap_paired(p, s10, rng), bootstrap_paired(g, s10, rng)
+        cp, cg = _ratio_ci(p, s10, True, seed), _ratio_ci(g, s10, True, seed + 1)
         r = ratios[lab]
         L.append(
             f"- {lab}: proposed {100 * rp:.0f} % [{100 * cp[0]:.0f}, {100 * cp[1]:.0f}] of "
@@ -771,6 +811,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     backends = _present({b for _, b in stats} | {b for _, b in data["solve"]}, BACKENDS)
     m = data["meta"]
     dirty = " + local changes" if m["dirty"] else ""
+    _, warning = commit_note([m["commit"] + ("-dirty" if m["dirty"] else "")])
     L = [
         "# Solver backends and benchmarks",
         "",
@@ -793,6 +834,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             else ""
         ),
         "",
+        *([warning, ""] if warning else []),
         "Per-step figures come from the closed-loop benchmark (every row × backend: "
         f"{next(iter(stats.values()))['rounds'] if stats else 0} repeated 50-step closed loops, "
         "default initial guess). *Solve time* is `perf_counter` around the solver call "
@@ -948,7 +990,6 @@ def _scaling_section(scal_by_first: dict, out_dir: Path) -> list[str]:
 def versus(info: dict, seed: int = 0) -> dict:
     """Paired per-round figures of one row: median per-step solve of every runner, the fastest
     mgmpc backend, its ratio to IPOPT and to do-mpc with bootstrap intervals, its overheads."""
-    rng = np.random.default_rng(seed)
     names = info["names"]
     med = {n: np.array([r[n]["median_solve_s"] for r in info["rounds"]]) for n in names}
     ours = [n for n in names if n in BACKENDS or "wall_s" in info["rounds"][0][n]]
@@ -957,7 +998,7 @@ def versus(info: dict, seed: int = 0) -> dict:
     for other in ("ipopt", "do-mpc"):
         if other in med:
             r = float(np.mean(med[fast]) / np.mean(med[other]))
-            out[f"vs_{other}"] = (r, bootstrap_paired(med[fast], med[other], rng))
+            out[f"vs_{other}"] = (r, _ratio_ci(med[fast], med[other], paired=True, seed=seed))
     rounds = [r[fast] for r in info["rounds"]]
     solve = sum(r["sum_solve_s"] for r in rounds)
     t_wall = sum(r["sum_t_wall_total_s"] for r in rounds)
@@ -981,7 +1022,7 @@ def _yes(ok: bool, ci: tuple[float, float] | None = None, threshold: float | Non
 
 def _targets(stats: dict, data: dict) -> list[str]:
     L = [
-        "## Targets (issue 4)",
+        "## Speed targets",
         "",
         "Speed-ups come from the interleaved comparison (`benchmarks/test_bench_versus.py`: "
         "every round runs the row's 50-step closed loop with each backend, and do-mpc on "
