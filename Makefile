@@ -13,7 +13,7 @@ RERUN := $(VENV)/bin/rerun
 RUN ?=
 VIEWER_ARGS ?=
 
-.PHONY: install reproduce test test-all run report view merge-rrd sweep resume lint bench bench-compare clean
+.PHONY: install reproduce test test-all run report view merge-rrd sweep resume lint bench bench-compare mutation clean
 
 install: $(STAMP)
 
@@ -120,9 +120,16 @@ resume: $(STAMP)
 	test -n "$$d" || { echo "make resume: no sweep under runs/$(EXP)/" >&2; exit 1; }; \
 	$(MAKE) --no-print-directory sweep EXP=$(EXP) SWEEP_DIR=$${d%/} JOBS=$(JOBS) ARGS="$(ARGS)"
 
+## Mutation testing of the core (mutmut; not part of `make test`): every core module, or one with
+## MODULE=certificate (MODULE=report/tables for the report's tables). Results per module in
+## reports/mutation/, survivors and equivalent mutants in reports/mutation.md.
+MODULE ?=
+mutation: $(STAMP)
+	$(PY) tools/mutation.py run $(MODULE)
+
 lint: $(STAMP)
-	$(PY) -m ruff check mgmpc tests benchmarks
-	$(PY) -m ruff format --check mgmpc tests benchmarks
+	$(PY) -m ruff check mgmpc tests benchmarks tools
+	$(PY) -m ruff format --check mgmpc tests benchmarks tools
 
 clean:
-	rm -rf runs outputs multirun .pytest_cache .ruff_cache .hypothesis .benchmarks
+	rm -rf runs outputs multirun mutants .pytest_cache .ruff_cache .hypothesis .benchmarks

@@ -1,0 +1,326 @@
+"""Mutation testing of mgmpc's core with mutmut, and its survivors report.
+
+``make mutation`` (or ``python tools/mutation.py run [MODULE ...]``) runs mutmut (pinned in the
+``dev`` extra; configured in ``[tool.mutmut]`` of pyproject.toml) over each core module in turn.
+mutmut copies the code into ``mutants/``, runs the test selection once to learn which tests call
+which function, and then runs, for every mutant, only the tests that call the mutated function
+(forked from the warm process, stopping at the first failure). The outcome of every module is
+saved in ``reports/mutation/<module>.json``; ``reports/mutation.md`` is rendered from those files,
+from ``tools/mutation_notes.yaml`` (equivalent mutants with their arguments, and the tests that
+could not fail) and from the figures measured before the tests were improved
+(``reports/mutation/before/``, ``run --label before``).
+
+An equivalent mutant is recorded with the line mutmut writes for it: a record whose line no
+longer matches the mutant of that name (the function changed and mutmut renumbered its mutants)
+is reported as stale, not silently counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import datetime as dt
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "reports" / "mutation"
+REPORT = ROOT / "reports" / "mutation.md"
+NOTES = ROOT / "tools" / "mutation_notes.yaml"
+# The core, in the order of the data flow (config -> horizon -> OCP -> loop -> records -> report).
+MODULES = (
+    "models",
+    "horizon",
+    "ocp",
+    "guess",
+    "loop",
+    "certificate",
+    "metrics",
+    "records",
+    "resume",
+    "report/tables",
+)
+STATUS = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests", None: "not run"}
+STATUS.update({c: "timeout" for c in (24, -24, 36, 152, 255)})
+
+
+def module_path(module: str) -> Path:
+    return Path("mgmpc") / f"{module}.py"
+
+
+def result_path(module: str, label: str) -> Path:
+    base = OUT / "before" if label == "before" else OUT
+    return base / f"{module.replace('/', '_')}.json"
+
+
+def mutant_glob(module: str) -> str:
+    return f"mgmpc.{module.replace('/', '.')}.*"
+
+
+def load_notes() -> dict:
+    return yaml.safe_load(NOTES.read_text()) or {}
+
+
+def changed_line(module: str, name: str, diff: str) -> tuple[int | None, str]:
+    """Line number in the original file and the mutated text of mutant ``name`` (mutmut's diff is
+    relative to the function)."""
+    from mutmut.utils.format_utils import orig_function_and_class_names_from_key
+
+    func, cls = orig_function_and_class_names_from_key(name)
+    tree = ast.parse((ROOT / module_path(module)).read_text())
+    scope = tree.body
+    if cls is not None:
+        scope = next(n.body for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls)
+    node = next(
+        n for n in scope if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef) and n.name == func
+    )
+    first = node.decorator_list[0].lineno if node.decorator_list else node.lineno
+    pos, offset, new = 1, None, ""
+    for line in diff.splitlines()[2:]:  # after the ---/+++ header
+        hunk = re.match(r"@@ -(\d+)", line)
+        if hunk:
+            pos = int(hunk.group(1))
+        elif line.startswith("+"):
+            new = new or line[1:].strip()
+        else:
+            if line.startswith("-") and offset is None:
+                offset = pos
+            pos += 1
+    return (None if offset is None else first + offset - 1), new
+
+
+def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
+    """Outcome of every mutant of ``module`` from mutmut's files in ``mutants/``."""
+    from mutmut.mutation.data import SourceFileMutationData
+    from mutmut.mutation.diff_apply import get_diff_for_mutant
+
+    path = module_path(module)
+    data = SourceFileMutationData(path=path)
+    data.load()
+    notes = load_notes().get("equivalent") or {}
+    mutants = []
+    for name, code in sorted(data.exit_code_by_key.items(), key=lambda kv: _natural(kv[0])):
+        status = STATUS.get(code, "suspicious")
+        entry = {"name": name, "status": status}
+        if status != "killed":
+            diff = get_diff_for_mutant(name, path=path)
+            entry["line"], entry["mutated"] = changed_line(module, name, diff)
+            entry["diff"] = diff
+            note = notes.get(name)
+            if status == "survived" and note is not None:
+                entry["status"] = "equivalent" if note["line"] == entry["mutated"] else "stale"
+                entry["why"] = note["why"]
+        mutants.append(entry)
+    counts = {s: sum(m["status"] == s for m in mutants) for s in _STATUSES}
+    return {
+        "module": module,
+        "file": str(path),
+        "mutmut": _version("mutmut"),
+        "commit": _git("rev-parse", "--short", "HEAD"),
+        "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        "cpus": os.cpu_count(),
+        "loadavg_end": [round(v, 1) for v in os.getloadavg()],
+        "wall_s": round(wall_s, 1),
+        "testing_s": None if testing_s is None else round(testing_s, 1),
+        "mutants": len(mutants),
+        **counts,
+        "score_pct": score(counts),
+        "not_killed": [m for m in mutants if m["status"] != "killed"],
+    }
+
+
+_STATUSES = ("killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious")
+
+
+def score(c: dict) -> float | None:
+    """Killed share of the mutants that are not equivalent (timeouts count as killed)."""
+    real = sum(c.get(s, 0) for s in _STATUSES) - c.get("equivalent", 0)
+    return None if real == 0 else round(100.0 * (c["killed"] + c.get("timeout", 0)) / real, 1)
+
+
+def _natural(name: str):
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
+
+
+def _version(pkg: str) -> str:
+    from importlib import metadata
+
+    return metadata.version(pkg)
+
+
+def _git(*args: str) -> str:
+    out = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
+    return out.stdout.strip()
+
+
+def run(modules: list[str], label: str, children: int) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    for module in modules:
+        log = ROOT / "mutants" / f"{module.replace('/', '_')}.log"
+        log.parent.mkdir(exist_ok=True)
+        print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
+        t0 = time.perf_counter()
+        with open(log, "w") as fh:
+            proc = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "mutmut",
+                    "run",
+                    "--max-children",
+                    str(children),
+                    mutant_glob(module),
+                ],
+                cwd=ROOT,
+                stdout=fh,
+                stderr=subprocess.STDOUT,
+                check=False,
+            )
+        wall = time.perf_counter() - t0
+        text = log.read_text(errors="replace")
+        if proc.returncode != 0:
+            tail = text.replace("\r", "\n").strip().splitlines()[-15:]
+            sys.exit(f"mutation: mutmut failed on {module}:\n" + "\n".join(tail))
+        rate = re.findall(r"([\d.]+) mutations/second", text)
+        tried = re.findall(r"(\d+)/(\d+) ", text.replace("\r", "\n"))
+        testing = (
+            int(tried[-1][0]) / float(rate[-1]) if rate and tried and float(rate[-1]) else None
+        )
+        result = collect(module, wall, testing)
+        path = result_path(module, label)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=1) + "\n")
+        print(
+            f"mutation: {module}: {result['mutants']} mutants, {result['killed']} killed, "
+            f"{result['survived']} survived, {result['equivalent']} equivalent, "
+            f"score {result['score_pct']} %, {wall:.0f} s",
+            flush=True,
+        )
+    render()
+
+
+def _load(label: str) -> dict[str, dict]:
+    out = {}
+    for module in MODULES:
+        path = result_path(module, label)
+        if path.exists():
+            out[module] = json.loads(path.read_text())
+    return out
+
+
+def render() -> None:
+    """reports/mutation.md from the saved results and the notes."""
+    notes = load_notes()
+    before, after = _load("before"), _load("after")
+    lines = ["# Mutation testing of the core", "", notes.get("intro", "").strip(), ""]
+    lines += ["## Tests that could not fail", "", notes.get("removed_intro", "").strip(), ""]
+    lines += ["| test | why it could not fail | now |", "|:--|:--|:--|"]
+    for t in notes.get("removed_tests") or []:
+        lines.append(f"| `{t['test']}` | {t['why']} | {t['now']} |")
+    lines += ["", "## Score per module", "", notes.get("score_intro", "").strip(), ""]
+    lines += [
+        "| module | mutants | killed | survived | equivalent | no tests | timeout | score % "
+        "| run s |",
+        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|",
+    ]
+    for label, results in (("before", before), ("after", after)):
+        for module in MODULES:
+            r = results.get(module)
+            if r is None:
+                continue
+            lines.append(
+                f"| {module} ({label}) | {r['mutants']} | {r['killed']} | {r['survived']} | "
+                f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['score_pct']} | "
+                f"{r['wall_s']:.0f} |"
+            )
+        if results:
+            total = {s: sum(r[s] for r in results.values()) for s in (*_STATUSES, "mutants")}
+            wall = sum(r["wall_s"] for r in results.values())
+            lines.append(
+                f"| **all ({label})** | {total['mutants']} | {total['killed']} | "
+                f"{total['survived']} | {total['equivalent']} | {total['no tests']} | "
+                f"{total['timeout']} | {score(total)} | {wall:.0f} |"
+            )
+    conditions = sorted({(r["commit"], r["date"][:10], r["mutmut"]) for r in after.values()})
+    if conditions:
+        loads = [r["loadavg_end"][0] for r in after.values()]
+        lines += [
+            "",
+            f"After: commit(s) {', '.join(c[0] for c in conditions)}, mutmut "
+            f"{conditions[0][2]}, {after[next(iter(after))]['cpus']} cores, load average "
+            f"{min(loads)}-{max(loads)} at the end of the module runs (the machine was shared).",
+        ]
+    lines += ["", "## Equivalent mutants", "", notes.get("equivalent_intro", "").strip(), ""]
+    lines += ["| mutant | file:line | mutated to | why it is equivalent |", "|:--|:--|:--|:--|"]
+    for r in after.values():
+        for m in r["not_killed"]:
+            if m["status"] == "equivalent":
+                lines.append(_row(r, m, m["why"]))
+    lines += ["", "## Survivors not shown equivalent", ""]
+    rest = [(r, m) for r in after.values() for m in r["not_killed"] if m["status"] != "equivalent"]
+    if not rest:
+        lines.append("None.")
+    else:
+        lines += ["| mutant | file:line | mutated to | status |", "|:--|:--|:--|:--|"]
+        for r, m in rest:
+            why = m["status"] + (
+                f": recorded as equivalent for another line ({m['why']})"
+                if m["status"] == "stale"
+                else ""
+            )
+            lines.append(_row(r, m, why))
+    lines += ["", "## What mutmut does not mutate", "", notes.get("not_mutated", "").strip(), ""]
+    REPORT.write_text("\n".join(lines).rstrip() + "\n")
+    print(f"mutation: wrote {REPORT.relative_to(ROOT)}")
+
+
+def _row(r: dict, m: dict, why: str) -> str:
+    short = m["name"].removeprefix("mgmpc.")
+    code = m["mutated"].replace("|", "\\|")
+    return f"| `{short}` | {r['file']}:{m['line']} | `{code}` | {why} |"
+
+
+def survivors(modules: list[str]) -> None:
+    """Print the diff of every mutant of ``modules`` that is neither killed nor equivalent."""
+    for module in modules:
+        path = result_path(module, "after")
+        if not path.exists():
+            continue
+        for m in json.loads(path.read_text())["not_killed"]:
+            if m["status"] != "equivalent":
+                print(f"# {m['name']} ({m['status']}) {module_path(module)}:{m['line']}")
+                print(m["diff"], end="\n\n")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="tools/mutation.py", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    p_run = sub.add_parser("run", help="run mutmut over modules (all by default), then render")
+    p_run.add_argument("modules", nargs="*", metavar="MODULE", help=", ".join(MODULES))
+    p_run.add_argument("--label", choices=("after", "before"), default="after")
+    p_run.add_argument("--children", type=int, default=os.cpu_count() or 2)
+    sub.add_parser("report", help="render reports/mutation.md from the saved results")
+    p_surv = sub.add_parser("survivors", help="diffs of the survivors not shown equivalent")
+    p_surv.add_argument("modules", nargs="*", metavar="MODULE")
+    args = parser.parse_args(argv)
+    os.chdir(ROOT)  # mutmut reads pyproject.toml and mutants/ from the working directory
+    unknown = sorted(set(getattr(args, "modules", [])) - set(MODULES))
+    if unknown:
+        parser.error(f"unknown module(s) {unknown}; the core is {', '.join(MODULES)}")
+    if args.cmd == "run":
+        run(list(args.modules) or list(MODULES), args.label, args.children)
+    elif args.cmd == "report":
+        render()
+    else:
+        survivors(list(args.modules) or list(MODULES))
+
+
+if __name__ == "__main__":
+    main()
