@@ -6,7 +6,7 @@ from conftest import make_problem
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from mgmpc.certificate import candidate, certify_closed_loop, check
+from mgmpc.certificate import DEFAULT_TOL, candidate, certify, certify_closed_loop, check
 from mgmpc.config import ConfigError
 from mgmpc.guess import hold
 from mgmpc.loop import run_closed_loop
@@ -119,3 +119,159 @@ def test_proposed_candidate_feasible_after_every_optimal_solve(
     for prev, rec in zip(cl.records, cl.records[1:], strict=False):
         if prev.result.success:
             assert rec.certificate.feasible, (rec.step, rec.certificate)
+
+
+# Hand-computable cases on standard_n10 (X_CI at k_s = 10: v_x = v_y = 0, |p_y| <= 5): from a
+# previous plan of zero inputs the candidate coasts for 9 steps, then brakes with the model's
+# CI-keeping input F = -m v / dt = -2.5 v (clipped to |F_x| <= 3, |F_y| <= 0.5).
+def standard_n10():
+    return make_problem("controller=standard_n10")[3]
+
+
+def zero_plan(ocp):
+    return ocp.unpack(np.zeros(ocp.n_vars))
+
+
+def coasting(x, steps=10, dt=0.2):
+    """States of a double integrator moving at constant velocity from ``x``."""
+    return [
+        np.array([x[0] + k * dt * x[1], x[1], x[2] + k * dt * x[3], x[3]]) for k in range(steps)
+    ]
+
+
+def test_candidate_brakes_a_moving_state_into_x_ci():
+    ocp = standard_n10()
+    x = np.array([0.0, 1.0, 0.0, -0.1])
+    w = candidate(ocp, zero_plan(ocp), x, 0.2)
+    xs, us = ocp.node_values(w)
+    np.testing.assert_allclose(xs[:10], coasting(x), atol=1e-12)
+    np.testing.assert_allclose(us[:9], 0.0)  # the shifted (zero) inputs
+    np.testing.assert_allclose(us[9], [-2.5, 0.25])  # the brake, inside the bounds
+    np.testing.assert_allclose(xs[10], [2.0, 0.0, -0.2, 0.0], atol=1e-12)  # at rest in X_CI
+    cert = check(ocp, w, x)
+    assert (cert.feasible, cert.violation, cert.worst) == (True, 0.0, "")
+    # V = sum_k (p_x - 20)^2 + 5 p_y^2 + 0.1 |u_k|^2, plus V_s(x_10), by hand
+    stage = sum((0.2 * k - 20) ** 2 + 5 * (0.02 * k) ** 2 for k in range(10))
+    hand = stage + 0.1 * (2.5**2 + 0.25**2) + (2.0 - 20) ** 2 + 5 * 0.2**2
+    assert cert.cost == pytest.approx(hand, rel=1e-12)
+    assert certify(ocp, w[None] * 0, x[None], 0.2)[0] == cert  # the same through certify
+
+
+def test_saturated_brake_leaves_x_ci_and_the_check_names_it():
+    ocp = standard_n10()
+    x = np.array([0.0, 3.0, 0.0, 0.0])
+    w = candidate(ocp, zero_plan(ocp), x, 0.2)
+    _, us = ocp.node_values(w)
+    np.testing.assert_allclose(us[9], [-3.0, 0.0])  # -2.5 * 3 = -7.5, clipped to -3
+    cert = check(ocp, w, x)
+    # v_x at k_s: 3 - 0.2 * 3 / 0.5 = 1.8, outside X_CI = {0}
+    assert not cert.feasible and cert.worst == "bound x_10[1]"
+    assert cert.violation == pytest.approx(1.8, abs=1e-12)
+
+
+def trajectory(ocp, states, inputs):
+    return ocp.pack([np.asarray(s, float) for s in states], [np.asarray(u, float) for u in inputs])
+
+
+def test_check_catches_a_state_bound_the_ci_set_and_an_input_bound():
+    ocp = standard_n10()
+    # at rest at p_y = 5.5 (|p_y| <= 5): every node from 1 on violates its bound by 0.5
+    above = np.array([0.0, 0.0, 5.5, 0.0])
+    cert = check(ocp, trajectory(ocp, [above] * 11, [[0, 0]] * 10), above)
+    assert (cert.feasible, cert.worst) == (False, "bound x_1[2]")
+    assert cert.violation == pytest.approx(0.5)
+    # coasting at v_x = 1 m/s (inside |v_x| <= 3): only X_CI at k_s is violated
+    x = np.array([0.0, 1.0, 0.0, 0.0])
+    cert = check(ocp, trajectory(ocp, coasting(x, 11), [[0, 0]] * 10), x)
+    assert (cert.feasible, cert.worst, cert.violation) == (False, "bound x_10[1]", 1.0)
+    # F_x = 3.4 > 3 for one step, then -3.4 back to rest: only the input bounds are violated
+    rest, moving = np.zeros(4), np.array([0.0, 0.2 * 3.4 / 0.5, 0.0, 0.0])
+    parked = np.array([0.2 * moving[1], 0.0, 0.0, 0.0])
+    states = [rest, moving, *[parked] * 9]
+    inputs = [[3.4, 0.0], [-3.4, 0.0]] + [[0.0, 0.0]] * 8
+    cert = check(ocp, trajectory(ocp, states, inputs), rest)
+    assert (cert.feasible, cert.worst) == (False, "bound u_0[0]")
+    assert cert.violation == pytest.approx(0.4)
+
+
+@pytest.mark.parametrize(
+    ("shift", "worst"), [(0.3, "bound x_1[2]"), (0.5, "gap[k=4][0]"), (0.7, "gap[k=4][0]")]
+)
+def test_worst_is_the_largest_violation_a_constraint_winning_a_tie(shift, worst):
+    ocp = standard_n10()
+    above = np.array([0.0, 0.0, 5.5, 0.0])  # bounds violated by 0.5 (see above)
+    states = [above] * 11
+    states[5] = above + np.array([shift, 0.0, 0.0, 0.0])  # dynamics gaps of +-shift around node 5
+    cert = check(ocp, trajectory(ocp, states, [[0, 0]] * 10), above)
+    assert cert.worst == worst and cert.violation == pytest.approx(max(shift, 0.5))
+
+
+def test_certificate_tolerance_is_pinned():
+    assert DEFAULT_TOL == 1e-6
+    ocp = standard_n10()
+
+    def at(p_y, **kw):
+        x = np.array([0.0, 0.0, p_y, 0.0])
+        return check(ocp, trajectory(ocp, [x] * 11, [[0, 0]] * 10), x, **kw)
+
+    assert at(5.0 + 5e-7).feasible and not at(5.0 + 2e-6).feasible
+    assert at(5.0 + 2e-6, tol=1e-5).feasible
+    v = at(5.0 + 2e-6).violation
+    assert at(5.0 + 2e-6, tol=v).feasible and not at(5.0 + 2e-6, tol=np.nextafter(v, 0)).feasible
+    exact = at(5.0)
+    assert exact.violation == 0.0 and np.copysign(1.0, exact.violation) == 1.0  # not -0.0
+
+
+@pytest.mark.parametrize(
+    ("row", "delta", "shift"),
+    [
+        ("standard_n10", 0.2, 1),
+        ("standard_n10", 0.4, 2),
+        ("standard_n8_dt04", 0.2, 0),
+        ("standard_n8_dt04", 0.4, 1),
+    ],
+)
+def test_candidate_shifts_the_first_segment_by_time(row, delta, shift):
+    """A first step of 0.4 s shifted by a 0.2 s plant step keeps every input (zero-order hold);
+    after 0.4 s it moves by one."""
+    *_, ocp = make_problem(f"controller={row}")
+    n = ocp.horizon.segments[0].steps
+    prev_u = [np.array([0.1 * k, -0.01 * k]) for k in range(n)]
+    w_prev = trajectory(ocp, [np.zeros(4)] * (n + 1), prev_u)
+    xs, us = ocp.node_values(candidate(ocp, ocp.unpack(w_prev), np.zeros(4), delta))
+    kept = n - shift
+    np.testing.assert_allclose(us[:kept], prev_u[shift:])
+    seg = ocp.horizon.segments[0]
+    for k in range(kept, n):  # then the brake, from the rolled-out state, with the segment's step
+        assert np.abs(us[k]).max() > 0.01
+        np.testing.assert_allclose(us[k], seg.model.brake(xs[k], seg.dt))
+        np.testing.assert_allclose(xs[k + 1], seg.model.step(xs[k], us[k], seg.dt))
+
+
+def test_certify_maps_every_row_and_the_closed_loop_pairs_steps():
+    from mgmpc.loop import ClosedLoop, StepRecord
+    from mgmpc.ocp import SolveResult
+
+    ocp = standard_n10()
+    zeros = np.zeros(ocp.n_vars)
+    xs = [np.zeros(4), np.array([0.0, 1.0, 0.0, -0.1]), np.zeros(4), np.array([0.0, 3, 0, 0])]
+
+    def record(step, ok):
+        res = SolveResult(zeros, np.zeros(0), 0.0, ok, "", "", 1, 0.0, 0.0, (zeros, zeros))
+        return StepRecord(step, 0.2 * step, xs[step], np.zeros(2), xs[step], res, 1, "none", ocp)
+
+    cl = ClosedLoop(
+        [record(0, True), record(1, False), record(2, True), record(3, True)],
+        np.zeros((5, 4)),
+        np.zeros((4, 2)),
+    )
+    certify_closed_loop(ocp, cl, 0.2)
+    first, second = (check(ocp, candidate(ocp, zero_plan(ocp), xs[k], 0.2), xs[k]) for k in (1, 3))
+    assert [r.certificate for r in cl.records] == [None, first, None, second]
+    assert first.feasible and not second.feasible
+    assert certify(ocp, np.array([zeros, zeros]), np.array([xs[1], xs[3]]), 0.2) == [first, second]
+    # the plant step is the candidate's shift: 0.4 s moves the previous inputs by two
+    certify_closed_loop(ocp, cl, 0.4)
+    assert cl.records[1].certificate == check(
+        ocp, candidate(ocp, zero_plan(ocp), xs[1], 0.4), xs[1]
+    )

@@ -83,3 +83,100 @@ def test_first_guess_multistart_only_without_a_previous_solution(strategy):
     assert len(first) == 4  # above/below each of the two obstacles
     later = initial_guesses(strategy, ocp, scenario, scenario.x0, plan.w, 0.2, first="multistart")
     assert len(later) == 1
+
+
+def test_homotopy_guess_by_hand():
+    """From (7, 0) towards the target (20, 0) at 2 m/s; nodes inside the circle inflated by 10 %
+    (semi-axes 1.65, centre (10, -0.1)) are lifted onto its outline on the chosen side."""
+    from mgmpc.guess import INFLATE, homotopy
+
+    assert INFLATE == 1.1
+    _, scenario, h, ocp = make_problem(
+        "controller=proposed", "scenario.obstacles=[{name: c, a: 1.5, b: 1.5, x: 10.0, y: -0.1}]"
+    )
+    x = np.array([7.0, 0.5, 0.0, 0.0])
+    for side in (1.0, -1.0):
+        xs, us = ocp.node_values(homotopy(ocp, scenario, x, (side,), 2.0))
+        px = 7.0 + 2.0 * h.times
+        inside = ((px - 10) / 1.65) ** 2 + (0.1 / 1.65) ** 2 < 1
+        half = 1.65 * np.sqrt(np.clip(1 - ((px - 10) / 1.65) ** 2, 0, None))
+        py = np.where(inside, -0.1 + side * half, 0.0)
+        assert inside.sum() == 7  # t = 0.8 .. 2.0 s: p_x = 8.6 .. 11
+        pos = np.array([[s[0], s[2]] if len(s) == 4 else s for s in xs])
+        np.testing.assert_allclose(pos[1:], np.column_stack([px, py])[1:], atol=1e-12)
+        np.testing.assert_array_equal(xs[0], x)  # the measured state itself
+        vel = np.diff(np.column_stack([px, py]), axis=0) / np.diff(h.times)[:, None]
+        np.testing.assert_allclose([s[[1, 3]] for s in xs[1:10]], vel[1:10], atol=1e-12)
+        np.testing.assert_allclose(xs[10][[1, 3]], vel[10], atol=1e-12)
+        assert all(not u.any() for u in us[:11])  # forces (also at k_s, the detailed node) zero
+        np.testing.assert_allclose(us[11:], vel[11:], atol=1e-12)  # coarse inputs: velocities
+
+
+def test_homotopy_stops_at_the_target_and_keeps_within_the_corridor():
+    from mgmpc.guess import homotopy
+
+    scenario, h, ocp, _ = solved("standard_n10")
+    x = np.array([19.0, 0.0, -3.0, 0.0])  # 3.16 m from the target: reached at 1.58 s, then held
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, x, (1.0, 1.0), 2.0))
+    d = np.array([1.0, 3.0]) / np.hypot(1.0, 3.0)
+    reach = np.minimum(2.0 * h.times, np.hypot(1.0, 3.0))
+    np.testing.assert_allclose([s[[0, 2]] for s in xs[1:]], (x[[0, 2]] + reach[:, None] * d)[1:])
+    np.testing.assert_allclose(xs[-1][[0, 2]], [20.0, 0.0])
+    # above the ellipse (centre (15.2, 1.3), semi-axes 5.5 x 1.54 inflated) is clipped at p_y = 5
+    x = np.array([10.0, 0.0, 3.0, 0.0])
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, x, (1.0, 1.0), 2.0))
+    assert max(s[2] for s in xs) <= 5.0
+    xs_low, _ = ocp.node_values(homotopy(ocp, scenario, x, (1.0, -1.0), 2.0))
+    assert min(s[2] for s in xs_low[1:]) < 0.0
+
+
+def test_shifted_beyond_the_plan_holds_its_last_state_and_hold_at_rest():
+    _scenario, _h, ocp, plan = solved("proposed")
+    x = np.array([1.0, 0.5, -0.3, 0.2])
+    xs, us = ocp.node_values(shifted(ocp, plan.w, x, 5.0))  # past the end (3.2 s) everywhere
+    last = plan.states[1][-1]
+    np.testing.assert_array_equal(xs[0], x)
+    np.testing.assert_allclose([s[[0, 2]] for s in xs[1:11]], [last] * 10)
+    np.testing.assert_allclose([s[[1, 3]] for s in xs[1:11]], 0.0)  # lifted: no velocity
+    np.testing.assert_allclose(xs[11:], [last] * 3)
+    assert all(not u.any() for u in us)
+    # different shifts are different operators (cached per delta)
+    assert not np.allclose(shifted(ocp, plan.w, x, 0.2), shifted(ocp, plan.w, x, 0.4))
+    xs, us = ocp.node_values(hold(ocp, x, "rest"))
+    np.testing.assert_array_equal(xs[0], x)
+    assert all(np.array_equal(s, [1.0, 0.0, -0.3, 0.0]) for s in xs[1:11])
+    assert all(np.array_equal(s, [1.0, -0.3]) for s in xs[11:])
+    assert all(not u.any() for u in us)
+
+
+def test_sample_plan_on_the_nodes_and_between():
+    _scenario, h, ocp, plan = solved("proposed")
+    for k in (0, 3, 10):
+        joint = sample_plan(plan, ocp, h.times[k], 0)
+        np.testing.assert_allclose(joint[:4], plan.states[0][k], atol=1e-12)
+    mid = sample_plan(plan, ocp, 0.3, 0)
+    np.testing.assert_allclose(mid[:4], 0.5 * (plan.states[0][1] + plan.states[0][2]))
+    np.testing.assert_allclose(mid[4:], plan.inputs[0][1])  # inputs held (zero-order)
+    end = sample_plan(plan, ocp, 3.2, 1)  # at the end: the last state, zero input
+    np.testing.assert_allclose(end, [*plan.states[1][-1], 0.0, 0.0])
+
+
+def test_initial_guesses_return_what_the_strategy_names():
+    scenario, _h, ocp, plan = solved("standard_n10")
+    x = np.array([1.0, 0.5, -0.3, 0.2])
+    (prev,) = initial_guesses("previous", ocp, scenario, x, plan.w, 0.2)
+    np.testing.assert_array_equal(prev, plan.w)
+    assert prev is not plan.w
+    (h0,) = initial_guesses("hold", ocp, scenario, x, plan.w, 0.2, hold_mode="rest")
+    np.testing.assert_array_equal(h0, hold(ocp, x, "rest"))
+    (s,) = initial_guesses("shifted", ocp, scenario, x, plan.w, 0.4)
+    np.testing.assert_array_equal(s, shifted(ocp, plan.w, x, 0.4))
+    *homotopies, last = initial_guesses("multistart", ocp, scenario, x, plan.w, 0.4, speed=1.0)
+    np.testing.assert_array_equal(last, s)
+    from mgmpc.guess import homotopy
+
+    sides = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+    for w, side in zip(homotopies, sides, strict=True):
+        np.testing.assert_array_equal(w, homotopy(ocp, scenario, x, side, 1.0))
+    with pytest.raises(ValueError, match=r"guess\.strategy: unknown 'psychic'"):
+        initial_guesses("psychic", ocp, scenario, x, plan.w, 0.2)

@@ -72,3 +72,61 @@ def test_three_segments_are_accepted():
     assert h.times[-1] == pytest.approx(2.0 + 1.2 + 1.6)
     plan = ocp.unpack(np.zeros(ocp.n_vars))
     assert [len(s) for s in plan.states] == [11, 4, 3]
+
+
+def test_node_membership_of_the_proposed_grid():
+    _, _, h, _ = make_problem("controller=proposed")
+    assert h.n_nodes == 14
+    assert [h.segment_of_node(k) for k in range(14)] == [0] * 11 + [1] * 3
+    assert [h.segment_after_node(k) for k in range(13)] == [0] * 10 + [1] * 3
+    assert [k for k in range(14) if h.is_boundary(k)] == [10]
+    np.testing.assert_allclose(h.times, [0.2 * k for k in range(11)] + [2.4, 2.8, 3.2])
+    for frozen_array in (h.start, h.times):
+        with pytest.raises(ValueError, match="read-only"):
+            frozen_array[0] = 1.0
+
+
+def test_map_joint_across_three_segments():
+    _, _, h, _ = make_problem(
+        "controller=proposed",
+        "controller.segments=[{model: detailed, dt: 0.2, steps: 2},"
+        "{model: coarse, dt: 0.4, steps: 2}, {model: coarse, dt: 0.8, steps: 2}]",
+    )
+    xu = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    np.testing.assert_array_equal(h.map_joint(xu, 0, 2), [1.0, 3.0, 2.0, 4.0])
+    np.testing.assert_allclose(h.map_joint([1.0, 3.0, 2.0, 4.0], 2, 0), [1, 2, 3, 4, 0, 0])
+    np.testing.assert_array_equal(h.map_joint(xu, 0, 0), xu)
+
+
+@pytest.mark.parametrize(
+    "row, described",
+    [
+        ("standard_n10", (10, 0.2, 0, None, None, 2.0)),
+        ("standard_n8_dt04", (8, 0.4, 0, None, None, 3.2)),
+        ("proposed", (10, 0.2, 3, 0.4, "coarse", 3.2)),
+        ("gran", (10, 0.2, 6, 0.2, "coarse", 3.2)),
+        ("nush", (10, 0.2, 3, 0.4, "detailed", 3.2)),
+    ],
+)
+def test_describe_gives_the_report_columns(row, described):
+    _, _, h, _ = make_problem(f"controller={row}")
+    keys = ("k_s", "dt1", "n_long", "dt2", "long_model", "covered_s")
+    d = h.describe()
+    assert tuple(d) == keys
+    assert tuple(d.values()) == pytest.approx(described)
+
+
+def test_segment_flags_follow_the_config():
+    _, _, h, _ = make_problem("controller=proposed")
+    first, coarse = h.segments
+    assert (first.ci, coarse.ci) == (True, True) and (first.dt, coarse.dt) == (0.2, 0.4)
+    np.testing.assert_array_equal(first.terminal_weight, [1.0, 0.0, 5.0, 0.0])  # V_s at k_s
+    np.testing.assert_array_equal(first.ref, [20.0, 0.0, 0.0, 0.0])
+    assert h.boundary_stage_cost
+    _, _, off, _ = make_problem("controller=proposed", "controller.boundary_stage_cost=false")
+    assert not off.boundary_stage_cost
+    _, _, none, _ = make_problem("controller=proposed", "controller.segments.0.terminal_set=none")
+    assert not none.segments[0].ci and none.segments[1].ci
+    _, _, q, _ = make_problem("controller=gran", "controller.segments.0.Q=[2,0,7,0]")
+    np.testing.assert_array_equal(q.segments[0].Q, [2.0, 0.0, 7.0, 0.0])
+    np.testing.assert_array_equal(q.segments[0].R, [0.1, 0.1])  # the model's, scale 1

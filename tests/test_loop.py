@@ -1,3 +1,4 @@
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -6,8 +7,9 @@ import pytest
 from conftest import make_problem
 
 from mgmpc.certificate import certify_closed_loop
-from mgmpc.loop import run_closed_loop
+from mgmpc.loop import STOP, Interrupted, _best, run_closed_loop
 from mgmpc.metrics import side_passed, stage_costs
+from mgmpc.ocp import SolveResult
 from mgmpc.records import summarize
 from mgmpc.report.tables import flags
 
@@ -160,3 +162,160 @@ def test_jitter_perturbs_every_guess_reproducibly():
     nz = plain[1] != 0
     rel = np.abs(a[1] - plain[1])[nz] / np.abs(plain[1][nz])
     assert np.all(a[1][~nz] == 0) and 1e-5 < np.median(rel) < 3e-3
+
+
+def solve_result(objective, success, solve_time=0.0, t_wall=0.0, iterations=0, w=None):
+    w = np.full(3, objective) if w is None else w
+    return SolveResult(
+        w, np.zeros(0), objective, success, "", "", iterations, solve_time, t_wall, (w, w)
+    )
+
+
+def test_best_start_is_the_successful_one_of_least_objective_with_effort_summed():
+    results = [
+        solve_result(1.0, False, 0.001, 0.0005, 3),  # lowest objective, but failed
+        solve_result(7.0, True, 0.002, 0.0010, 5),
+        solve_result(4.0, True, 0.004, 0.0030, 11),
+        solve_result(9.0, True, 0.008, 0.0040, 2),
+    ]
+    best = _best(results)
+    assert best.objective == 4.0 and best.success
+    np.testing.assert_array_equal(best.w, results[2].w)
+    assert best.solve_time == pytest.approx(0.015, abs=1e-15)
+    assert best.t_wall_total == pytest.approx(0.0085, abs=1e-15)
+    assert best.iterations == 21
+    assert results[2].solve_time == 0.004  # the inputs are left as they were
+    # none successful: the first, effort still summed; a single start is returned as it is
+    failed = _best([solve_result(5.0, False, 0.001, 0.0, 2), solve_result(3.0, False, 0.002)])
+    assert (failed.objective, failed.success, failed.iterations) == (5.0, False, 2)
+    assert failed.solve_time == pytest.approx(0.003)
+    only = solve_result(2.0, True, 0.001, 0.0005, 4)
+    assert _best([only]) is only
+
+
+def test_multistart_loop_applies_the_best_start_and_sums_its_effort():
+    _cfg, scenario, _h, ocp = make_problem("controller=gran")
+    seen = []
+    real = ocp.solve
+
+    def recording(x, w0):
+        seen.append(real(x, w0))
+        return seen[-1]
+
+    ocp.solve = recording
+    cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="multistart")
+    assert [r.n_starts for r in cl.records] == [4, 5]  # 2 x 2 homotopy classes (+ the shifted)
+    first, starts = cl.records[0].result, seen[:4]
+    best = min((r for r in starts if r.success), key=lambda r: r.objective)
+    assert first.objective == best.objective
+    np.testing.assert_array_equal(cl.records[0].u, best.w[ocp.u_index[0]])
+    assert first.iterations == sum(r.iterations for r in starts)
+    assert first.solve_time == pytest.approx(sum(r.solve_time for r in starts))
+    assert first.t_wall_total == pytest.approx(sum(r.t_wall_total for r in starts))
+
+
+def test_brake_fallback_stops_a_moving_robot():
+    _cfg, scenario, _h, ocp = make_problem(
+        "controller=proposed", "solver.options.max_iter=1", "scenario.x0=[0.0,1.0,0.0,-0.1]"
+    )
+    cl = run_closed_loop(ocp, scenario, 2, 0.2)
+    assert [r.fallback for r in cl.records] == ["brake", "brake"]
+    np.testing.assert_allclose(cl.U[0], [-2.5, 0.25])  # F = -m v / dt: at rest after one step
+    np.testing.assert_allclose(cl.X[1], [0.2, 0.0, -0.02, 0.0], atol=1e-12)
+    np.testing.assert_allclose(cl.U[1], 0.0, atol=1e-12)
+
+
+def test_solver_output_fallback_clips_the_failed_first_input():
+    _cfg, scenario, _h, ocp = make_problem("controller=standard_n10")
+
+    def failing(x, w0):
+        w = np.zeros(ocp.n_vars)
+        w[ocp.u_index[0]] = [np.nan, 5.0]
+        return solve_result(0.0, False, w=w)
+
+    ocp.solve = failing
+    cl = run_closed_loop(ocp, scenario, 1, 0.2, fallback="solver_output")
+    assert cl.records[0].fallback == "solver_output"
+    np.testing.assert_array_equal(cl.U[0], [0.0, 0.5])  # NaN -> 0, 5 -> the bound 0.5
+
+
+def test_previous_plan_is_used_while_its_first_segment_lasts_then_brake():
+    _cfg, scenario, _horizon, ocp = make_problem("controller=proposed")
+    real, calls = ocp.solve, {"n": 0}
+
+    def fails_after_two(x, w0):
+        calls["n"] += 1
+        res = real(x, w0)
+        if calls["n"] > 2:
+            res.success = False
+        return res
+
+    ocp.solve = fails_after_two
+    steps = []
+    cl = run_closed_loop(ocp, scenario, 14, 0.2, on_step=steps.append)
+    assert steps == cl.records and [r.step for r in steps] == list(range(14))
+    # the plan of step 1 covers 2 s (its first segment): steps 2 .. 10 are 0.2 .. 1.8 s into it
+    assert [r.fallback for r in cl.records] == ["none"] * 2 + ["previous_plan"] * 9 + ["brake"] * 3
+    plan = cl.records[1].plan
+    for r in cl.records[2:11]:
+        np.testing.assert_allclose(r.u, plan.inputs[0][r.step - 1])
+    for r in cl.records[11:]:
+        np.testing.assert_allclose(r.u, scenario.plant.brake(r.x, 0.2))
+    for a, b in itertools.pairwise(cl.records):
+        np.testing.assert_array_equal(a.x_next, b.x)
+        assert b.t == pytest.approx(0.2 * b.step)
+    np.testing.assert_array_equal(cl.X[1:], [r.x_next for r in cl.records])
+
+
+def test_stop_flag_interrupts_with_the_steps_done():
+    _cfg, scenario, _h, ocp = make_problem("controller=standard_n10")
+
+    def stop_at_third(rec):
+        if rec.step == 2:
+            STOP.set()
+
+    try:
+        with pytest.raises(Interrupted) as info:
+            run_closed_loop(ocp, scenario, 10, 0.2, on_step=stop_at_third)
+    finally:
+        STOP.clear()
+    partial = info.value.partial
+    assert len(partial.records) == 3 and partial.X.shape == (4, 4) and partial.U.shape == (3, 2)
+    assert str(info.value) == "interrupted after 3 steps"
+
+
+def test_clearance_and_penetration_by_hand():
+    from mgmpc.metrics import min_clearance, penetration
+    from mgmpc.scenario import Obstacle
+
+    circle, far = Obstacle(1.5, 1.5, 10.0, -0.1), Obstacle(1.0, 2.0, 30.0, 0.0)
+    # one step from (8, 0.5) to (12, 0.5): 0.6 m above the centre, the chord is 2 * 1.3748 m
+    path = np.array([[8.0, 0.5], [12.0, 0.5]])
+    assert min_clearance(path, [circle, far]) == pytest.approx((4 + 0.36) / 2.25)
+    assert min_clearance(path, [far]) == pytest.approx((18 / 1) ** 2 + (0.5 / 2) ** 2)
+    assert min_clearance(path, []) == float("inf")
+    depth, inside = penetration(path, [far, circle], 0.2)
+    # 20 points per step at p_x = 8 + 0.2 i: i = 4 .. 16 lie inside; the deepest, p_x = 10, is
+    # 1.5 - 0.6 m inside; time inside 13 x 0.2 / 20 s
+    assert depth == pytest.approx(0.9, abs=1e-12) and inside == pytest.approx(0.13, abs=1e-12)
+    # the last sample counts for depth but ends the path: no time inside after it
+    ends_inside = np.array([[6.0, 0.5], [10.0, 0.5]])
+    depth, inside = penetration(ends_inside, [circle], 0.2)
+    assert depth == pytest.approx(0.9, abs=1e-12)
+    assert inside == pytest.approx(0.2 * 6 / 20, abs=1e-12)  # p_x = 8.8 .. 9.8 (i = 14 .. 19)
+    assert penetration(path[:1], [circle], 0.2) == (0.0, 0.0)
+    assert penetration(path, [], 0.2) == (0.0, 0.0)
+
+
+def test_side_passed_interpolates_where_the_path_crosses():
+    from mgmpc.scenario import Obstacle
+
+    # from (8, -1) to (12, 1): at p_x = 10 the path is at p_y = 0
+    path = np.array([[7.0, -1.0], [8.0, -1.0], [12.0, 1.0], [13.0, -3.0]])
+    assert side_passed(path, Obstacle(1.0, 1.0, 10.0, -0.05)) == "above"
+    assert side_passed(path, Obstacle(1.0, 1.0, 10.0, 0.05)) == "below"
+    # the first crossing counts; a sample exactly at the centre's p_x is a crossing
+    assert side_passed(np.array([[9.0, 3.0], [10.0, 3.0], [11.0, -3.0]]),
+                       Obstacle(1.0, 1.0, 10.0, 0.0)) == "above"  # fmt: skip
+    back = np.array([[9.0, 3.0], [11.0, 3.0], [9.0, -3.0], [11.0, -3.0]])
+    assert side_passed(back, Obstacle(1.0, 1.0, 10.0, 0.0)) == "above"

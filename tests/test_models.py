@@ -39,3 +39,33 @@ def test_brake_stops_within_input_bounds():
     np.testing.assert_allclose(x_next[[1, 3]], 0.0, atol=1e-12)
     u_fast = m.brake(np.array([0.0, 3.0, 0.0, 3.0]), 0.2)
     np.testing.assert_allclose(u_fast, [-3.0, -0.5])  # clipped to the input bounds
+
+
+def test_velocity_index_and_brake_law():
+    _, scenario, _, _ = make_problem()
+    det, coarse = scenario.models["detailed"], scenario.models["coarse"]
+    assert [det.velocity_index(i) for i in range(4)] == [1, None, 3, None]
+    assert [coarse.velocity_index(i) for i in range(2)] == [None, None]
+    assert (det.nx, det.nu, coarse.nx, coarse.nu) == (4, 2, 2, 2)
+    K, c = det.brake_law(0.2)  # u = K x + c sets v_x+ = v_y+ = 0: F = -m v / dt
+    np.testing.assert_allclose(K, [[0, -2.5, 0, 0], [0, 0, 0, -2.5]], atol=1e-12)
+    np.testing.assert_allclose(c, 0.0, atol=1e-12)
+    K, c = coarse.brake_law(0.4)  # nothing fixed in Z_CI: no input needed
+    assert not K.any() and not c.any() and K.shape == (2, 2)
+    np.testing.assert_array_equal(coarse.brake(np.array([1.0, 2.0]), 0.4), [0.0, 0.0])
+
+
+def test_brake_reaches_a_fixed_value_that_is_not_zero():
+    """A CI set fixing v_x = 1 m/s: the brake law's offset drives v_x there in one step."""
+    _, scenario, _, _ = make_problem(
+        "scenario.models.detailed.ci_lower=[-inf,1.0,-5,0]",
+        "scenario.models.detailed.ci_upper=[inf,1.0,5,0]",
+    )
+    m = scenario.models["detailed"]
+    K, c = m.brake_law(0.4)
+    np.testing.assert_allclose(c, [1.25, 0.0], atol=1e-12)  # m / dt * 1 m/s
+    np.testing.assert_allclose(K, [[0, -1.25, 0, 0], [0, 0, 0, -1.25]], atol=1e-12)
+    x = np.array([3.0, 0.2, 1.0, 0.4])
+    u = m.brake(x, 0.4)
+    np.testing.assert_allclose(u, [1.0, -0.5])  # F_y = -1.25 * 0.4 = -0.5: just at its bound
+    np.testing.assert_allclose(m.step(x, u, 0.4), [3.08, 1.0, 1.16, 0.0])

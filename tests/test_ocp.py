@@ -125,3 +125,138 @@ def test_solution_respects_every_constraint_and_obstacle():
         pos = xs[:, list(seg.model.position)]
         for ob in scenario.obstacles:
             assert np.all(ob.level(pos[1:, 0], pos[1:, 1]) >= 1 - 1e-6)
+
+
+def bounds_of(ocp, prefix):
+    rows = [i for i, lab in enumerate(ocp.g_labels) if lab.startswith(prefix)]
+    return {ocp.g_labels[i]: (ocp.lbg[i], ocp.ubg[i]) for i in rows}
+
+
+TIGHT_COARSE = (
+    "scenario.models.coarse.state_lower=[-inf,-4]",
+    "scenario.models.coarse.state_upper=[inf,4]",
+    "scenario.models.coarse.input_lower=[-2,-2]",
+    "scenario.models.coarse.input_upper=[2,2]",
+)
+
+
+def test_projected_bounds_at_k_s_where_the_coarse_model_is_tighter():
+    # (z, v) = P (x_ks, u_ks): p_y within the coarse +-4, v_x, v_y within +-2; p_x unbounded
+    *_, free = make_problem("controller=proposed", "controller.segments.0.terminal_set=none",
+                            *TIGHT_COARSE)  # fmt: skip
+    assert bounds_of(free, "projected_bound") == {
+        "projected_bound[k=10,row=1]": (-4.0, 4.0),
+        "projected_bound[k=10,row=2]": (-2.0, 2.0),
+        "projected_bound[k=10,row=3]": (-2.0, 2.0),
+    }
+    # with X_CI at k_s the velocities are 0 there: their projected bounds are implied
+    *_, ocp = make_problem("controller=proposed", *TIGHT_COARSE)
+    assert bounds_of(ocp, "projected_bound") == {"projected_bound[k=10,row=1]": (-4.0, 4.0)}
+    from mgmpc.certificate import check
+    from mgmpc.guess import hold
+
+    x = np.array([0.0, 0.0, 4.5, 0.0])  # at rest at p_y = 4.5: only the projected p_y bound fails
+    cert = check(ocp, hold(ocp, x), x)
+    assert cert.worst == "projected_bound[k=10,row=1]" and cert.violation == pytest.approx(0.5)
+
+
+def test_standstill_on_a_one_step_coarse_segment_fixes_the_projected_input():
+    *_, ocp = make_problem(
+        "controller=proposed",
+        "controller.segments.0.terminal_set=none",
+        "controller.segments.1.steps=1",
+        "scenario.models.coarse.ci_input_zero=true",
+    )
+    # v_ks = (v_x, v_y) of x_ks is the coarse segment's last input: zero
+    assert bounds_of(ocp, "projected_bound") == {
+        "projected_bound[k=10,row=2]": (0.0, 0.0),
+        "projected_bound[k=10,row=3]": (0.0, 0.0),
+    }
+    u_ks = ocp.u_index[10]  # the detailed force at k_s enters nothing: its own bounds stay
+    np.testing.assert_array_equal(ocp.lbx[u_ks], [-3.0, -0.5])
+    np.testing.assert_array_equal(ocp.lbx[ocp.x_index[10]], [-np.inf, -3.0, -5.0, -3.0])
+
+
+def test_variable_bounds_node_by_node():
+    *_, ocp = make_problem("controller=proposed")
+    np.testing.assert_array_equal(ocp.lbx[ocp.x_index[0]], -np.inf)  # x_0 = p is a constraint
+    np.testing.assert_array_equal(ocp.ubx[ocp.x_index[0]], np.inf)
+    for k in range(1, 10):
+        np.testing.assert_array_equal(ocp.lbx[ocp.x_index[k]], [-np.inf, -3, -5, -3])
+        np.testing.assert_array_equal(ocp.ubx[ocp.x_index[k]], [np.inf, 3, 5, 3])
+    for k in range(10):
+        np.testing.assert_array_equal(ocp.lbx[ocp.u_index[k]], [-3, -0.5])
+        np.testing.assert_array_equal(ocp.ubx[ocp.u_index[k]], [3, 0.5])
+    for k in (11, 12):
+        np.testing.assert_array_equal(ocp.lbx[ocp.x_index[k]], [-np.inf, -5])
+        np.testing.assert_array_equal(ocp.lbx[ocp.u_index[k]], [-3, -3])
+    assert ocp.equality == [bool(lo == hi) for lo, hi in zip(ocp.lbg, ocp.ubg, strict=True)]
+    kinds = {lab.split("[")[0]: eq for lab, eq in zip(ocp.g_labels, ocp.equality, strict=True)}
+    assert kinds == {"gap": True, "init": True, "obstacle0": False, "obstacle1": False}
+    # gaps (10 detailed, 3 coarse), x_0 = p, two obstacles at nodes 1 .. 13
+    assert ocp.n_constraints == len(ocp.g_labels) == 10 * 4 + 3 * 2 + 4 + 2 * 13
+
+
+def test_objective_split_per_segment_and_the_boundary_stage_cost_switch():
+    rng = np.random.default_rng(1)
+    _, scenario, _, ocp = make_problem("controller=nush")
+    w = rng.normal(size=ocp.n_vars)
+    xs, us = ocp.node_values(w)
+    Qs, Rs, Q2, R2 = [1, 0, 5, 0], [0.1, 0.1], [2, 0, 10, 0], [0.2, 0.2]
+    first = sum(quad(xs[k] - scenario.x_ref, Qs) + quad(us[k], Rs) for k in range(10))
+    second = sum(quad(xs[k] - scenario.x_ref, Q2) + quad(us[k], R2) for k in range(10, 13))
+    second += quad(xs[13] - scenario.x_ref, Qs)  # V_f; no V_s at k_s (terminal_cost: false)
+    np.testing.assert_allclose(ocp.segment_costs(w, xs[0]), [first, second], rtol=1e-12)
+    # proposed without the stage cost l_f(z_ks, v_ks) at the boundary
+    _, _, _, on = make_problem("controller=proposed")
+    _, _, _, off = make_problem("controller=proposed", "controller.boundary_stage_cost=false")
+    w = rng.normal(size=on.n_vars)
+    xs, _ = on.node_values(w)
+    l_f = quad(xs[10][[0, 2]] - [20.0, 0.0], [2, 10]) + quad(xs[10][[1, 3]], [0.02, 0.02])
+    a, b = on.segment_costs(w, xs[0]), off.segment_costs(w, xs[0])
+    assert a[0] == pytest.approx(b[0], rel=1e-12)
+    assert a[1] - b[1] == pytest.approx(l_f, rel=1e-9)
+
+
+def test_unpack_projects_the_boundary_node_into_the_coarse_space():
+    _, _, h, ocp = make_problem("controller=proposed")
+    w = np.arange(ocp.n_vars, dtype=float)
+    plan = ocp.unpack(w)
+    xs, us = ocp.node_values(w)
+    np.testing.assert_array_equal(plan.states[0], xs[:11])
+    np.testing.assert_array_equal(plan.inputs[0], us[:10])
+    np.testing.assert_array_equal(plan.states[1], [xs[10][[0, 2]], *xs[11:]])
+    np.testing.assert_array_equal(plan.inputs[1], [xs[10][[1, 3]], *us[11:]])
+    np.testing.assert_array_equal(plan.times[1], h.times[10:])
+    np.testing.assert_array_equal(ocp.pack(xs, us), w)
+
+
+def test_solve_reports_what_the_solver_returned():
+    from mgmpc.guess import hold
+    from mgmpc.ocp import _implied, quadratic_cost
+
+    _, scenario, _, ocp = make_problem("controller=standard_n10")
+    res = ocp.solve(scenario.x0, hold(ocp, scenario.x0))
+    assert (res.success, res.status, res.return_code) == (
+        True,
+        "Solve_Succeeded",
+        "SOLVER_RET_SUCCESS",
+    )
+    assert res.iterations > 0 and 0 < res.t_wall_total <= res.solve_time
+    assert res.objective == pytest.approx(ocp.segment_costs(res.w, scenario.x0).sum(), rel=1e-9)
+    np.testing.assert_allclose(res.g, np.asarray(ocp.constraints(res.w, scenario.x0)).ravel())
+    lower, upper = res.bounds
+    np.testing.assert_array_equal(lower, np.concatenate([ocp.lbx, ocp.lbg]))
+    np.testing.assert_array_equal(upper, np.concatenate([ocp.ubx, ocp.ubg]))
+    res.w[ocp.u_index[3][0]] = 3.25  # F_x beyond its bound by 0.25
+    assert res.max_violation == pytest.approx(0.25)
+    # helpers: the NumPy cost, and which projected bounds the variable bounds already imply
+    e, u = np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    assert quadratic_cost(e, u, np.array([1.0, 2.0]), np.array([0.5, 0.1]), 0.0) == 9 + 4.5 + 1.6
+    assert quadratic_cost(e, None, np.array([1.0, 2.0]), None, np.ones(2)) == 2.0
+    lo, hi = np.array([-3.0, -1.0]), np.array([3.0, 1.0])
+    assert _implied(np.array([1.0, 0.0]), -3.0, 3.0, lo, hi)
+    assert not _implied(np.array([1.0, 0.0]), -2.0, 3.0, lo, hi)
+    assert not _implied(np.array([1.0, 0.0]), -3.0, 2.0, lo, hi)
+    assert not _implied(np.array([2.0, 0.0]), -9.0, 9.0, lo, hi)
+    assert not _implied(np.array([1.0, 1.0]), -9.0, 9.0, lo, hi)
