@@ -1,0 +1,204 @@
+"""Table I and the path-choice tables against a sweep fixture computed by hand."""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import CONF
+
+from mgmpc.records import write_json, write_run
+from mgmpc.report.tables import (
+    INSIDE_TOL,
+    TABLE1_COLUMNS,
+    ReportError,
+    collect,
+    flags,
+    fmt,
+    guess_table,
+    load_paper,
+    pattern_matches,
+    summary_paths,
+    table1,
+    to_markdown,
+)
+
+PAPER = {
+    "standard_n10": {"cost": 5900.0, "side": "above", "effort_pct": 100},
+    "gran": {"cost": 5600.0, "side": "below", "effort_pct": 226},
+    "proposed": {"cost": 5600.0, "side": "below", "effort_pct": 151},
+}
+
+
+def run(controller, method="shifted", **kw):
+    row = {
+        "controller": controller, "method": method, "k_s": 10, "dt1": 0.2, "n_long": 3,
+        "dt2": 0.4, "long_model": "coarse", "n_vars": 76, "cost": 5000.0, "cost_alt": 5000.0,
+        "solve_ms_mean": 4.0, "solve_ms_median": 4.0, "solve_ms_p95": 5.0, "iters_mean": 10.0,
+        "failures": 0, "fallbacks": 0, "failed_steps": [], "failures_feasible": 0,
+        "side": "above", "reached": True, "final_distance": 0.1, "min_clearance": 1.2,
+        "max_penetration_m": 0.0, "time_inside_s": 0.0, "certificate_held": 48,
+        "certificate_checked": 48,
+    }  # fmt: skip
+    return {**row, **kw}
+
+
+@pytest.fixture
+def runs():
+    return pd.DataFrame(
+        [
+            run("proposed", cost=5040.0, cost_alt=6160.0, solve_ms_mean=5.0, failures=2,
+                fallbacks=2, failed_steps=[24, 30], failures_feasible=1, side="below"),
+            run("gran", cost=1.0),  # replaced by the later run of the same row
+            run("gran", cost=5530.0, cost_alt=5600.0, solve_ms_mean=5.2, min_clearance=0.99),
+            run("standard_n10", cost=5549.4, cost_alt=5900.0, certificate_held=40),
+            run("custom", cost=10.0, failures=4, fallbacks=3, failed_steps=[1, 2, 3, 4],
+                reached=False, final_distance=1.2345),
+            run("standard_n10", "hold", cost=9999.0, side="below", failures=1),
+            run("standard_n10", "global", cost=5500.0, side="below"),
+            run("proposed", "global", cost=5020.0, side="below"),
+        ]
+    )  # fmt: skip
+
+
+def test_table1_columns_by_hand(runs):
+    t = table1(runs, PAPER, "shifted")
+    assert list(t.columns) == TABLE1_COLUMNS
+    assert list(t["controller"]) == ["standard_n10", "gran", "proposed", "custom"]  # paper order
+    np.testing.assert_allclose(t["cost"], [5549.4, 5530.0, 5040.0, 10.0])
+    # (ours - paper) / paper
+    np.testing.assert_allclose(t["cost_delta_pct"][:3], [-5.94237288, -1.25, -10.0], rtol=1e-8)
+    np.testing.assert_allclose(t["cost_alt_delta_pct"][:3], [0.0, 0.0, 10.0], atol=1e-12)
+    assert math.isnan(t["cost_delta_pct"][3]) and math.isnan(t["paper_cost"][3])
+    # mean solve time relative to standard_n10 of the same strategy
+    np.testing.assert_allclose(t["effort_pct"], [100.0, 130.0, 125.0, 100.0])
+    assert list(t["paper_effort_pct"][:3]) == [100, 226, 151]
+    assert list(t["paper_side"][:3]) == ["above", "below", "below"]
+    assert list(t["certificate"]) == ["40/48", "48/48", "48/48", "48/48"]
+    np.testing.assert_allclose(t["global_cost"], [5500.0, np.nan, 5020.0, np.nan])
+    assert t["global_side"].tolist()[0] == "below" and t["global_side"].tolist()[2] == "below"
+    assert pd.isna(t["global_side"][1])
+    assert list(t["flags"]) == [
+        "",
+        "entered an obstacle",
+        "2 failed solves (2 fallbacks) at step 24, 30, 1 of them on an OCP that Theorem 1's "
+        "candidate shows feasible",
+        "4 failed solves (3 fallbacks); target missed by 1.23 m",
+    ]
+    hold = table1(runs, PAPER, "hold")
+    assert list(hold["controller"]) == ["standard_n10"] and hold["cost"][0] == 9999.0
+    with pytest.raises(ReportError, match=r"no runs with guess\.strategy=multistart"):
+        table1(runs, PAPER, "multistart")
+    # no baseline row: no effort ratio
+    assert (
+        table1(runs[runs.controller != "standard_n10"], PAPER, "shifted")["effort_pct"].isna().all()
+    )
+
+
+@pytest.mark.parametrize(
+    "changes, text",
+    [
+        ({}, ""),
+        ({"min_clearance": 1 - 2 * INSIDE_TOL}, "entered an obstacle"),
+        ({"min_clearance": 1 - 0.5 * INSIDE_TOL}, ""),
+        ({"reached": False, "final_distance": 0.705}, "target missed by 0.70 m"),
+        ({"failures": 1, "fallbacks": 0, "failed_steps": [7]},
+         "1 failed solves (0 fallbacks) at step 7"),
+        ({"failures": 3, "fallbacks": 3, "failed_steps": [1, 2, 3], "failures_feasible": 3},
+         "3 failed solves (3 fallbacks) at step 1, 2, 3, 3 of them on an OCP that Theorem 1's "
+         "candidate shows feasible"),
+        ({"failures": 1, "fallbacks": 1, "failed_steps": [9], "failures_feasible": float("nan")},
+         "1 failed solves (1 fallbacks) at step 9"),
+        ({"failures": 2, "fallbacks": 2, "failed_steps": None, "min_clearance": 0.5,
+          "reached": False, "final_distance": 3.0},
+         "2 failed solves (2 fallbacks); entered an obstacle; target missed by 3.00 m"),
+    ],
+)  # fmt: skip
+def test_flags(changes, text):
+    assert flags(pd.Series(run("r", **changes))) == text
+    assert INSIDE_TOL == 1e-6
+
+
+def test_guess_table_and_pattern_matches(runs):
+    # every row with every method, as in a Table I sweep (a missing pair would make the pivoted
+    # failure counts floats)
+    grid = pd.concat(
+        [runs[runs.controller.isin(["standard_n10", "proposed"])],
+         pd.DataFrame([run("proposed", "hold", cost=5100.4, side="above")])],
+        ignore_index=True,
+    )  # fmt: skip
+    g = guess_table(grid, PAPER)
+    assert list(g.columns) == ["controller", "paper", "global", "hold", "shifted"]
+    assert list(g["controller"]) == ["standard_n10", "proposed"]
+    assert list(g["paper"]) == ["above 5900", "below 5600"]
+    assert list(g["shifted"]) == ["above 5549", "below 5040 (2 fail)"]
+    assert list(g["hold"]) == ["below 9999 (1 fail)", "above 5100"]
+    assert list(g["global"]) == ["below 5500", "below 5020"]
+    assert list(guess_table(runs, PAPER)["controller"]) == [
+        "standard_n10", "gran", "proposed", "custom",
+    ]  # fmt: skip
+    p = pattern_matches(runs, PAPER).set_index("guess")
+    assert p.loc["shifted"].tolist() == [3, 2, "gran"]
+    assert p.loc["hold"].tolist() == [1, 0, "standard_n10"]
+    assert p.loc["global"].tolist() == [2, 1, "standard_n10"]
+    assert pattern_matches(grid[grid.method == "global"], PAPER).loc[0].tolist() == [
+        "global", 2, 1, "standard_n10",
+    ]  # fmt: skip
+    assert pattern_matches(runs[runs.controller == "proposed"], PAPER)["mismatched"][0] == "-"
+
+
+def test_display_rounding_and_missing_values():
+    df = pd.DataFrame({"cost": [5549.46], "min_clearance": [1.23456], "dt1": [0.2049],
+                       "other": [2.25], "paper_cost": [np.nan], "n": [3]})  # fmt: skip
+    shown = fmt(df)  # cost to 0 decimals, min_clearance 3, dt1 2, others 1; integers left
+    assert (shown["cost"][0], shown["min_clearance"][0], shown["dt1"][0]) == (5549.0, 1.235, 0.2)
+    assert (shown["other"][0], shown["n"][0]) == (2.2, 3) and shown["n"].dtype.kind == "i"
+    assert math.isnan(shown["paper_cost"][0])
+    assert df["cost"][0] == 5549.46  # a copy is rounded
+    md = to_markdown(df)
+    assert [c.strip() for c in md.splitlines()[2].split("|")[1:-1]] == [
+        "5549", "1.235", "0.2", "2.2", "–", "3"
+    ]  # fmt: skip
+
+
+def test_collect_reads_complete_runs_and_skips_the_rest(tmp_path, caplog):
+    steps = pd.DataFrame({"step": [0]})
+    prov = {"git_sha": "abc", "timestamp": "2026-01-01T00:00:00+00:00", "host": "h", "python": 3}
+    write_run(tmp_path / "0_a", steps, steps, {"controller": "a", "guess": "hold", "n_steps": 1,
+                                               "solver": "ipopt", "provenance": prov})  # fmt: skip
+    deep = {"controller": "a", "guess": "shifted", "solver": "global", "n_steps": 1}
+    write_run(tmp_path / "1_a" / "deep", steps, steps, deep)
+    write_json(tmp_path / "2_b" / "summary.json", {"controller": "b", "complete": False})
+    with caplog.at_level(logging.WARNING, logger="mgmpc.report"):
+        df = collect(tmp_path)
+    assert list(df["controller"]) == ["a", "a"]
+    assert list(df["method"]) == ["hold", "global"]  # a global solve is its own method
+    assert df.loc[0, ["git_sha", "timestamp", "host"]].tolist() == ["abc", prov["timestamp"], "h"]
+    assert df["git_sha"].isna().tolist() == [False, True] and "provenance" not in df
+    assert list(df["run_dir"]) == [str(tmp_path / "0_a"), str(tmp_path / "1_a" / "deep")]
+    (message,) = caplog.messages
+    assert message.startswith("skipping ") and "2_b" in message and "not marked complete" in message
+    assert summary_paths(tmp_path) == sorted(tmp_path.rglob("summary.json"))
+    with pytest.raises(ReportError, match="holds no complete run"):
+        collect(tmp_path / "2_b")
+    with pytest.raises(ReportError, match="sweep directory does not exist"):
+        collect(tmp_path / "nowhere")
+
+
+def test_paper_reference_file(tmp_path):
+    paper = load_paper(CONF / "paper" / "table1.yaml")
+    assert list(paper) == ["standard_n10", "standard_n13", "standard_n16", "standard_n8_dt04",
+                           "nush", "gran", "proposed"]  # fmt: skip
+    assert paper["proposed"] == {
+        "cost": 5600.0,
+        "side": "below",
+        "effort_pct": 151,
+        "solve_s": 0.41,
+    }
+    for content in ("rows: [unclosed", "other: 1\n", "- a list\n"):
+        (tmp_path / "bad.yaml").write_text(content)
+        with pytest.raises(ReportError, match="cannot read the paper's reference table"):
+            load_paper(tmp_path / "bad.yaml")
