@@ -33,6 +33,18 @@ settings.register_profile(
 settings.load_profile("default")
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under ``make mutation`` (tools/mutation.py), only the test files of the module being
+    mutated (``MGMPC_MUTATION_TESTS``); all of them while mutmut learns which tests call which
+    function (``MUTANT_UNDER_TEST`` is ``stats`` or ``list_all_tests`` then)."""
+    files = os.environ.get("MGMPC_MUTATION_TESTS")
+    if not files or os.environ.get("MUTANT_UNDER_TEST") in ("stats", "list_all_tests"):
+        return
+    keep = set(files.split(","))
+    config.hook.pytest_deselected(items=[i for i in items if i.path.name not in keep])
+    items[:] = [i for i in items if i.path.name in keep]
+
+
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", help="rewrite tests/golden/ files")
 

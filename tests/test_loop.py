@@ -13,7 +13,7 @@ from mgmpc.ocp import SolveResult
 from mgmpc.records import summarize
 from mgmpc.report.tables import flags
 
-GOLDEN = Path(__file__).parent / "golden" / "standard_n10.csv"
+GOLDEN = Path(__file__).parent / "golden"
 
 
 def closed_loop(row, steps, *overrides, guess="shifted"):
@@ -79,17 +79,22 @@ def test_side_passed():
     assert side_passed(np.array([[0.0, 0.0], [5.0, 0.0]]), ob) == "none"
 
 
-def test_golden_standard_n10_trajectory(update_golden):
-    """do-mpc style regression: the whole 50-step closed loop of Table I's first row."""
-    scenario, _, cl = closed_loop("standard_n10", 50)
+@pytest.mark.parametrize("row", ["standard_n10", "proposed", "gran", "nush"])
+def test_golden_trajectory(row, update_golden):
+    """do-mpc style regression: the whole 50-step closed loop of a Table I row. The multi-model
+    rows pin the projection, the dt-scaled weights and the coarse model; proposed's solve at
+    step 24 stops infeasible here (the loop applies the last plan's input), which is part of
+    its trajectory."""
+    scenario, _, cl = closed_loop(row, 50)
     cols = [f"x_{n}" for n in scenario.plant.state_names] + [
         f"u_{n}" for n in scenario.plant.input_names
     ]
     data = np.hstack([cl.X[:-1], cl.U])
+    path = GOLDEN / f"{row}.csv"
     if update_golden:
-        GOLDEN.parent.mkdir(exist_ok=True)
-        pd.DataFrame(data, columns=cols).to_csv(GOLDEN, index=False, float_format="%.10g")
-    golden = pd.read_csv(GOLDEN)
+        path.parent.mkdir(exist_ok=True)
+        pd.DataFrame(data, columns=cols).to_csv(path, index=False, float_format="%.10g")
+    golden = pd.read_csv(path)
     assert list(golden.columns) == cols
     np.testing.assert_allclose(data, golden.to_numpy(), atol=1e-4, rtol=0)
 

@@ -34,19 +34,24 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "reports" / "mutation"
 REPORT = ROOT / "reports" / "mutation.md"
 NOTES = ROOT / "tools" / "mutation_notes.yaml"
-# The core, in the order of the data flow (config -> horizon -> OCP -> loop -> records -> report).
-MODULES = (
-    "models",
-    "horizon",
-    "ocp",
-    "guess",
-    "loop",
-    "certificate",
-    "metrics",
-    "records",
-    "resume",
-    "report/tables",
-)
+# The core, in the order of the data flow (config -> horizon -> OCP -> loop -> records -> report),
+# each with the test files that test it: a mutant runs the tests of these files that call its
+# function (tests/conftest.py deselects the others through MGMPC_MUTATION_TESTS). Every module is
+# called by most tests (every test builds an OCP): running all of those for every mutant that
+# survives took ~2.5 min a mutant on the shared 2-core machine.
+MODULE_TESTS = {
+    "models": ("test_models.py", "test_ocp.py", "test_certificate.py", "test_loop.py"),
+    "horizon": ("test_horizon.py", "test_ocp.py", "test_guess.py"),
+    "ocp": ("test_ocp.py", "test_certificate.py", "test_guess.py", "test_loop.py"),
+    "guess": ("test_guess.py", "test_loop.py"),
+    "loop": ("test_loop.py", "test_certificate.py"),
+    "certificate": ("test_certificate.py", "test_ocp.py"),
+    "metrics": ("test_loop.py", "test_certificate.py", "test_records.py"),
+    "records": ("test_records.py", "test_sweeps.py", "test_rerun.py"),
+    "resume": ("test_resume.py", "test_sweeps.py"),
+    "report/tables": ("test_tables.py", "test_loop.py"),
+}
+MODULES = tuple(MODULE_TESTS)
 STATUS = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests", None: "not run"}
 STATUS.update({c: "timeout" for c in (24, -24, 36, 152, 255)})
 
@@ -122,6 +127,7 @@ def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
     return {
         "module": module,
         "file": str(path),
+        "tests": list(MODULE_TESTS[module]),
         "mutmut": _version("mutmut"),
         "commit": _git("rev-parse", "--short", "HEAD"),
         "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
@@ -167,6 +173,7 @@ def run(modules: list[str], label: str, children: int) -> None:
         log.parent.mkdir(exist_ok=True)
         print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
         t0 = time.perf_counter()
+        env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
         with open(log, "w") as fh:
             proc = subprocess.run(
                 [
@@ -179,6 +186,7 @@ def run(modules: list[str], label: str, children: int) -> None:
                     mutant_glob(module),
                 ],
                 cwd=ROOT,
+                env=env,
                 stdout=fh,
                 stderr=subprocess.STDOUT,
                 check=False,
