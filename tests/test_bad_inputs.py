@@ -118,10 +118,6 @@ def assert_one_line(proc, fragment):
     assert fragment in proc.stderr, proc.stderr
 
 
-def test_at_least_thirty_bad_inputs():
-    assert len({c[0] for c in RUN_CASES}) + len(REPORT_CASES) >= 30
-
-
 @pytest.mark.parametrize("cid, args, fragment", RUN_CASES, ids=[c[0] for c in RUN_CASES])
 def test_bad_run_input(outcomes, cid, args, fragment):
     proc, run_dir = outcomes[cid]

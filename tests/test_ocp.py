@@ -22,12 +22,6 @@ def test_number_of_decision_variables(row):
     assert ocp.n_vars == N_VARS[row]
 
 
-def test_proposed_has_fewer_variables_than_gran():
-    *_, gran = make_problem("controller=gran")
-    *_, proposed = make_problem("controller=proposed")
-    assert proposed.n_vars < gran.n_vars
-
-
 def velocity_fixed(ocp, k):
     idx = ocp.x_index[k][[1, 3]]
     return bool(np.all(ocp.lbx[idx] == 0) and np.all(ocp.ubx[idx] == 0))

@@ -5,7 +5,7 @@ import re
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import ROWS, make_cfg, make_problem, run_python
+from conftest import CONF, ROWS, make_cfg, make_problem, run_python
 
 import mgmpc.ocp
 from mgmpc.config import ConfigError
@@ -30,9 +30,11 @@ def _private_codegen_cache(tmp_path_factory, monkeypatch):
 
 
 def test_every_backend_is_registered_and_has_a_config():
-    assert set(SOLVERS) == {"ipopt", "global", *BACKENDS}
+    """The backends a user can name (conf/solver/*.yaml) are exactly those that can be built."""
+    assert {p.stem for p in (CONF / "solver").glob("*.yaml")} == set(SOLVERS)
     for name in SOLVERS:
         assert make_cfg(f"solver={name}").solver.name == name
+    assert set(BACKENDS) == set(SOLVERS) - {"ipopt", "global"}  # every other one tested here
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

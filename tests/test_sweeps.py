@@ -68,12 +68,30 @@ def test_every_preset_composes_and_expands_to_its_run_count(name):
     assert str(cfg.hydra.sweep.dir).startswith(f"runs/{name}/")
 
 
+LAUNCHERS = {
+    "joblib": ("hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher", "n_jobs"),
+    "submitit_local": (
+        "hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher",
+        "timeout_min",
+    ),
+    "submitit_slurm": (
+        "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher",
+        "timeout_min",
+    ),
+}
+
+
 @pytest.mark.filterwarnings(LAUNCHER_NAME)
-@pytest.mark.parametrize("launcher", ["joblib", "submitit_local", "submitit_slurm"])
+@pytest.mark.parametrize("launcher", sorted(LAUNCHERS))
 def test_launcher_configs_compose(launcher):
-    key = "n_jobs=3" if launcher == "joblib" else "timeout_min=5"
-    cfg = compose_hydra(f"hydra/launcher={launcher}", f"hydra.launcher.{key}")
-    assert "Launcher" in cfg.hydra.launcher._target_
+    from hydra.plugins.launcher import Launcher
+    from hydra.utils import get_class
+
+    target, key = LAUNCHERS[launcher]
+    cfg = compose_hydra(f"hydra/launcher={launcher}", f"hydra.launcher.{key}=3")
+    assert cfg.hydra.launcher._target_ == target
+    assert issubclass(get_class(target), Launcher)  # the plugin is installed and is a launcher
+    assert cfg.hydra.launcher[key] == 3  # the override reached the launcher's node
     if launcher == "submitit_slurm":
         assert {"partition", "array_parallelism", "cpus_per_task"} <= set(cfg.hydra.launcher)
 
