@@ -35,7 +35,9 @@ from mgmpc.solvers import SOLVERS
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
 ROWS = list(TABLE1_ROWS)
-BACKENDS = list(SOLVERS)
+# The local backends; the certified global optimum (solver=global, Gurobi) is a reference, not a
+# real-time solver, and its size-limited licence refuses the long horizons of the scaling study.
+BACKENDS = [name for name in SOLVERS if name != "global"]
 STEPS = 50  # closed-loop steps, as in the paper
 DT = 0.2
 REPLAY_EVERY = 5  # single-solve benchmarks: every 5th OCP of the reference loop (10 per row)
@@ -43,6 +45,38 @@ LOOP_ROUNDS = 10  # repeated closed loops per row x backend
 SOLVE_ROUNDS = 20
 
 CALIBRATION_MATRIX = np.random.default_rng(0).standard_normal((60, 60))
+
+# What a benchmark measures only counts if the solves were valid: no more failed solves than the
+# row is known to have, and IPOPT's optimum where reports/bench.md says a backend reaches it.
+# Measured in the run of 2026-12-14 (reports/bench.md); a pair not listed has none.
+# Single solves of the replayed OCPs: (failed, optimum other than IPOPT's of those both solved).
+KNOWN_SOLVE = {
+    **{("standard_n8_dt04", be): (6, 0) for be in BACKENDS},  # 6 of 10 OCPs infeasible
+    ("standard_n10", "sqp_hpipm"): (2, 0),
+    ("standard_n13", "sqp_hpipm"): (3, 0),
+    ("standard_n16", "sqp_hpipm"): (3, 0),
+    ("nush", "sqp_hpipm"): (2, 0),
+    ("gran", "fatrop"): (0, 1),
+    ("gran", "codegen"): (0, 1),
+    ("gran", "fatrop_c"): (0, 1),
+    ("gran", "sqp_hpipm"): (2, 1),
+    ("proposed", "fatrop"): (1, 0),
+    ("proposed", "codegen"): (1, 0),
+    ("proposed", "fatrop_c"): (1, 0),
+    ("proposed", "sqp_hpipm"): (3, 0),
+}
+# Failed solves in one 50-step closed loop.
+KNOWN_LOOP_FAILURES = {
+    **{("standard_n8_dt04", be): 31 for be in BACKENDS},
+    ("standard_n8_dt04", "sqp"): 32,
+    ("standard_n10", "sqp_hpipm"): 1,
+    ("nush", "sqp"): 4,
+    **{("proposed", be): 1 for be in ("ipopt", "fatrop", "codegen", "fatrop_c")},
+    ("proposed", "sqp"): 3,
+}
+# Closed loops that end in another local solution than IPOPT's (tests/test_solvers.py too).
+OTHER_LOCAL_SOLUTION = {("proposed", "sqp_hpipm")}
+AGREE_REL = 5e-3  # "agrees": V* within 0.5 % of IPOPT's, and the same side
 
 register_configs()
 _PROBLEMS: dict[tuple, tuple] = {}
@@ -66,16 +100,19 @@ def problem(row: str, backend: str, *overrides: str):
 _REPLAYS: dict[str, list] = {}
 
 
-def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(state, initial guess) of every REPLAY_EVERY-th solve of the IPOPT reference loop."""
+def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray, float | None]]:
+    """(state, initial guess, IPOPT's optimum or None if it failed) of every REPLAY_EVERY-th
+    solve of the IPOPT reference loop."""
     if row not in _REPLAYS:
         _, scenario, _, ocp = problem(row, "ipopt")
         calls = []
         solve = ocp.solve
 
         def recording(x, w0):
-            calls.append((np.array(x, float), np.array(w0, float)))
-            return solve(x, w0)
+            res = solve(x, w0)
+            optimum = res.objective if res.success else None
+            calls.append((np.array(x, float), np.array(w0, float), optimum))
+            return res
 
         ocp.solve = recording
         try:
@@ -84,6 +121,51 @@ def reference_problems(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
             del ocp.solve
         _REPLAYS[row] = calls[::REPLAY_EVERY]
     return _REPLAYS[row]
+
+
+def assert_valid_solves(row: str, backend: str, outcomes: list[tuple[float, bool]]) -> None:
+    """Failed solves and optima other than IPOPT's on the replayed OCPs, within what is known."""
+    reference = [optimum for *_, optimum in reference_problems(row)]
+    failed = sum(not ok for _, ok in outcomes)
+    other = sum(
+        ok and ref is not None and abs(obj - ref) > AGREE_REL * abs(ref)
+        for (obj, ok), ref in zip(outcomes, reference, strict=True)
+    )
+    known_failed, known_other = KNOWN_SOLVE.get((row, backend), (0, 0))
+    assert failed <= known_failed, f"{row}/{backend}: {failed} failed solves, known {known_failed}"
+    assert other <= known_other, f"{row}/{backend}: {other} optima not IPOPT's, known {known_other}"
+
+
+_REFERENCE_LOOPS: dict[tuple, dict] = {}
+
+
+def assert_valid_loop(
+    row: str,
+    backend: str,
+    r: dict,
+    *overrides: str,
+    steps: int = STEPS,
+    first_guess: str = "hold",
+    max_failures: int | None = None,
+    agree: bool = True,
+) -> None:
+    """A closed loop (:func:`loop_round`) with no more failures than known (``max_failures``,
+    else the row's 50-step figure) and, where the bench report says the backend agrees with
+    IPOPT (``agree``), IPOPT's V* within 0.5 % and its side. IPOPT's loop is run once, outside
+    the timed rounds."""
+    known = KNOWN_LOOP_FAILURES.get((row, backend), 0) if max_failures is None else max_failures
+    assert r["failures"] <= known, f"{row}/{backend}: {r['failures']} failures, known {known}"
+    if not agree or backend == "ipopt" or (row, backend) in OTHER_LOCAL_SOLUTION:
+        return
+    key = (row, overrides, steps, first_guess)
+    if key not in _REFERENCE_LOOPS:
+        _, scenario, _, ocp = problem(row, "ipopt", *overrides)
+        _REFERENCE_LOOPS[key] = loop_round(ocp, scenario, steps, first_guess)
+    ref = _REFERENCE_LOOPS[key]
+    assert r["side"] == ref["side"], f"{row}/{backend}: side {r['side']}, IPOPT {ref['side']}"
+    assert abs(r["cost"] - ref["cost"]) <= AGREE_REL * abs(ref["cost"]), (
+        f"{row}/{backend}: V* {r['cost']:.1f}, IPOPT {ref['cost']:.1f}"
+    )
 
 
 def microseconds(seconds) -> list[float]:
@@ -141,6 +223,9 @@ def calibrated(benchmark, target, rounds: int, warmup_rounds: int = 0) -> None:
     """``benchmark.pedantic(target)`` for ``rounds`` rounds, :func:`calibration` timed right
     before and right after each; the round times and the mean of their two calibrations go into
     ``extra_info`` (``round_s``, ``calibration_s``)."""
+    if benchmark.disabled:  # --benchmark-disable: one round, to check what the benchmark asserts
+        benchmark.pedantic(target, rounds=1, iterations=1)
+        return
     round_s: list[float] = []
     before: list[float] = []
     after: list[float] = []

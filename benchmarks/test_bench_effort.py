@@ -6,7 +6,7 @@ rows of a round alike (the effort ratios are paired within a round; the report b
 from __future__ import annotations
 
 import numpy as np
-from conftest import ROWS, calibrated, loop_round, problem
+from conftest import ROWS, assert_valid_loop, calibrated, loop_round, problem
 
 EFFORT_ROUNDS = 10
 
@@ -14,6 +14,7 @@ EFFORT_ROUNDS = 10
 def test_effort_interleaved(benchmark, backend):
     built = {row: problem(row, backend) for row in ROWS}
     rounds: list[dict] = []
+    loops: list[tuple[str, dict]] = []  # checked after the timed rounds
 
     def one_round():
         shift = len(rounds) % len(ROWS)
@@ -21,6 +22,7 @@ def test_effort_interleaved(benchmark, backend):
         for row in ROWS[shift:] + ROWS[:shift]:
             _, scenario, _, ocp = built[row]
             r = loop_round(ocp, scenario)
+            loops.append((row, r))
             result[row] = {
                 "mean_solve_s": float(np.mean(r["solve_s"])),
                 "median_solve_s": float(np.median(r["solve_s"])),
@@ -36,3 +38,5 @@ def test_effort_interleaved(benchmark, backend):
     benchmark.extra_info.update(backend=backend, n_vars={row: built[row][3].n_vars for row in ROWS})
     calibrated(benchmark, one_round, EFFORT_ROUNDS)
     benchmark.extra_info["rounds"] = rounds
+    for row, r in loops:
+        assert_valid_loop(row, backend, r)

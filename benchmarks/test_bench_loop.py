@@ -3,7 +3,15 @@
 from __future__ import annotations
 
 import pytest
-from conftest import LOOP_ROUNDS, ROWS, calibrated, loop_round, problem, saved_round
+from conftest import (
+    LOOP_ROUNDS,
+    ROWS,
+    assert_valid_loop,
+    calibrated,
+    loop_round,
+    problem,
+    saved_round,
+)
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -16,3 +24,5 @@ def test_closed_loop(benchmark, row, backend):
     loop_round(ocp, scenario, steps=5)  # warm-up outside the record
     calibrated(benchmark, lambda: rounds.append(loop_round(ocp, scenario)), LOOP_ROUNDS)
     benchmark.extra_info["rounds"] = [saved_round(r) for r in rounds]
+    for r in rounds:
+        assert_valid_loop(row, backend, r)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import BACKENDS, calibrated, loop_round, microseconds, problem
+from conftest import BACKENDS, assert_valid_loop, calibrated, loop_round, microseconds, problem
 
 KS = [10, 20, 40, 80, 160]
 FIRST = ["hold", "multistart"]
@@ -27,6 +27,16 @@ ROUNDS = 3
 # sqpmethod + qrqp (active-set QP) grows steeply: 0.56 s per step at k_s = 80 and 5.8 s at
 # k_s = 160 in the first full run (2026-12-14); k_s = 160 is left out to keep `make bench` short.
 SKIP = {("sqp", 160)}
+# Failed solves of a backend over all rounds of one k_s (at most its total over all k_s in the run
+# of 2026-12-14); other backends none. Only from the homotopy first step do all backends follow
+# IPOPT's plans (reports/bench.md): there their 10-step cost must be IPOPT's.
+KNOWN_FAILURES = {
+    ("hold", "fatrop"): 3,
+    ("hold", "codegen"): 3,
+    ("hold", "fatrop_c"): 3,
+    ("hold", "sqp"): 69,
+    ("multistart", "sqp"): 24,
+}
 
 
 @pytest.mark.parametrize("first", FIRST)
@@ -72,3 +82,9 @@ def test_horizon_scaling(benchmark, k_s, first):
             "cost": float(np.mean([r["cost"] for r in rs])),
         }
     benchmark.extra_info["backends"] = per_backend
+    for one in rounds:
+        for be in names:
+            assert_valid_loop(
+                "proposed", be, one[be], *overrides, steps=STEPS, first_guess=first,
+                max_failures=KNOWN_FAILURES.get((first, be), 0), agree=first == "multistart",
+            )  # fmt: skip

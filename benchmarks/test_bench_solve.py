@@ -6,7 +6,14 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROWS, SOLVE_ROUNDS, calibrated, problem, reference_problems
+from conftest import (
+    ROWS,
+    SOLVE_ROUNDS,
+    assert_valid_solves,
+    calibrated,
+    problem,
+    reference_problems,
+)
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -17,7 +24,7 @@ def test_single_solve(benchmark, row, backend):
     outcome = {}
 
     def solve_all():
-        for i, (x, w0) in enumerate(cases):
+        for i, (x, w0, _) in enumerate(cases):
             t0 = time.perf_counter()
             res = ocp.solve(x, w0)
             per_solve[i].append(time.perf_counter() - t0)
@@ -30,3 +37,4 @@ def test_single_solve(benchmark, row, backend):
     benchmark.extra_info["objective"] = [outcome[i][0] for i in range(len(cases))]
     benchmark.extra_info["success"] = [bool(outcome[i][1]) for i in range(len(cases))]
     benchmark.extra_info["iterations"] = [int(outcome[i][2]) for i in range(len(cases))]
+    assert_valid_solves(row, backend, [outcome[i][:2] for i in range(len(cases))])

@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import BACKENDS, calibrated, loop_round, problem
+from conftest import BACKENDS, assert_valid_loop, calibrated, loop_round, problem
 
 VERSUS_ROWS = ["standard_n10", "proposed"]
 VERSUS_ROUNDS = 10
@@ -42,12 +42,15 @@ def test_backends_interleaved(benchmark, row):
         runners["do-mpc"] = run_peer
     names = list(runners)
     rounds: list[dict] = []
+    loops: list[tuple[str, dict]] = []  # mgmpc's, checked after the timed rounds
 
     def one_round():
         shift = len(rounds) % len(names)
         result = {}
         for name in names[shift:] + names[:shift]:
             r = runners[name]()
+            if name in built:
+                loops.append((name, r))
             result[name] = {
                 "median_solve_s": float(np.median(r["solve_s"])),
                 "sum_solve_s": float(np.sum(r["solve_s"])),
@@ -63,3 +66,5 @@ def test_backends_interleaved(benchmark, row):
     benchmark.extra_info.update(row=row, names=names)
     calibrated(benchmark, one_round, VERSUS_ROUNDS)
     benchmark.extra_info["rounds"] = rounds
+    for be, r in loops:
+        assert_valid_loop(row, be, r)

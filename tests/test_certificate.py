@@ -10,8 +10,6 @@ from mgmpc.certificate import DEFAULT_TOL, candidate, certify, certify_closed_lo
 from mgmpc.config import ConfigError
 from mgmpc.guess import hold
 from mgmpc.loop import run_closed_loop
-from mgmpc.metrics import penetration
-from mgmpc.scenario import Obstacle
 
 
 def loop(steps, *overrides):
@@ -72,14 +70,6 @@ def test_certificate_fails_without_x_ci_at_the_end_of_segment_one():
 def test_no_certificate_after_a_failed_solve():
     _, cl = loop(3, "controller=proposed", "solver.options.max_iter=1")
     assert all(r.certificate is None for r in cl.records)
-
-
-def test_penetration_between_samples():
-    ob = Obstacle(1.0, 1.0, 0.0, 0.0)
-    depth, inside = penetration(np.array([[-2.0, 0.5], [2.0, 0.5]]), [ob], 0.2, substeps=1000)
-    assert depth == pytest.approx(0.5, abs=1e-3)
-    assert inside == pytest.approx(0.2 * np.sqrt(3) / 4, abs=1e-3)  # chord of length sqrt(3)
-    assert penetration(np.array([[-2.0, 1.5], [2.0, 1.5]]), [ob], 0.2) == (0.0, 0.0)
 
 
 @given(

@@ -35,21 +35,21 @@ OUT = ROOT / "reports" / "mutation"
 REPORT = ROOT / "reports" / "mutation.md"
 NOTES = ROOT / "tools" / "mutation_notes.yaml"
 # The core, in the order of the data flow (config -> horizon -> OCP -> loop -> records -> report),
-# each with the test files that test it: a mutant runs the tests of these files that call its
-# function (tests/conftest.py deselects the others through MGMPC_MUTATION_TESTS). Every module is
-# called by most tests (every test builds an OCP): running all of those for every mutant that
-# survives took ~2.5 min a mutant on the shared 2-core machine.
+# each with its own test file: a mutant runs the tests of that file that call the mutated function
+# (tests/conftest.py deselects the others, through MGMPC_MUTATION_TESTS). Every module is called by
+# most tests (every test builds an OCP); running all of those for every mutant that survives took
+# ~2 min a mutant on the shared 2-core machine.
 MODULE_TESTS = {
-    "models": ("test_models.py", "test_ocp.py", "test_certificate.py", "test_loop.py"),
-    "horizon": ("test_horizon.py", "test_ocp.py", "test_guess.py"),
-    "ocp": ("test_ocp.py", "test_certificate.py", "test_guess.py", "test_loop.py"),
-    "guess": ("test_guess.py", "test_loop.py"),
-    "loop": ("test_loop.py", "test_certificate.py"),
-    "certificate": ("test_certificate.py", "test_ocp.py"),
-    "metrics": ("test_loop.py", "test_certificate.py", "test_records.py"),
-    "records": ("test_records.py", "test_sweeps.py", "test_rerun.py"),
-    "resume": ("test_resume.py", "test_sweeps.py"),
-    "report/tables": ("test_tables.py", "test_loop.py"),
+    "models": ("test_models.py",),
+    "horizon": ("test_horizon.py",),
+    "ocp": ("test_ocp.py",),
+    "guess": ("test_guess.py",),
+    "loop": ("test_loop.py",),
+    "certificate": ("test_certificate.py",),
+    "metrics": ("test_metrics.py", "test_records.py"),
+    "records": ("test_records.py",),
+    "resume": ("test_resume.py",),
+    "report/tables": ("test_tables.py",),
 }
 MODULES = tuple(MODULE_TESTS)
 STATUS = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests", None: "not run"}
