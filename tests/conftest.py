@@ -7,13 +7,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 from hypothesis import HealthCheck, settings
 
 from mgmpc.config import register_configs, validate
 from mgmpc.horizon import build_horizon
-from mgmpc.ocp import build_ocp
+from mgmpc.ocp import SolveResult, build_ocp
 from mgmpc.report.tables import TABLE1_ROWS
 from mgmpc.scenario import build_scenario
 
@@ -79,3 +80,15 @@ def make_problem(*overrides: str):
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
     return cfg, scenario, horizon, build_ocp(horizon, scenario, cfg.solver)
+
+
+def solve_result(w, objective=0.0, success=True, solve_time=0.0, t_wall=0.0, iterations=1, **kw):
+    """A :class:`SolveResult` made by hand (no constraint values, unbounded), for tests of what
+    the loop and the records do with it."""
+    w = np.asarray(w, float)
+    unbounded = (np.full(w.size, -np.inf), np.full(w.size, np.inf))
+    fields = {"status": "", "return_code": "", **kw}
+    return SolveResult(
+        w, np.zeros(0), objective, success, iterations=iterations, solve_time=solve_time,
+        t_wall_total=t_wall, bounds=unbounded, **fields,
+    )  # fmt: skip

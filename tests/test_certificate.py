@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import make_problem
+from conftest import make_problem, solve_result
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
@@ -240,14 +240,13 @@ def test_candidate_shifts_the_first_segment_by_time(row, delta, shift):
 
 def test_certify_maps_every_row_and_the_closed_loop_pairs_steps():
     from mgmpc.loop import ClosedLoop, StepRecord
-    from mgmpc.ocp import SolveResult
 
     ocp = standard_n10()
     zeros = np.zeros(ocp.n_vars)
     xs = [np.zeros(4), np.array([0.0, 1.0, 0.0, -0.1]), np.zeros(4), np.array([0.0, 3, 0, 0])]
 
     def record(step, ok):
-        res = SolveResult(zeros, np.zeros(0), 0.0, ok, "", "", 1, 0.0, 0.0, (zeros, zeros))
+        res = solve_result(zeros, success=ok)
         return StepRecord(step, 0.2 * step, xs[step], np.zeros(2), xs[step], res, 1, "none", ocp)
 
     cl = ClosedLoop(

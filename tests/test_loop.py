@@ -4,11 +4,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import make_problem
+from conftest import make_problem, solve_result
 
 from mgmpc.certificate import certify_closed_loop
 from mgmpc.loop import STOP, Interrupted, _best, run_closed_loop
-from mgmpc.ocp import SolveResult
 from mgmpc.records import summarize
 from mgmpc.report.tables import flags
 
@@ -142,19 +141,17 @@ def test_jitter_perturbs_every_guess_reproducibly():
     assert np.all(a[1][~nz] == 0) and 1e-5 < np.median(rel) < 3e-3
 
 
-def solve_result(objective, success, solve_time=0.0, t_wall=0.0, iterations=0, w=None):
+def result(objective, success, solve_time=0.0, t_wall=0.0, iterations=0, w=None):
     w = np.full(3, objective) if w is None else w
-    return SolveResult(
-        w, np.zeros(0), objective, success, "", "", iterations, solve_time, t_wall, (w, w)
-    )
+    return solve_result(w, objective, success, solve_time, t_wall, iterations)
 
 
 def test_best_start_is_the_successful_one_of_least_objective_with_effort_summed():
     results = [
-        solve_result(1.0, False, 0.001, 0.0005, 3),  # lowest objective, but failed
-        solve_result(7.0, True, 0.002, 0.0010, 5),
-        solve_result(4.0, True, 0.004, 0.0030, 11),
-        solve_result(9.0, True, 0.008, 0.0040, 2),
+        result(1.0, False, 0.001, 0.0005, 3),  # lowest objective, but failed
+        result(7.0, True, 0.002, 0.0010, 5),
+        result(4.0, True, 0.004, 0.0030, 11),
+        result(9.0, True, 0.008, 0.0040, 2),
     ]
     best = _best(results)
     assert best.objective == 4.0 and best.success
@@ -164,10 +161,10 @@ def test_best_start_is_the_successful_one_of_least_objective_with_effort_summed(
     assert best.iterations == 21
     assert results[2].solve_time == 0.004  # the inputs are left as they were
     # none successful: the first, effort still summed; a single start is returned as it is
-    failed = _best([solve_result(5.0, False, 0.001, 0.0, 2), solve_result(3.0, False, 0.002)])
+    failed = _best([result(5.0, False, 0.001, 0.0, 2), result(3.0, False, 0.002)])
     assert (failed.objective, failed.success, failed.iterations) == (5.0, False, 2)
     assert failed.solve_time == pytest.approx(0.003)
-    only = solve_result(2.0, True, 0.001, 0.0005, 4)
+    only = result(2.0, True, 0.001, 0.0005, 4)
     assert _best([only]) is only
 
 
@@ -209,7 +206,7 @@ def test_solver_output_fallback_clips_the_failed_first_input():
     def failing(x, w0):
         w = np.zeros(ocp.n_vars)
         w[ocp.u_index[0]] = [np.nan, 5.0]
-        return solve_result(0.0, False, w=w)
+        return result(0.0, False, w=w)
 
     ocp.solve = failing
     cl = run_closed_loop(ocp, scenario, 1, 0.2, fallback="solver_output")

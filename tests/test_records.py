@@ -9,11 +9,10 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import make_problem
+from conftest import make_problem, solve_result
 
 from mgmpc.certificate import Certificate
 from mgmpc.loop import ClosedLoop, StepRecord
-from mgmpc.ocp import SolveResult
 from mgmpc.records import (
     PREDICTIONS,
     STEPS,
@@ -44,7 +43,7 @@ def hand_loop(ocp, positions, results, certificates=None):
     zeros = np.zeros(ocp.n_vars)
     records = []
     for t, (ok, obj, solve, wall, iters) in enumerate(results):
-        res = SolveResult(zeros, np.zeros(0), obj, ok, "s", "r", iters, solve, wall, (zeros, zeros))
+        res = solve_result(zeros, obj, ok, solve, wall, iters, status="s", return_code="r")
         cert = None if certificates is None else certificates[t]
         fb = "none" if ok else "brake"
         records.append(StepRecord(t, 0.2 * t, X[t], U[t], X[t + 1], res, 1, fb, ocp, cert))
