@@ -95,7 +95,22 @@ def test_map_joint_across_three_segments():
     xu = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
     np.testing.assert_array_equal(h.map_joint(xu, 0, 2), [1.0, 3.0, 2.0, 4.0])
     np.testing.assert_allclose(h.map_joint([1.0, 3.0, 2.0, 4.0], 2, 0), [1, 2, 3, 4, 0, 0])
+    np.testing.assert_allclose(h.map_joint([1.0, 3.0, 2.0, 4.0], 1, 0), [1, 2, 3, 4, 0, 0])
+    np.testing.assert_array_equal(h.map_joint([1, 3, 2, 4], 1, 2), [1.0, 3.0, 2.0, 4.0])
     np.testing.assert_array_equal(h.map_joint(xu, 0, 0), xu)
+
+
+def test_boundaries_of_one_step_segments():
+    _, _, h, _ = make_problem(
+        "controller=proposed",
+        "controller.segments=[{model: detailed, dt: 0.2, steps: 1},"
+        "{model: coarse, dt: 0.4, steps: 2}, {model: coarse, dt: 0.8, steps: 1}]",
+    )
+    # nodes 0 | 1 (k_s) | 2 | 3 (boundary) | 4: a boundary right after the first node and right
+    # before the last one
+    assert h.n_nodes == 5 and [k for k in range(5) if h.is_boundary(k)] == [1, 3]
+    assert [h.segment_of_node(k) for k in range(5)] == [0, 0, 1, 1, 2]
+    assert [h.segment_after_node(k) for k in range(4)] == [0, 1, 1, 2]
 
 
 @pytest.mark.parametrize(

@@ -69,3 +69,25 @@ def test_brake_reaches_a_fixed_value_that_is_not_zero():
     u = m.brake(x, 0.4)
     np.testing.assert_allclose(u, [1.0, -0.5])  # F_y = -1.25 * 0.4 = -0.5: just at its bound
     np.testing.assert_allclose(m.step(x, u, 0.4), [3.08, 1.0, 1.16, 0.0])
+
+
+def test_models_from_config_carry_names_and_readings():
+    _, scenario, _, _ = make_problem("scenario.models.coarse.ci_input_zero=true")
+    det, coarse = scenario.models["detailed"], scenario.models["coarse"]
+    assert (det.name, coarse.name) == ("detailed", "coarse") and scenario.plant is det
+    assert det.state_names == ("p_x", "v_x", "p_y", "v_y") and det.input_names == ("F_x", "F_y")
+    assert coarse.state_names == ("p_x", "p_y") and coarse.input_names == ("v_x", "v_y")
+    assert (det.position, coarse.position) == ((0, 2), (0, 1))
+    assert coarse.ci_input_zero is True and det.ci_input_zero is False
+    for m in (det, coarse):
+        arrays = (m.state_lower, m.state_upper, m.input_lower, m.input_upper, m.Q, m.R)
+        assert all(a.dtype == np.float64 for a in (*arrays, m.ci_lower, m.ci_upper))
+    np.testing.assert_array_equal(coarse.R, [0.01, 0.01])
+    np.testing.assert_array_equal(coarse.ci_upper, [np.inf, 5.0])
+
+
+def test_brake_is_clipped_at_both_bounds():
+    _, scenario, _, _ = make_problem()
+    m = scenario.models["detailed"]
+    np.testing.assert_allclose(m.brake(np.array([0.0, -3.0, 0.0, -3.0]), 0.2), [3.0, 0.5])
+    np.testing.assert_allclose(m.brake(np.array([0.0, -0.4, 0.0, 0.1]), 0.2), [1.0, -0.25])

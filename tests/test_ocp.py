@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from conftest import ROWS, make_problem
 
+from mgmpc.solvers.common import Evaluator
+
 # stages x (nx + nu) + last state; boundary stages carry (x_ks, u_ks) of the detailed model
 N_VARS = {
     "standard_n10": 10 * 6 + 4,
@@ -254,3 +256,68 @@ def test_solve_reports_what_the_solver_returned():
     assert not _implied(np.array([1.0, 0.0]), -3.0, 2.0, lo, hi)
     assert not _implied(np.array([2.0, 0.0]), -9.0, 9.0, lo, hi)
     assert not _implied(np.array([1.0, 1.0]), -9.0, 9.0, lo, hi)
+
+
+class StubEvaluator(Evaluator):
+    """A backend that returns what the test sets: solution, objective, its own time, stats."""
+
+    def __init__(self, ocp, stats, t_solver=0.125):
+        self.x0, self.p = np.zeros(ocp.n_vars), np.zeros(4)
+        self.x, self.g, self.f = np.arange(ocp.n_vars, dtype=float), np.ones(3), np.array([7.5])
+        self._stats, self._t, self.seen = stats, t_solver, []
+        self.extra_stats = tuple(k for k in stats if k.startswith("extra"))
+
+    def run(self):
+        self.seen.append((self.x0.copy(), self.p.copy()))
+        return self._t
+
+    def stats(self):
+        return self._stats
+
+
+def test_solve_records_what_the_backend_reports_and_defaults_for_what_it_does_not():
+    *_, ocp = make_problem("controller=standard_n10")
+    stats = {"success": True, "return_status": "done", "unified_return_status": "OK",
+             "iter_count": 12, "extra_gap": 0.5}  # fmt: skip
+    ocp._evaluator = StubEvaluator(ocp, stats)
+    w0, x = np.full(ocp.n_vars, 2.0), np.array([1.0, 2.0, 3.0, 4.0])
+    res = ocp.solve(x, w0)
+    np.testing.assert_array_equal(ocp._evaluator.seen[0][0], w0)  # the guess and the state in
+    np.testing.assert_array_equal(ocp._evaluator.seen[0][1], x)
+    assert (res.success, res.status, res.return_code, res.iterations) == (True, "done", "OK", 12)
+    assert res.objective == 7.5 and res.t_wall_total == 0.125 and res.info == {"extra_gap": 0.5}
+    assert 0.0 < res.solve_time < 1.0  # perf_counter around the call (the stub returns at once)
+    np.testing.assert_array_equal(res.w, np.arange(ocp.n_vars))
+    ocp._evaluator.x[:] = -1.0  # the result is a copy, not the backend's buffer
+    assert res.w[0] == 0.0 and res.g.tolist() == [1.0, 1.0, 1.0]
+    ocp._evaluator = StubEvaluator(ocp, {})  # a backend that reports nothing: not a success
+    res = ocp.solve(x, w0)
+    assert (res.success, res.status, res.return_code, res.iterations) == (
+        False, "unknown", "unknown", -1,
+    )  # fmt: skip
+    assert res.info == {}
+
+
+def test_unpack_of_three_segments_and_pack_of_columns():
+    _, _, h, ocp = make_problem(
+        "controller=proposed",
+        "controller.segments=[{model: detailed, dt: 0.2, steps: 2},"
+        "{model: coarse, dt: 0.4, steps: 2}, {model: coarse, dt: 0.8, steps: 2}]",
+    )
+    w = np.arange(ocp.n_vars, dtype=float)
+    xs, us = ocp.node_values(w)
+    plan = ocp.unpack(w)
+    assert plan.w is not None and np.array_equal(plan.w, w)
+    # the third segment starts at the projection (identity, coarse to coarse) of node 4
+    np.testing.assert_array_equal(plan.states[2], [xs[4], xs[5], xs[6]])
+    np.testing.assert_array_equal(plan.inputs[2], [us[4], us[5]])
+    np.testing.assert_array_equal(plan.states[1], [xs[2][[0, 2]], xs[3], xs[4]])
+    for j, (a, b) in enumerate([(0, 3), (2, 5), (4, 7)]):
+        np.testing.assert_array_equal(plan.times[j], h.times[a:b])
+    np.testing.assert_allclose(plan.times[2], [1.2, 2.0, 2.8])
+    # a matrix of columns w gives node values with a trailing column axis, and back
+    W = np.stack([w, 2 * w], axis=1)
+    cols = ocp.unpack(W)
+    np.testing.assert_array_equal(cols.states[2][:, :, 1], 2 * plan.states[2])
+    xs2, us2 = ocp.node_values(W)
+    np.testing.assert_array_equal(ocp.pack(xs2, us2), W)

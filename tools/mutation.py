@@ -73,9 +73,9 @@ def load_notes() -> dict:
     return yaml.safe_load(NOTES.read_text()) or {}
 
 
-def changed_line(module: str, name: str, diff: str) -> tuple[int | None, str]:
-    """Line number in the original file and the mutated text of mutant ``name`` (mutmut's diff is
-    relative to the function)."""
+def changed_line(module: str, name: str, diff: str) -> tuple[int | None, str, str]:
+    """Line in the original file, original text and mutated text of mutant ``name`` (mutmut's
+    diff is relative to the function; a removed argument shows as ``removed: ...``)."""
     from mutmut.utils.format_utils import orig_function_and_class_names_from_key
 
     func, cls = orig_function_and_class_names_from_key(name)
@@ -87,43 +87,44 @@ def changed_line(module: str, name: str, diff: str) -> tuple[int | None, str]:
         n for n in scope if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef) and n.name == func
     )
     first = node.decorator_list[0].lineno if node.decorator_list else node.lineno
-    pos, offset, new = 1, None, ""
+    pos, removed, added = 1, [], []
     for line in diff.splitlines()[2:]:  # after the ---/+++ header
         hunk = re.match(r"@@ -(\d+)", line)
         if hunk:
             pos = int(hunk.group(1))
         elif line.startswith("+"):
-            new = new or line[1:].strip()
+            added.append(line[1:].strip())
         else:
-            if line.startswith("-") and offset is None:
-                offset = pos
+            if line.startswith("-"):
+                removed.append((pos, line[1:].strip()))
             pos += 1
-    return (None if offset is None else first + offset - 1), new
+    for text in list(added):  # lines only re-indented (a removed argument moves the ")")
+        match = next((r for r in removed if r[1] == text), None)
+        if match is not None:
+            removed.remove(match)
+            added.remove(text)
+    line = first + removed[0][0] - 1 if removed else None
+    original = " ".join(text for _, text in removed)
+    return line, original, " ".join(added) if added else f"removed: {original}"
 
 
 def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
-    """Outcome of every mutant of ``module`` from mutmut's files in ``mutants/``."""
+    """Outcome of every mutant of ``module`` from mutmut's files in ``mutants/`` (equivalence is
+    applied when rendering, from the notes)."""
     from mutmut.mutation.data import SourceFileMutationData
     from mutmut.mutation.diff_apply import get_diff_for_mutant
 
     path = module_path(module)
     data = SourceFileMutationData(path=path)
     data.load()
-    notes = load_notes().get("equivalent") or {}
     mutants = []
     for name, code in sorted(data.exit_code_by_key.items(), key=lambda kv: _natural(kv[0])):
-        status = STATUS.get(code, "suspicious")
-        entry = {"name": name, "status": status}
-        if status != "killed":
+        entry = {"name": name, "status": STATUS.get(code, "suspicious")}
+        if entry["status"] != "killed":
             diff = get_diff_for_mutant(name, path=path)
-            entry["line"], entry["mutated"] = changed_line(module, name, diff)
+            entry["line"], entry["original"], entry["mutated"] = changed_line(module, name, diff)
             entry["diff"] = diff
-            note = notes.get(name)
-            if status == "survived" and note is not None:
-                entry["status"] = "equivalent" if note["line"] == entry["mutated"] else "stale"
-                entry["why"] = note["why"]
         mutants.append(entry)
-    counts = {s: sum(m["status"] == s for m in mutants) for s in _STATUSES}
     return {
         "module": module,
         "file": str(path),
@@ -136,8 +137,7 @@ def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
         "wall_s": round(wall_s, 1),
         "testing_s": None if testing_s is None else round(testing_s, 1),
         "mutants": len(mutants),
-        **counts,
-        "score_pct": score(counts),
+        "killed": sum(m["status"] == "killed" for m in mutants),
         "not_killed": [m for m in mutants if m["status"] != "killed"],
     }
 
@@ -145,9 +145,26 @@ def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
 _STATUSES = ("killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious")
 
 
+def judged(result: dict, notes: dict) -> dict:
+    """``result`` with the equivalence notes applied: every survivor recorded as equivalent (with
+    the same mutated line) counts as ``equivalent``, one recorded for another line as ``stale``;
+    and the counts per status and the score."""
+    out = {**result, "not_killed": []}
+    for m in result["not_killed"]:
+        note = notes.get(m["name"]) if m["status"] == "survived" else None
+        if note is not None:
+            m = {**m, "status": "equivalent" if note["line"] == m["mutated"] else "stale"}
+            m["why"] = note["why"]
+        out["not_killed"].append(m)
+    for status in _STATUSES[1:]:
+        out[status] = sum(m["status"] == status for m in out["not_killed"])
+    out["score_pct"] = score(out)
+    return out
+
+
 def score(c: dict) -> float | None:
     """Killed share of the mutants that are not equivalent (timeouts count as killed)."""
-    real = sum(c.get(s, 0) for s in _STATUSES) - c.get("equivalent", 0)
+    real = c["mutants"] - c.get("equivalent", 0)
     return None if real == 0 else round(100.0 * (c["killed"] + c.get("timeout", 0)) / real, 1)
 
 
@@ -205,6 +222,7 @@ def run(modules: list[str], label: str, children: int) -> None:
         path = result_path(module, label)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=1) + "\n")
+        result = judged(result, load_notes().get("equivalent") or {})
         print(
             f"mutation: {module}: {result['mutants']} mutants, {result['killed']} killed, "
             f"{result['survived']} survived, {result['equivalent']} equivalent, "
@@ -215,12 +233,25 @@ def run(modules: list[str], label: str, children: int) -> None:
 
 
 def _load(label: str) -> dict[str, dict]:
+    notes = load_notes().get("equivalent") or {} if label == "after" else {}
     out = {}
     for module in MODULES:
         path = result_path(module, label)
         if path.exists():
-            out[module] = json.loads(path.read_text())
+            out[module] = judged(json.loads(path.read_text()), notes)
     return out
+
+
+def recollect(modules: list[str], label: str) -> None:
+    """Rewrite the saved results of ``modules`` from ``mutants/`` as it is (after a change to this
+    tool), keeping the run's times and conditions."""
+    for module in modules:
+        path = result_path(module, label)
+        old = json.loads(path.read_text())
+        new = collect(module, old["wall_s"], old["testing_s"])
+        keep = ("commit", "date", "loadavg_end", "tests", "mutmut", "cpus")
+        path.write_text(json.dumps({**new, **{k: old[k] for k in keep}}, indent=1) + "\n")
+    render()
 
 
 def render() -> None:
@@ -297,11 +328,9 @@ def _row(r: dict, m: dict, why: str) -> str:
 
 def survivors(modules: list[str]) -> None:
     """Print the diff of every mutant of ``modules`` that is neither killed nor equivalent."""
+    results = _load("after")
     for module in modules:
-        path = result_path(module, "after")
-        if not path.exists():
-            continue
-        for m in json.loads(path.read_text())["not_killed"]:
+        for m in results.get(module, {}).get("not_killed", []):
             if m["status"] != "equivalent":
                 print(f"# {m['name']} ({m['status']}) {module_path(module)}:{m['line']}")
                 print(m["diff"], end="\n\n")
@@ -315,6 +344,9 @@ def main(argv: list[str] | None = None) -> None:
     p_run.add_argument("--label", choices=("after", "before"), default="after")
     p_run.add_argument("--children", type=int, default=os.cpu_count() or 2)
     sub.add_parser("report", help="render reports/mutation.md from the saved results")
+    p_col = sub.add_parser("collect", help="rewrite saved results from mutants/ (no run)")
+    p_col.add_argument("modules", nargs="*", metavar="MODULE")
+    p_col.add_argument("--label", choices=("after", "before"), default="after")
     p_surv = sub.add_parser("survivors", help="diffs of the survivors not shown equivalent")
     p_surv.add_argument("modules", nargs="*", metavar="MODULE")
     args = parser.parse_args(argv)
@@ -326,6 +358,8 @@ def main(argv: list[str] | None = None) -> None:
         run(list(args.modules) or list(MODULES), args.label, args.children)
     elif args.cmd == "report":
         render()
+    elif args.cmd == "collect":
+        recollect(list(args.modules) or list(MODULES), args.label)
     else:
         survivors(list(args.modules) or list(MODULES))
 

@@ -1,14 +1,153 @@
 # Hand-written parts of reports/mutation.md (rendered by tools/mutation.py).
 intro: >-
-  `make mutation` runs mutmut over the core modules; `make mutation MODULE=certificate` one of them.
-  For every mutant mutmut runs only the tests that call the mutated function (learned from one run
-  of the test selection in `[tool.mutmut]` of pyproject.toml), forked from a warm process, until
-  the first failure. Outcomes per module are in `reports/mutation/*.json` (before the tests were
-  improved: `reports/mutation/before/`).
-removed_intro: ""
-removed_tests: []
-score_intro: ""
-equivalent_intro: ""
+  A mutation tester changes the code one small piece at a time (a `<` into `<=`, a `+` into a
+  `-`, a number, a string, an argument dropped) and runs the tests against each such mutant: a
+  test suite that lets a mutant pass would also let that bug pass. `make mutation` runs mutmut
+  3.8.1 over the ten core modules in turn, `make mutation MODULE=certificate` over one. mutmut
+  copies the code into `mutants/`, learns from one run of the core's test files which tests call
+  which function, and then runs every mutant, forked from that warm process, against the tests
+  of the module's own test file (`MODULE_TESTS` in tools/mutation.py) that call the mutated
+  function, until the first failure. Outcomes per module: `reports/mutation/*.json`; before the
+  tests of issue 17: `reports/mutation/before/`.
+removed_intro: >-
+  Tests that passed whatever the code did, or whose failure another test implies. The launcher
+  tests now compose each launcher config with an override and check the exact plugin class, that
+  it is a Hydra `Launcher` and that the override reached its node.
+removed_tests:
+  - test: tests/test_bad_inputs.py::test_at_least_thirty_bad_inputs
+    why: counted the rows of its own parameter table
+    now: removed (the 40 run cases and 4 report cases are each a test)
+  - test: tests/test_solvers.py::test_every_backend_is_registered_and_has_a_config
+    why: compared the registry with a list restated in the test
+    now: "repaired: the backends a user can name (conf/solver/*.yaml) must be exactly those
+      registered, each config naming itself, and every backend but ipopt and global is one the
+      file's agreement tests run"
+  - test: tests/test_sweeps.py::test_launcher_configs_compose[joblib]
+    why: only checked that "Launcher" appears in the target string
+    now: repaired (exact class, a Hydra Launcher, override `n_jobs=3` reaches it)
+  - test: tests/test_sweeps.py::test_launcher_configs_compose[submitit_local]
+    why: only checked that "Launcher" appears in the target string
+    now: repaired (exact class, a Hydra Launcher, override `timeout_min=3` reaches it)
+  - test: tests/test_sweeps.py::test_launcher_configs_compose[submitit_slurm]
+    why: only checked that "Launcher" appears in the target string
+    now: repaired (as above; the SLURM keys present)
+  - test: tests/test_ocp.py::test_proposed_has_fewer_variables_than_gran
+    why: implied by test_number_of_decision_variables (76 < 88 in its table); 6 s of `make test`
+    now: removed
+score_intro: >-
+  score = (killed + timeout) / (mutants - equivalent). "no tests": no test of the module's file
+  calls the mutated function. "run s": wall time of the module's `make mutation MODULE=...` on
+  the shared 2-core machine (2 mutants at a time), including mutmut's one-off run of the test
+  files to learn which tests call which function (in the first module's figure) and its run of
+  the module's tests without a mutant; the load average at the end of each run is in its JSON
+  file. Before: the tests at a242430 (main 9df9c0d with scipy declared), each module against the
+  files that held its tests then (metrics: test_loop.py and test_certificate.py; records:
+  test_sweeps.py, test_rerun.py and test_loop.py; resume: test_sweeps.py; report/tables:
+  test_loop.py).
+equivalent_intro: >-
+  A mutant is equivalent when no input reachable through the module's callers behaves
+  differently. Each line gives the reason; tools/mutation.py checks that the recorded mutated
+  line is still the mutant of that name (stale records are listed as survivors).
 # mutant name -> the mutated line exactly as mutmut writes it, and why the mutant is equivalent
-equivalent: {}
-not_mutated: ""
+equivalent:
+  mgmpc.models.x_model_from_config__mutmut_11:
+    line: return np.asarray(list(v), )
+    why: 'the schema types these lists list[float] (ModelConf), so OmegaConf hands over floats: a float64
+      array either way'
+  mgmpc.models.x_model_from_config__mutmut_9:
+    line: return np.asarray(list(v), dtype=None)
+    why: 'the schema types these lists list[float] (ModelConf), so OmegaConf hands over floats: a float64
+      array either way'
+  mgmpc.models.xǁLinearModelǁbrake__mutmut_11:
+    line: return np.clip(K @ np.asarray(x, None) + c, self.input_lower, self.input_upper)
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁbrake__mutmut_13:
+    line: return np.clip(K @ np.asarray(x, ) + c, self.input_lower, self.input_upper)
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_13:
+    line: u = ca.SX.sym("XXuXX", self.nu)
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_14:
+    line: u = ca.SX.sym("U", self.nu)
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_17:
+    line: dt = ca.SX.sym("XXdtXX")
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_18:
+    line: dt = ca.SX.sym("DT")
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_37:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["XXxXX", "u", "dt"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_38:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["X", "u", "dt"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_39:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "XXuXX", "dt"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_40:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "U", "dt"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_41:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "XXdtXX"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_42:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "DT"], ["x_next"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_43:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "dt"], ["XXx_nextXX"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_44:
+    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "dt"], ["X_NEXT"])
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_6:
+    line: x = ca.SX.sym("XXxXX", self.nx)
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁfunction__mutmut_7:
+    line: x = ca.SX.sym("X", self.nx)
+    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
+      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
+  mgmpc.models.xǁLinearModelǁstep__mutmut_11:
+    line: return self.A(dt) @ np.asarray(x, float) + self.B(dt) @ np.asarray(u, )
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁstep__mutmut_4:
+    line: return self.A(dt) @ np.asarray(x, None) + self.B(dt) @ np.asarray(u, float)
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁstep__mutmut_6:
+    line: return self.A(dt) @ np.asarray(x, ) + self.B(dt) @ np.asarray(u, float)
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁstep__mutmut_9:
+    line: return self.A(dt) @ np.asarray(x, float) + self.B(dt) @ np.asarray(u, None)
+    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
+      np.asarray keeps their values'
+not_mutated: >-
+  mutmut 3 mutates function bodies only: module-level constants and functions with decorators
+  other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
+  layouts of `Horizon` (`start`, `n_nodes`, `times`, `_lifts`), `OCP._segment_layout`,
+  `OCP._bounds`, `SolveResult.max_violation`, `StepRecord.plan`/`cost_terms`, the properties
+  `LinearModel.nx`/`nu`, `OCP.n_vars`/`n_constraints`, and the constants `DEFAULT_TOL`
+  (certificate), `INFLATE` (guess), `INSIDE_TOL`, `TABLE1_COLUMNS`, `DIGITS` (report/tables).
+  Tests pin them directly: `test_node_membership_of_the_proposed_grid` (start, times, n_nodes,
+  read-only), `test_unpack_projects_the_boundary_node_into_the_coarse_space` (segment layout),
+  `test_solve_reports_what_the_solver_returned` (bounds, max_violation),
+  `test_velocity_index_and_brake_law` (nx, nu), `test_number_of_decision_variables` (n_vars),
+  `test_certificate_tolerance_is_pinned`, `test_homotopy_guess_by_hand`, `test_flags`,
+  `test_table1_columns_by_hand`, `test_display_rounding_and_missing_values`.
