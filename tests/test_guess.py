@@ -180,3 +180,21 @@ def test_initial_guesses_return_what_the_strategy_names():
         np.testing.assert_array_equal(w, homotopy(ocp, scenario, x, side, 1.0))
     with pytest.raises(ValueError, match=r"guess\.strategy: unknown 'psychic'"):
         initial_guesses("psychic", ocp, scenario, x, plan.w, 0.2)
+
+
+def test_homotopy_leaves_a_node_on_the_inflated_outline_and_a_start_at_the_target():
+    from mgmpc.guess import homotopy
+
+    # unit circle at the origin, inflated to 1.1: node 1 lands exactly on its top, (0, 1.1)
+    _, scenario, _, ocp = make_problem(
+        "controller=standard_n10",
+        "scenario.obstacles=[{name: c, a: 1.0, b: 1.0, x: 0.0, y: 0.0}]",
+        "scenario.x0=[-0.4,0,1.1,0]",
+        "scenario.x_ref=[20,0,1.1,0]",
+    )
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, scenario.x0, (-1.0,), 2.0))
+    np.testing.assert_array_equal(xs[1][[0, 2]], [0.0, 1.1])  # clear already: not moved below
+    assert xs[2][2] == 1.1
+    at_target = np.array([20.0, 0.0, 1.1, 0.0])
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, at_target, (1.0,), 2.0))
+    assert all(np.array_equal(s, at_target) for s in xs)  # no direction, no motion, no NaN

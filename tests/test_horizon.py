@@ -98,6 +98,7 @@ def test_map_joint_across_three_segments():
     np.testing.assert_allclose(h.map_joint([1.0, 3.0, 2.0, 4.0], 1, 0), [1, 2, 3, 4, 0, 0])
     np.testing.assert_array_equal(h.map_joint([1, 3, 2, 4], 1, 2), [1.0, 3.0, 2.0, 4.0])
     np.testing.assert_array_equal(h.map_joint(xu, 0, 0), xu)
+    assert h.map_joint([1, 2, 3, 4, 5, 6], 0, 0).dtype == np.float64  # lists of ints too
 
 
 def test_boundaries_of_one_step_segments():
@@ -142,6 +143,9 @@ def test_segment_flags_follow_the_config():
     assert not off.boundary_stage_cost
     _, _, none, _ = make_problem("controller=proposed", "controller.segments.0.terminal_set=none")
     assert not none.segments[0].ci and none.segments[1].ci
-    _, _, q, _ = make_problem("controller=gran", "controller.segments.0.Q=[2,0,7,0]")
+    _, _, q, _ = make_problem("controller=gran", "controller.segments.0.Q=[2,0,7,0]",
+                              "controller.segments.1.R=[0.5,0.25]")  # fmt: skip
     np.testing.assert_array_equal(q.segments[0].Q, [2.0, 0.0, 7.0, 0.0])
     np.testing.assert_array_equal(q.segments[0].R, [0.1, 0.1])  # the model's, scale 1
+    np.testing.assert_array_equal(q.segments[1].R, [0.5, 0.25])  # explicit, not the coarse 0.01
+    np.testing.assert_array_equal(q.segments[1].Q, [1.0, 5.0])

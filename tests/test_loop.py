@@ -7,6 +7,7 @@ import pytest
 from conftest import make_problem, solve_result
 
 from mgmpc.certificate import certify_closed_loop
+from mgmpc.guess import hold, homotopy, shifted
 from mgmpc.loop import STOP, Interrupted, _best, run_closed_loop
 from mgmpc.records import summarize
 from mgmpc.report.tables import flags
@@ -180,6 +181,8 @@ def test_multistart_loop_applies_the_best_start_and_sums_its_effort():
     ocp.solve = recording
     cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="multistart")
     assert [r.n_starts for r in cl.records] == [4, 5]  # 2 x 2 homotopy classes (+ the shifted)
+    above_both = homotopy(ocp, scenario, scenario.x0, (1.0, 1.0), 2.0)  # at 2 m/s, the default
+    np.testing.assert_allclose(seen[0].w, real(scenario.x0, above_both).w)
     first, starts = cl.records[0].result, seen[:4]
     best = min((r for r in starts if r.success), key=lambda r: r.objective)
     assert first.objective == best.objective
@@ -187,6 +190,30 @@ def test_multistart_loop_applies_the_best_start_and_sums_its_effort():
     assert first.iterations == sum(r.iterations for r in starts)
     assert first.solve_time == pytest.approx(sum(r.solve_time for r in starts))
     assert first.t_wall_total == pytest.approx(sum(r.t_wall_total for r in starts))
+
+
+def test_default_guesses_are_the_plain_hold_then_the_shifted_plan():
+    """No jitter, ``hold`` of the whole state first (velocities kept), then the last solution
+    shifted by one plant step."""
+    _cfg, scenario, _h, ocp = make_problem("controller=proposed", "scenario.x0=[0,1.0,0,0.2]")
+    seen, real = [], ocp.solve
+
+    def recording(x, w0):
+        seen.append(np.array(w0))
+        return real(x, w0)
+
+    ocp.solve = recording
+    cl = run_closed_loop(ocp, scenario, 3, 0.2)
+    np.testing.assert_array_equal(seen[0], hold(ocp, scenario.x0))
+    for k in (1, 2):
+        expected = shifted(ocp, cl.records[k - 1].result.w, cl.records[k].x, 0.2)
+        np.testing.assert_array_equal(seen[k], expected)
+    # jitter without a seed is seed 0
+    seen.clear()
+    run_closed_loop(ocp, scenario, 1, 0.2, jitter=1e-3)
+    run_closed_loop(ocp, scenario, 1, 0.2, jitter=1e-3, jitter_seed=0)
+    np.testing.assert_array_equal(seen[0], seen[1])
+    assert not np.array_equal(seen[0], hold(ocp, scenario.x0))
 
 
 def test_brake_fallback_stops_a_moving_robot():

@@ -50,6 +50,32 @@ equivalent_intro: >-
   line is still the mutant of that name (stale records are listed as survivors).
 # mutant name -> the mutated line exactly as mutmut writes it, and why the mutant is equivalent
 equivalent:
+  mgmpc.horizon.x_build_horizon__mutmut_26:
+    line: Q = np.asarray(list(seg.Q), None) if seg.Q is not None else model.Q * scale
+    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
+      a float64 array either way'
+  mgmpc.horizon.x_build_horizon__mutmut_28:
+    line: Q = np.asarray(list(seg.Q), ) if seg.Q is not None else model.Q * scale
+    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
+      a float64 array either way'
+  mgmpc.horizon.x_build_horizon__mutmut_36:
+    line: R = np.asarray(list(seg.R), None) if seg.R is not None else model.R * scale
+    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
+      a float64 array either way'
+  mgmpc.horizon.x_build_horizon__mutmut_38:
+    line: R = np.asarray(list(seg.R), ) if seg.R is not None else model.R * scale
+    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
+      a float64 array either way'
+  mgmpc.horizon.xǁHorizonǁdescribe__mutmut_12:
+    line: '"n_long": sum(s.steps for s in rest) if (rest) or True else 0,'
+    why: without later segments the sum over them is 0 already
+  mgmpc.horizon.xǁHorizonǁis_boundary__mutmut_3:
+    line: return 0 <= k < self.n_nodes - 1 and self.segment_of_node(k) != self.segment_after_node(k)
+    why: 'node 0 is never a boundary: every segment has at least one step, so segment_of_node(0) = segment_after_node(0)
+      = 0'
+  mgmpc.horizon.xǁHorizonǁsegment_of_node__mutmut_13:
+    line: return 0 if k == 0 else int(np.searchsorted(self.start, k, )) - 1
+    why: side='left' is np.searchsorted's default
   mgmpc.models.x_model_from_config__mutmut_11:
     line: return np.asarray(list(v), )
     why: 'the schema types these lists list[float] (ModelConf), so OmegaConf hands over floats: a float64
