@@ -3,8 +3,13 @@ record back."""
 
 from __future__ import annotations
 
+import dataclasses
+import datetime
 import json
 import math
+import os
+import platform
+import subprocess
 
 import numpy as np
 import pandas as pd
@@ -236,3 +241,102 @@ def test_incomplete_record_and_atomic_writes(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [STEPS, SUMMARY]
     write_json(tmp_path / "nan.json", {"v": math.nan})  # NaN is kept (allow_nan)
     assert math.isnan(json.loads((tmp_path / "nan.json").read_text())["v"])
+
+
+def test_summary_of_a_scenario_without_obstacles_and_without_checked_candidates(problem):
+    _, scenario, horizon, ocp = problem
+    open_field = dataclasses.replace(scenario, obstacles=())
+    cl = hand_loop(ocp, PATH, RESULTS)  # no certificates
+    s = summarize(cl, open_field, horizon, 0.2)
+    assert s["side"] == "none" and s["min_clearance"] == float("inf")
+    assert (s["max_penetration_m"], s["time_inside_s"]) == (0.0, 0.0)
+    assert (s["certificate_held"], s["certificate_checked"]) == (0, 0)
+    assert s["certificate_max_violation"] == 0.0 and s["candidate_below_optimum"] == 0
+
+
+@pytest.mark.parametrize(
+    "objective, cost, counted",
+    [
+        (0.5, 0.5 - 1.5e-6, True),  # |V| < 1: the margin is 1e-6, not 1e-6 |V|
+        (0.5, 0.5 - 0.5e-6, False),
+        (-200.0, -200.0 - 1e-4, False),  # the margin is 1e-6 |V| = 2e-4 below a negative V
+        (-200.0, -200.0 - 3e-4, True),
+    ],
+)
+def test_candidate_below_optimum_margin(problem, objective, cost, counted):
+    _, scenario, horizon, ocp = problem
+    path = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]
+    results = [(True, objective, 0.001, 0.001, 1)] * 2
+    cl = hand_loop(ocp, path, results, [None, Certificate(True, 0.0, "", cost)])
+    assert summarize(cl, scenario, horizon, 0.2)["candidate_below_optimum"] == int(counted)
+
+
+def test_solver_figures_go_into_their_own_columns(problem):
+    _, scenario, _, ocp = problem
+    cl = hand_loop(ocp, PATH[:2], RESULTS[:1])
+    cl.records[0].result.info.update(gap=1e-7, nodes=3)
+    df = steps_frame(cl, scenario)
+    assert (df["solver_gap"][0], df["solver_nodes"][0]) == (1e-7, 3)
+
+
+def fake_git(sha="a" * 40, porcelain="", fail=None):
+    def run(cmd, **kw):
+        if fail is not None:
+            raise fail
+        out = sha if cmd[1] == "rev-parse" else porcelain
+        assert kw["check"] and kw["capture_output"] and kw["text"]
+        return subprocess.CompletedProcess(cmd, 0, stdout=out + "\n", stderr="")
+
+    return run
+
+
+def test_provenance_names_the_commit_and_marks_a_dirty_tree(monkeypatch):
+    import mgmpc.records as records
+
+    calls = []
+    real = fake_git(porcelain=" M mgmpc/ocp.py")
+    monkeypatch.setattr(
+        records.subprocess, "run", lambda cmd, **kw: calls.append(cmd) or real(cmd, **kw)
+    )
+    assert records._git_sha() == "a" * 40 + "-dirty"
+    assert calls == [
+        ["git", "rev-parse", "HEAD"],
+        ["git", "status", "--porcelain", "--untracked-files=no"],
+    ]
+    monkeypatch.setattr(records.subprocess, "run", fake_git())
+    assert records._git_sha() == "a" * 40
+    for error in (OSError("no git"), subprocess.CalledProcessError(128, "git")):
+        monkeypatch.setattr(records.subprocess, "run", fake_git(fail=error))
+        assert records._git_sha() == "unknown"
+    monkeypatch.setattr(records, "PACKAGES", ("numpy", "no-such-package-mgmpc"))
+    p = records.provenance()
+    assert p["packages"] == {"numpy": "2.4.6", "no-such-package-mgmpc": None}
+    assert p["git_sha"] == "unknown" and p["cpu_count"] == os.cpu_count()
+    assert (p["python"], p["host"], p["machine"]) == (
+        platform.python_version(), platform.node(), platform.machine(),
+    )  # fmt: skip
+    stamp = datetime.datetime.fromisoformat(p["timestamp"])
+    assert stamp.utcoffset() == datetime.timedelta(0) and stamp.microsecond == 0
+
+
+def test_files_are_written_whole_through_a_temporary_beside_them(tmp_path):
+    from mgmpc.records import _atomic
+
+    target = tmp_path / "new" / "deeper" / "file.txt"  # missing directories are made
+    seen = []
+
+    def write(tmp):
+        seen.append((tmp.parent, tmp.name, sorted(p.name for p in tmp.parent.iterdir())))
+        tmp.write_text("x")
+
+    _atomic(target, write)
+    ((parent, name, present),) = seen
+    assert parent == target.parent and name.startswith(".file.txt.") and name.endswith(".tmp")
+    assert present == [name] and target.read_text() == "x"
+    assert [p.name for p in target.parent.iterdir()] == ["file.txt"]
+    write_json(tmp_path / "s.json", {"a": 1})
+    assert (tmp_path / "s.json").read_text() == '{\n  "a": 1\n}\n'
+    indexed = pd.DataFrame({"v": [1.0, 2.0]}, index=[5, 7])  # the index is not written
+    write_parquet(tmp_path / "f.parquet", indexed)
+    back = pd.read_parquet(tmp_path / "f.parquet")
+    assert list(back.index) == [0, 1] and list(back.columns) == ["v"]

@@ -52,13 +52,14 @@ def runs():
         [
             run("proposed", cost=5040.0, cost_alt=6160.0, solve_ms_mean=5.0, failures=2,
                 fallbacks=2, failed_steps=[24, 30], failures_feasible=1, side="below"),
-            run("gran", cost=1.0),  # replaced by the later run of the same row
+            run("gran", cost=1.0, side="below"),  # replaced by the later run of the same row
             run("gran", cost=5530.0, cost_alt=5600.0, solve_ms_mean=5.2, min_clearance=0.99),
             run("standard_n10", cost=5549.4, cost_alt=5900.0, certificate_held=40),
             run("custom", cost=10.0, failures=4, fallbacks=3, failed_steps=[1, 2, 3, 4],
                 reached=False, final_distance=1.2345),
             run("standard_n10", "hold", cost=9999.0, side="below", failures=1),
             run("standard_n10", "global", cost=5500.0, side="below"),
+            run("proposed", "global", cost=1.0, side="above"),  # replaced by the next
             run("proposed", "global", cost=5020.0, side="below"),
         ]
     )  # fmt: skip
@@ -137,9 +138,11 @@ def test_guess_table_and_pattern_matches(runs):
     assert list(g["shifted"]) == ["above 5549", "below 5040 (2 fail)"]
     assert list(g["hold"]) == ["below 9999 (1 fail)", "above 5100"]
     assert list(g["global"]) == ["below 5500", "below 5020"]
-    assert list(guess_table(runs, PAPER)["controller"]) == [
-        "standard_n10", "gran", "proposed", "custom",
-    ]  # fmt: skip
+    full = guess_table(runs, PAPER).set_index("controller")
+    assert list(full.index) == ["standard_n10", "gran", "proposed", "custom"]
+    assert (full.loc["gran", "shifted"], full.loc["proposed", "global"]) == (
+        "above 5530", "below 5020",
+    )  # fmt: skip  # the later of two runs of a row and method
     p = pattern_matches(runs, PAPER).set_index("guess")
     assert p.loc["shifted"].tolist() == [3, 2, "gran"]
     assert p.loc["hold"].tolist() == [1, 0, "standard_n10"]
@@ -202,3 +205,10 @@ def test_paper_reference_file(tmp_path):
         (tmp_path / "bad.yaml").write_text(content)
         with pytest.raises(ReportError, match="cannot read the paper's reference table"):
             load_paper(tmp_path / "bad.yaml")
+
+
+def test_relative_difference_needs_a_finite_non_zero_reference():
+    from mgmpc.report.tables import _pct
+
+    assert _pct(110.0, 100.0) == pytest.approx(10.0) and _pct(90.0, -100.0) == pytest.approx(-190.0)
+    assert all(math.isnan(_pct(1.0, ref)) for ref in (None, 0.0, math.nan, math.inf))
