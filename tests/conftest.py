@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import subprocess
 import sys
@@ -67,10 +69,17 @@ def run_python(*args: str, env: dict | None = None, timeout: float = 300):
     )
 
 
-def make_cfg(*overrides: str):
-    """The composed config of ``conf/config.yaml`` with ``overrides`` (not validated)."""
+@functools.cache
+def _composed(overrides: tuple[str, ...]):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose("config", overrides=list(overrides))
+
+
+def make_cfg(*overrides: str):
+    """The composed config of ``conf/config.yaml`` with ``overrides`` (not validated): a fresh
+    copy of one composition per distinct overrides (Hydra's compose takes ~0.1-1 s, a copy
+    ~10-70 ms)."""
+    return copy.deepcopy(_composed(overrides))
 
 
 def make_problem(*overrides: str):
