@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import make_problem, solve_result
+from conftest import make_cfg, make_problem, solve_result
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
@@ -197,7 +197,7 @@ def test_worst_is_the_largest_violation_a_constraint_winning_a_tie(shift, worst)
 
 
 def test_certificate_tolerance_is_pinned():
-    assert DEFAULT_TOL == 1e-6
+    assert DEFAULT_TOL == 1e-6 == make_cfg().closed_loop.certificate_tol  # the runs' default too
     ocp = standard_n10()
 
     def at(p_y, **kw):
