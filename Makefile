@@ -22,7 +22,7 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare clean
+.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare mutation clean
 
 install: $(STAMP)
 
@@ -157,9 +157,16 @@ resume: $(STAMP)
 	test -n "$$d" || { echo "make resume: no sweep under runs/$$EXP/" >&2; exit 1; }; \
 	d="$${d%/}"; $(run_sweep)
 
+## Mutation testing of the core (mutmut; not part of `make test`): every core module, or one with
+## MODULE=certificate (MODULE=report/tables for the report's tables). Results per module in
+## reports/mutation/, survivors and equivalent mutants in reports/mutation.md.
+MODULE ?=
+mutation: $(STAMP)
+	$(PY) tools/mutation.py run $(MODULE)
+
 lint: $(STAMP)
-	$(PY) -m ruff check mgmpc hydra_plugins tests benchmarks
-	$(PY) -m ruff format --check mgmpc hydra_plugins tests benchmarks
+	$(PY) -m ruff check mgmpc hydra_plugins tests benchmarks tools
+	$(PY) -m ruff format --check mgmpc hydra_plugins tests benchmarks tools
 
 clean:
-	rm -rf runs outputs multirun .pytest_cache .ruff_cache .hypothesis .benchmarks
+	rm -rf runs outputs multirun mutants .pytest_cache .ruff_cache .hypothesis .benchmarks

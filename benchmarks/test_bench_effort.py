@@ -13,4 +13,6 @@ EFFORT_ROUNDS = 10
 def test_effort_interleaved(benchmark, backend):
     benchmark.group = f"effort:{backend}"
     benchmark.extra_info["backend"] = backend
-    interleaved_effort(benchmark, {row: problem(row, backend) for row in ROWS}, EFFORT_ROUNDS)
+    interleaved_effort(
+        benchmark, {row: problem(row, backend) for row in ROWS}, EFFORT_ROUNDS, backend
+    )

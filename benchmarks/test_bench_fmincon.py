@@ -48,9 +48,9 @@ def test_fmincon_candidates(benchmark, row, transcription):
     out: dict = {}
 
     def solve_all():
-        best = [exact.solve(x, w0).objective for x, w0 in cases]
+        best = [exact.solve(x, w0).objective for x, w0, _ in cases]
         for m, ocp in built.items():
-            res = [ocp.solve(x, w0) for x, w0 in cases]
+            res = [ocp.solve(x, w0) for x, w0, _ in cases]
             out[m] = {
                 "success": [bool(r.success) for r in res],
                 "status": [r.status for r in res],

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 from hypothesis import HealthCheck, settings
 
 from mgmpc.config import register_configs, validate
 from mgmpc.horizon import build_horizon
-from mgmpc.ocp import build_ocp
+from mgmpc.ocp import SolveResult, build_ocp
 from mgmpc.report.tables import TABLE1_ROWS
 from mgmpc.scenario import build_scenario
 
@@ -31,6 +34,18 @@ settings.register_profile(
     "thorough", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile("default")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``make mutation`` (tools/mutation.py), only the test files of the module being
+    mutated (``MGMPC_MUTATION_TESTS``); all of them while mutmut learns which tests call which
+    function (``MUTANT_UNDER_TEST`` is ``stats`` or ``list_all_tests`` then)."""
+    files = os.environ.get("MGMPC_MUTATION_TESTS")
+    if not files or os.environ.get("MUTANT_UNDER_TEST") in ("stats", "list_all_tests"):
+        return
+    keep = set(files.split(","))
+    config.hook.pytest_deselected(items=[i for i in items if i.path.name not in keep])
+    items[:] = [i for i in items if i.path.name in keep]
 
 
 def pytest_addoption(parser):
@@ -66,10 +81,17 @@ def local_slurm_env() -> dict:
     return {"SLURM_CONF": str(conf)}
 
 
-def make_cfg(*overrides: str):
-    """The composed config of ``conf/config.yaml`` with ``overrides`` (not validated)."""
+@functools.cache
+def _composed(overrides: tuple[str, ...]):
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose("config", overrides=list(overrides))
+
+
+def make_cfg(*overrides: str):
+    """The composed config of ``conf/config.yaml`` with ``overrides`` (not validated): a fresh
+    copy of one composition per distinct overrides (Hydra's compose takes ~0.1-1 s, a copy
+    ~10-70 ms)."""
+    return copy.deepcopy(_composed(overrides))
 
 
 def make_problem(*overrides: str):
@@ -104,3 +126,15 @@ def resign(run_dir: Path, edit=None) -> None:
     if edit is not None:
         edit(data)
     write_summary(run_dir, data, {name: sha256_file(run_dir / name) for name in listed})
+
+
+def solve_result(w, objective=0.0, success=True, solve_time=0.0, t_wall=0.0, iterations=1, **kw):
+    """A :class:`SolveResult` made by hand (no constraint values, unbounded), for tests of what
+    the loop and the records do with it."""
+    w = np.asarray(w, float)
+    unbounded = (np.full(w.size, -np.inf), np.full(w.size, np.inf))
+    fields = {"status": "", "return_code": "", **kw}
+    return SolveResult(
+        w, np.zeros(0), objective, success, iterations=iterations, solve_time=solve_time,
+        t_wall_total=t_wall, bounds=unbounded, **fields,
+    )  # fmt: skip

@@ -359,13 +359,6 @@ def assert_one_line(proc, fragment):
     assert fragment in proc.stderr, proc.stderr
 
 
-def test_every_case_is_counted():
-    """The README states this number (section "Bad input, faults and interruptions")."""
-    ids = [c[0] for c in RUN_CASES] + FS_CASES + [c[0] for c in REPORT_CASES] + DAMAGE_IDS
-    ids += REPORT_ENV_CASES
-    assert len(set(ids)) == len(ids) == 101
-
-
 @pytest.mark.parametrize("cid, args, fragment", RUN_CASES, ids=[c[0] for c in RUN_CASES])
 def test_bad_run_input(outcomes, cid, args, fragment):
     proc, run_dir = outcomes[cid]

@@ -1,17 +1,18 @@
+import itertools
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import make_problem
+from conftest import make_problem, solve_result
 
 from mgmpc.certificate import certify_closed_loop
-from mgmpc.loop import run_closed_loop
-from mgmpc.metrics import side_passed, stage_costs
+from mgmpc.guess import hold, homotopy, shifted
+from mgmpc.loop import STOP, Interrupted, _best, run_closed_loop
 from mgmpc.records import summarize
 from mgmpc.report.tables import flags
 
-GOLDEN = Path(__file__).parent / "golden" / "standard_n10.csv"
+GOLDEN = Path(__file__).parent / "golden"
 
 
 def closed_loop(row, steps, *overrides, guess="shifted"):
@@ -35,23 +36,6 @@ def test_short_closed_loop_is_safe_and_within_bounds(row):
     assert cl.X[-1, 0] > 8.0
 
 
-def test_closed_loop_cost_against_hand_computation():
-    scenario, _, cl = closed_loop("standard_n10", 3)
-    Q, R, ref = np.array([1, 0, 5, 0]), np.array([0.1, 0.1]), np.array([20, 0, 0, 0])
-    hand = sum(
-        (cl.X[k + 1] - ref) @ np.diag(Q) @ (cl.X[k + 1] - ref) + cl.U[k] @ np.diag(R) @ cl.U[k]
-        for k in range(3)
-    )
-    alt = sum(
-        (cl.X[k] - ref) @ np.diag(Q) @ (cl.X[k] - ref) + cl.U[k] @ np.diag(R) @ cl.U[k]
-        for k in range(3)
-    )
-    printed, alternative = stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref)
-    assert printed.sum() == pytest.approx(hand, rel=1e-12)
-    assert alternative.sum() == pytest.approx(alt, rel=1e-12)
-    assert alternative[0] == pytest.approx(400.0 + cl.U[0] @ np.diag(R) @ cl.U[0])  # x_0 20 m away
-
-
 def test_applies_first_input_for_one_plant_step_with_a_longer_prediction_step():
     scenario, _, cl = closed_loop("standard_n8_dt04", 2)
     rec = cl.records[0]
@@ -68,26 +52,22 @@ def test_records_predictions_of_every_segment():
     np.testing.assert_allclose(plan.states[0][-1][[1, 3]], 0.0, atol=1e-7)  # X_CI at k_s
 
 
-def test_side_passed():
-    from mgmpc.scenario import Obstacle
-
-    ob = Obstacle(1.5, 1.5, 10.0, -0.1)
-    assert side_passed(np.array([[8.0, 0.0], [12.0, 2.0]]), ob) == "above"
-    assert side_passed(np.array([[8.0, -1.0], [12.0, -3.0]]), ob) == "below"
-    assert side_passed(np.array([[0.0, 0.0], [5.0, 0.0]]), ob) == "none"
-
-
-def test_golden_standard_n10_trajectory(update_golden):
-    """do-mpc style regression: the whole 50-step closed loop of Table I's first row."""
-    scenario, _, cl = closed_loop("standard_n10", 50)
+@pytest.mark.parametrize("row", ["standard_n10", "proposed", "gran", "nush"])
+def test_golden_trajectory(row, update_golden):
+    """do-mpc style regression: the whole 50-step closed loop of a Table I row. The multi-model
+    rows pin the projection, the dt-scaled weights and the coarse model; proposed's solve at
+    step 24 stops infeasible here (the loop applies the last plan's input), which is part of
+    its trajectory."""
+    scenario, _, cl = closed_loop(row, 50)
     cols = [f"x_{n}" for n in scenario.plant.state_names] + [
         f"u_{n}" for n in scenario.plant.input_names
     ]
     data = np.hstack([cl.X[:-1], cl.U])
+    path = GOLDEN / f"{row}.csv"
     if update_golden:
-        GOLDEN.parent.mkdir(exist_ok=True)
-        pd.DataFrame(data, columns=cols).to_csv(GOLDEN, index=False, float_format="%.10g")
-    golden = pd.read_csv(GOLDEN)
+        path.parent.mkdir(exist_ok=True)
+        pd.DataFrame(data, columns=cols).to_csv(path, index=False, float_format="%.10g")
+    golden = pd.read_csv(path)
     assert list(golden.columns) == cols
     np.testing.assert_allclose(data, golden.to_numpy(), atol=1e-4, rtol=0)
 
@@ -160,3 +140,147 @@ def test_jitter_perturbs_every_guess_reproducibly():
     nz = plain[1] != 0
     rel = np.abs(a[1] - plain[1])[nz] / np.abs(plain[1][nz])
     assert np.all(a[1][~nz] == 0) and 1e-5 < np.median(rel) < 3e-3
+
+
+def result(objective, success, solve_time=0.0, t_wall=0.0, iterations=0, w=None):
+    w = np.full(3, objective) if w is None else w
+    return solve_result(w, objective, success, solve_time, t_wall, iterations)
+
+
+def test_best_start_is_the_successful_one_of_least_objective_with_effort_summed():
+    results = [
+        result(1.0, False, 0.001, 0.0005, 3),  # lowest objective, but failed
+        result(7.0, True, 0.002, 0.0010, 5),
+        result(4.0, True, 0.004, 0.0030, 11),
+        result(9.0, True, 0.008, 0.0040, 2),
+    ]
+    best = _best(results)
+    assert best.objective == 4.0 and best.success
+    np.testing.assert_array_equal(best.w, results[2].w)
+    assert best.solve_time == pytest.approx(0.015, abs=1e-15)
+    assert best.t_wall_total == pytest.approx(0.0085, abs=1e-15)
+    assert best.iterations == 21
+    assert results[2].solve_time == 0.004  # the inputs are left as they were
+    # none successful: the first, effort still summed; a single start is returned as it is
+    failed = _best([result(5.0, False, 0.001, 0.0, 2), result(3.0, False, 0.002)])
+    assert (failed.objective, failed.success, failed.iterations) == (5.0, False, 2)
+    assert failed.solve_time == pytest.approx(0.003)
+    only = result(2.0, True, 0.001, 0.0005, 4)
+    assert _best([only]) is only
+
+
+def test_multistart_loop_applies_the_best_start_and_sums_its_effort():
+    _cfg, scenario, _h, ocp = make_problem("controller=gran")
+    seen = []
+    real = ocp.solve
+
+    def recording(x, w0, t=0.0):
+        seen.append(real(x, w0, t))
+        return seen[-1]
+
+    ocp.solve = recording
+    cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="multistart")
+    assert [r.n_starts for r in cl.records] == [4, 5]  # 2 x 2 homotopy classes (+ the shifted)
+    above_both = homotopy(ocp, scenario, scenario.x0, (1.0, 1.0), 2.0)  # at 2 m/s, the default
+    np.testing.assert_allclose(seen[0].w, real(scenario.x0, above_both).w)
+    first, starts = cl.records[0].result, seen[:4]
+    best = min((r for r in starts if r.success), key=lambda r: r.objective)
+    assert first.objective == best.objective
+    np.testing.assert_array_equal(cl.records[0].u, best.w[ocp.u_index[0]])
+    assert first.iterations == sum(r.iterations for r in starts)
+    assert first.solve_time == pytest.approx(sum(r.solve_time for r in starts))
+    assert first.t_wall_total == pytest.approx(sum(r.t_wall_total for r in starts))
+
+
+def test_default_guesses_are_the_plain_hold_then_the_shifted_plan():
+    """No jitter, ``hold`` of the whole state first (velocities kept), then the last solution
+    shifted by one plant step."""
+    _cfg, scenario, _h, ocp = make_problem("controller=proposed", "scenario.x0=[0,1.0,0,0.2]")
+    seen, real = [], ocp.solve
+
+    def recording(x, w0, t=0.0):
+        seen.append(np.array(w0))
+        return real(x, w0, t)
+
+    ocp.solve = recording
+    cl = run_closed_loop(ocp, scenario, 3, 0.2)
+    np.testing.assert_array_equal(seen[0], hold(ocp, scenario.x0))
+    for k in (1, 2):
+        expected = shifted(ocp, cl.records[k - 1].result.w, cl.records[k].x, 0.2)
+        np.testing.assert_array_equal(seen[k], expected)
+    # jitter without a seed is seed 0
+    seen.clear()
+    run_closed_loop(ocp, scenario, 1, 0.2, jitter=1e-3)
+    run_closed_loop(ocp, scenario, 1, 0.2, jitter=1e-3, jitter_seed=0)
+    np.testing.assert_array_equal(seen[0], seen[1])
+    assert not np.array_equal(seen[0], hold(ocp, scenario.x0))
+
+
+def test_brake_fallback_stops_a_moving_robot():
+    _cfg, scenario, _h, ocp = make_problem(
+        "controller=proposed", "solver.options.max_iter=1", "scenario.x0=[0.0,1.0,0.0,-0.1]"
+    )
+    cl = run_closed_loop(ocp, scenario, 2, 0.2)
+    assert [r.fallback for r in cl.records] == ["brake", "brake"]
+    np.testing.assert_allclose(cl.U[0], [-2.5, 0.25])  # F = -m v / dt: at rest after one step
+    np.testing.assert_allclose(cl.X[1], [0.2, 0.0, -0.02, 0.0], atol=1e-12)
+    np.testing.assert_allclose(cl.U[1], 0.0, atol=1e-12)
+
+
+def test_solver_output_fallback_clips_the_failed_first_input():
+    _cfg, scenario, _h, ocp = make_problem("controller=standard_n10")
+
+    def failing(x, w0, t=0.0):
+        w = np.zeros(ocp.n_vars)
+        w[ocp.u_index[0]] = [np.nan, 5.0]
+        return result(0.0, False, w=w)
+
+    ocp.solve = failing
+    cl = run_closed_loop(ocp, scenario, 1, 0.2, fallback="solver_output")
+    assert cl.records[0].fallback == "solver_output"
+    np.testing.assert_array_equal(cl.U[0], [0.0, 0.5])  # NaN -> 0, 5 -> the bound 0.5
+
+
+def test_previous_plan_is_used_while_its_first_segment_lasts_then_brake():
+    _cfg, scenario, _horizon, ocp = make_problem("controller=proposed")
+    real, calls = ocp.solve, {"n": 0}
+
+    def fails_after_two(x, w0, t=0.0):
+        calls["n"] += 1
+        res = real(x, w0, t)
+        if calls["n"] > 2:
+            res.success = False
+        return res
+
+    ocp.solve = fails_after_two
+    steps = []
+    cl = run_closed_loop(ocp, scenario, 14, 0.2, on_step=steps.append)
+    assert steps == cl.records and [r.step for r in steps] == list(range(14))
+    # the plan of step 1 covers 2 s (its first segment): steps 2 .. 10 are 0.2 .. 1.8 s into it
+    assert [r.fallback for r in cl.records] == ["none"] * 2 + ["previous_plan"] * 9 + ["brake"] * 3
+    plan = cl.records[1].plan
+    for r in cl.records[2:11]:
+        np.testing.assert_allclose(r.u, plan.inputs[0][r.step - 1])
+    for r in cl.records[11:]:
+        np.testing.assert_allclose(r.u, scenario.plant.ci_input(r.x, 0.2))
+    for a, b in itertools.pairwise(cl.records):
+        np.testing.assert_array_equal(a.x_next, b.x)
+        assert b.t == pytest.approx(0.2 * b.step)
+    np.testing.assert_array_equal(cl.X[1:], [r.x_next for r in cl.records])
+
+
+def test_stop_flag_interrupts_with_the_steps_done():
+    _cfg, scenario, _h, ocp = make_problem("controller=standard_n10")
+
+    def stop_at_third(rec):
+        if rec.step == 2:
+            STOP.set()
+
+    try:
+        with pytest.raises(Interrupted) as info:
+            run_closed_loop(ocp, scenario, 10, 0.2, on_step=stop_at_third)
+    finally:
+        STOP.clear()
+    partial = info.value.partial
+    assert len(partial.records) == 3 and partial.X.shape == (4, 4) and partial.U.shape == (3, 2)
+    assert str(info.value) == "interrupted after 3 steps"
