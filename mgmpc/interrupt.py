@@ -99,10 +99,20 @@ def requested() -> bool:
     return STOP.is_set()
 
 
+def _unraisable(info) -> None:
+    """Where :func:`handle`'s KeyboardInterrupt lands in a finalizer or weakref callback, Python
+    cannot raise it and would print it as a traceback; :data:`STOP` is set already and the
+    closed loop stops on it, so it is dropped. Anything else goes to Python's own hook."""
+    if isinstance(info.exc_value, KeyboardInterrupt) and STOP.is_set():
+        return
+    sys.__unraisablehook__(info)
+
+
 def install() -> None:
     """:func:`handle` for SIGINT and SIGTERM (main thread only)."""
     signal.signal(signal.SIGINT, handle)
     signal.signal(signal.SIGTERM, handle)
+    sys.unraisablehook = _unraisable
 
 
 def token() -> str:

@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -143,3 +144,34 @@ def test_an_interrupted_parallel_sweep_ends_every_worker_and_keeps_resumable_rec
         assert proc.returncode == 130
         last = text.strip().splitlines()[-1]
         assert last.startswith("mgmpc: sweep interrupted: ") and "stopped mid-run" in last, text
+
+
+def test_an_interrupt_that_lands_in_a_finalizer_prints_no_traceback(monkeypatch, capsys):
+    """A signal's KeyboardInterrupt raised inside a weakref callback cannot propagate; once STOP
+    is set (the loop stops on it) it is dropped instead of printed; other errors still print."""
+    import gc
+    import weakref
+
+    from mgmpc import interrupt
+
+    monkeypatch.setattr(sys, "unraisablehook", interrupt._unraisable)
+    monkeypatch.setattr(interrupt, "STOP", threading.Event())
+
+    class Thing:
+        pass
+
+    def finalize(exc):
+        def callback(_):
+            raise exc
+
+        obj = Thing()
+        ref = weakref.ref(obj, callback)
+        del obj
+        gc.collect()
+        return ref
+
+    interrupt.STOP.set()
+    finalize(KeyboardInterrupt())
+    assert capsys.readouterr().err == ""
+    finalize(ValueError("a real error"))
+    assert "ValueError: a real error" in capsys.readouterr().err
