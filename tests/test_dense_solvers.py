@@ -40,7 +40,7 @@ def test_forward_differences_match_the_exact_derivatives(transcription):
     n = box.n
     rng = np.random.default_rng(1)
     for _ in range(3):
-        y, p = rng.uniform(-2, 2, n), scenario.x0 + rng.normal(size=4)
+        y, p = rng.uniform(-2, 2, n), ocp.parameter(scenario.x0 + rng.normal(size=4))
         box.start(p, y, np.arange(n), None, None, np.inf)
         fd, J = box.jacobian(y), np.asarray(exact(y, p))
         assert box.count == n + 1  # the point itself, then one per variable
@@ -60,7 +60,7 @@ def test_finite_difference_steps_stay_within_the_bounds():
     raw = box._raw
     box._raw = lambda y: (seen.append(y.copy()), raw(y))[1]
     y = tr.ubx.copy()  # every input at its upper bound
-    box.start(np.zeros(4), y, np.arange(y.size), tr.lbx, tr.ubx, np.inf)
+    box.start(ocp.parameter(np.zeros(4)), y, np.arange(y.size), tr.lbx, tr.ubx, np.inf)
     box.jacobian(y)
     assert all(np.all(s <= tr.ubx) and np.all(s >= tr.lbx) for s in seen)
     assert FD_STEP == pytest.approx(np.sqrt(np.finfo(float).eps))

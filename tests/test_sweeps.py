@@ -77,8 +77,8 @@ LAUNCHERS = {
         "hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher",
         "timeout_min",
     ),
-    "submitit_slurm": (
-        "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher",
+    "submitit_slurm": (  # submitit's, waiting for a whole job array (hydra_plugins/mgmpc_slurm)
+        "hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher",
         "timeout_min",
     ),
 }

@@ -65,11 +65,12 @@ def test_restrict_then_lift_simulates_the_inputs():
     tr = ss.transcription
     u = tr.restrict(w)
     assert u.size == ss.n_vars
-    lifted = np.asarray(tr.lift(u, scenario.x0)).ravel()
+    p = ss.parameter(scenario.x0)
+    lifted = np.asarray(tr.lift(u, p)).ravel()
     plan = ss.unpack(lifted)
     np.testing.assert_allclose(plan.states[0][0], scenario.x0)
     np.testing.assert_allclose(tr.restrict(lifted), u)
-    gaps = np.asarray(ss.constraints(lifted, scenario.x0)).ravel()
+    gaps = np.asarray(ss.constraints(lifted, p)).ravel()
     dyn = [i for i, lab in enumerate(ss.g_labels) if lab.startswith(("gap", "init"))]
     assert np.abs(gaps[dyn]).max() < 1e-12
 
