@@ -93,3 +93,44 @@ def test_section_says_whether_the_paper_is_reproduced(bench_json, tmp_path):
     # evaluations: 10 iterations of n_vars + 1 each
     assert "| fmincon_like SS | 1.57 | 1.48 | 1.06 |" in text
     assert "In evaluations per step (below) the closest is" in text
+
+
+def vehicle_benchmark(scenario, step_s, rounds=6):
+    return {
+        "group": "vehicle:proposed:fatrop_c",
+        "stats": {},
+        "extra_info": {
+            "scenario": scenario,
+            "backend": "fatrop_c",
+            "n_vars": 76,
+            "rounds": [
+                {
+                    "solve_s": [step_s * (1 + 0.01 * k)] * 50,
+                    "sum_t_wall_total_s": 45 * step_s,
+                    "iterations_sum": 700,
+                    "wall_s": 60 * step_s,
+                    "failures": 0,
+                    "cost": 1.0,
+                    "side": "none",
+                }
+                for k in range(rounds)
+            ],
+        },
+    }
+
+
+@pytest.mark.parametrize("vehicle_s, met", [(2e-3, "**yes**"), (4e-3, "**no**")])
+def test_vehicle_section_states_the_ratio_and_the_target(tmp_path, vehicle_s, met):
+    """The vehicle's per-step time against the paper scenario's, from a second run file."""
+    main_run, extra = tmp_path / "main.json", tmp_path / "vehicle.json"
+    main_run.write_text(json.dumps({"benchmarks": []}))
+    extra.write_text(json.dumps({"datetime": "2026-12-15T09:04:15", "benchmarks": [
+        vehicle_benchmark("paper", 1e-3), vehicle_benchmark("vehicle", vehicle_s)]}))  # fmt: skip
+    from mgmpc.report.bench import main
+
+    assert main([str(main_run), "--extra", str(extra), "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "bench.md").read_text()
+    ratio = vehicle_s / 1e-3
+    assert f"Vehicle / paper mean time per step: **{ratio:.2f}**" in text
+    assert f"target ≤ 3: {met}" in text and "run of 2026-12-15T09:04:15" in text
+    assert main([str(main_run), "--extra", str(tmp_path / "missing.json")]) == 2

@@ -65,6 +65,7 @@ def load(path: Path) -> dict:
         "versus": {},
         "effort_tr": {},
         "candidates": {},
+        "vehicle": {},
         "meta": {},
     }
     for b in data["benchmarks"]:
@@ -91,6 +92,8 @@ def load(path: Path) -> dict:
             out["candidates"][(info["row"], info["transcription"])] = info
         elif kind == "peers":
             out["peers"][info["name"]] = {**info, "stats": b["stats"]}
+        elif kind == "vehicle":
+            out["vehicle"][info["scenario"]] = {**info, "datetime": data.get("datetime", "")}
     mi = data.get("machine_info", {})
     out["meta"] = {
         "datetime": data.get("datetime", ""),
@@ -918,10 +921,57 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
         ]
     if data["effort_tr"]:
         L += fmincon_section(data)
+    L += vehicle_section(data)
     L += _targets(stats, data)
     if data["scaling"]:
         L += _scaling_section(data["scaling"], out_dir)
     return "\n".join(L) + "\n"
+
+
+VEHICLE_TARGET = 3.0  # the vehicle's per-step time within 3x the paper scenario's (issue 13)
+
+
+def vehicle_section(data: dict) -> list[str]:
+    """The vehicle scenario's closed loop against the paper scenario's at the same horizon
+    (``benchmarks/test_bench_vehicle.py``): per-step figures and their ratio with an interval."""
+    runs = data["vehicle"]
+    if not {"paper", "vehicle"} <= set(runs):
+        return []
+    st = {name: loop_stats(runs[name]) for name in ("paper", "vehicle")}
+    backend = runs["vehicle"].get("backend", "")
+    rows = [
+        {
+            "scenario": name,
+            "n_vars": s["n_vars"],
+            "median ms/step": s["median_ms"],
+            "mean ms/step": s["mean_ms"],
+            "iterations/step": s["iters"],
+            "ms/iteration": s["ms_per_iter"],
+            "failed solves": s["failures"],
+            "rounds": s["rounds"],
+        }
+        for name, s in st.items()
+    ]
+    r = st["vehicle"]["mean_ms"] / st["paper"]["mean_ms"]
+    lo, hi = _ratio_ci(st["vehicle"]["per_round_mean"], st["paper"]["per_round_mean"], False)
+    stamp = runs["vehicle"]["datetime"][:19]
+    return [
+        "## The vehicle scenario against the paper's",
+        "",
+        f"The proposed scheme's Table I horizon (10 x 0.2 s with X_CI at k_s, then 3 x 0.4 s) "
+        f"with {backend} on both scenarios: the nonlinear kinematic bicycle (RK4) with its "
+        "function projection to a point mass and moving obstacles as parameters, against the "
+        "double and single integrator with the matrix projection "
+        f"(`benchmarks/test_bench_vehicle.py`, run of {stamp}; rounds of a 50-step closed loop "
+        "each).",
+        "",
+        _md(pd.DataFrame(rows).set_index("scenario")),
+        "",
+        f"Vehicle / paper mean time per step: **{r:.2f}** [{lo:.2f}, {hi:.2f}] (bootstrap 95 %, "
+        f"rounds resampled independently); target ≤ {VEHICLE_TARGET:g}: "
+        f"{_yes(r <= VEHICLE_TARGET, (lo, hi), VEHICLE_TARGET)}.",
+        "",
+    ]
 
 
 def _scaling_section(scal_by_first: dict, out_dir: Path) -> list[str]:
@@ -1172,13 +1222,25 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mgmpc.report.bench", description=__doc__)
     ap.add_argument("json", nargs="?", type=Path, default=DEFAULT_JSON)
     ap.add_argument("--out", type=Path, default=ROOT / "reports")
+    ap.add_argument(
+        "--extra",
+        type=Path,
+        action="append",
+        default=[],
+        help="benchmarks of another run to add (each section names the run it comes from)",
+    )
     args = ap.parse_args(argv)
-    if not args.json.exists():
-        print(
-            f"mgmpc.report.bench: error: {args.json} not found (run `make bench`)", file=sys.stderr
-        )
-        return 2
+    for path in (args.json, *args.extra):
+        if not path.exists():
+            print(
+                f"mgmpc.report.bench: error: {path} not found (run `make bench`)", file=sys.stderr
+            )
+            return 2
     data = load(args.json)
+    for path in args.extra:
+        for kind, entries in load(path).items():
+            if kind != "meta":
+                data[kind].update(entries)
     args.out.mkdir(parents=True, exist_ok=True)
     try:
         name = args.json.resolve().relative_to(ROOT)
