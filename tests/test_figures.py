@@ -196,3 +196,13 @@ def test_row_colours_and_labels():
         "a.segments.0.terminal_set": "segments.0.terminal_set",
         "a.segments.1.terminal_set": "segments.1.terminal_set",
     }
+
+
+def test_marker_classes_name_a_missing_value():
+    """A key a part of the sweep does not set (the global rows have no initial guess) is "–",
+    not a crash of the join (pandas keeps NaN through ``astype(str)``)."""
+    from mgmpc.report.figures import _variants
+
+    table = pd.DataFrame({"guess.strategy": ["hold", None], "experiment": ["table1", np.nan]})
+    combo, title = _variants(table, ["guess.strategy", "experiment"])
+    assert combo.tolist() == ["hold / table1", "– / –"] and " / " in title

@@ -555,7 +555,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
     if len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
-    heat = plot_heatmaps(runs, [k for k in keys if k not in REPLICATE_KEYS], out)
+    # the preset of a directory of several sweeps (make reproduce: table1 and table1_global)
+    # partitions the runs; it is no axis of a heatmap
+    heat = plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
     wall = _span(runs)
     commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [

@@ -184,15 +184,20 @@ METRICS = {
 MAX_MARKERS = len(MARKERS)
 
 
+def _text(values):
+    """Values as text, a missing one as "–" (pandas' ``astype(str)`` keeps NaN as NaN)."""
+    return values.astype(object).fillna("–").astype(str)
+
+
 def _variants(table: pd.DataFrame, keys: list[str]) -> tuple[pd.Series, str]:
     """A marker class per group: the combination of ``keys`` when few, else the first key."""
     labels = short_labels(keys)
     if not keys:
         return pd.Series([""] * len(table), index=table.index), ""
-    combo = table[keys].astype(str).agg(" / ".join, axis=1)
+    combo = _text(table[keys]).agg(" / ".join, axis=1)
     if combo.nunique() <= MAX_MARKERS:
         return combo, " / ".join(labels[k] for k in keys)
-    first = table[keys[0]].astype(str)
+    first = _text(table[keys[0]])
     if first.nunique() <= MAX_MARKERS:
         return first, labels[keys[0]]
     return pd.Series([""] * len(table), index=table.index), ""
@@ -223,7 +228,7 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
     by_ctrl = bool(keys) and keys[0] == "controller"
     variant_keys = keys[1:] if by_ctrl else list(keys)
     variant, variant_title = _variants(table, variant_keys)
-    ctrl = table["controller"].astype(str) if by_ctrl else pd.Series([""] * len(table))
+    ctrl = _text(table["controller"]) if by_ctrl else pd.Series([""] * len(table))
     others: list[str] = []
     colour = {c: (row_color(c, others) if c else NEUTRAL) for c in dict.fromkeys(ctrl)}
     marker = {v: MARKERS[i % MAX_MARKERS] for i, v in enumerate(dict.fromkeys(variant))}
