@@ -270,7 +270,7 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
             fontsize=8,
         )
         row = table.iloc[i]
-        what = " / ".join(str(row[k]) for k in variant_keys)
+        what = " / ".join(_text(pd.Series([row[k] for k in variant_keys])))
         who = f"{row['controller']}: {what}" if by_ctrl and what else (what or "all")
         listing.append(f"{n}. {who}\n    {x[i]:.3g} ms, V* {y[i]:.0f}")
     log_x = x.min() > 0 and x.max() / x.min() > 5
