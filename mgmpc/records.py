@@ -239,14 +239,32 @@ def summary_line(s: dict, run_dir: Path) -> str:
     )
 
 
-def _git_sha() -> str:
+# What mgmpc itself writes into the repository (the committed reports, the README's Table I
+# block): a change there after a sweep's report does not make the next run's code dirty
+OUTPUTS = (":(exclude)reports", ":(exclude)README.md")
+
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _git_sha(root: Path = REPO) -> str:
+    """The commit of the code at ``root``, with ``-dirty`` when a tracked file other than mgmpc's
+    own outputs (:data:`OUTPUTS`) differs from it; ``unknown`` outside a git checkout."""
     try:
-        root = Path(__file__).resolve().parent.parent
         sha = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(  # without the index lock: a killed run must not leave it behind
-            ["git", "--no-optional-locks", "status", "--porcelain", "--untracked-files=no"],
+            [
+                "git",
+                "--no-optional-locks",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                *OUTPUTS,
+            ],
             cwd=root,
             capture_output=True,
             text=True,

@@ -239,7 +239,17 @@ def test_provenance_names_the_commit_and_marks_a_dirty_tree(monkeypatch):
     assert records._git_sha() == "a" * 40 + "-dirty"
     assert calls == [
         ["git", "rev-parse", "HEAD"],
-        ["git", "--no-optional-locks", "status", "--porcelain", "--untracked-files=no"],
+        [
+            "git",
+            "--no-optional-locks",
+            "status",
+            "--porcelain",
+            "--untracked-files=no",
+            "--",
+            ".",
+            ":(exclude)reports",
+            ":(exclude)README.md",
+        ],
     ]
     monkeypatch.setattr(records.subprocess, "run", fake_git())
     assert records._git_sha() == "a" * 40
@@ -255,3 +265,26 @@ def test_provenance_names_the_commit_and_marks_a_dirty_tree(monkeypatch):
     )  # fmt: skip
     stamp = datetime.datetime.fromisoformat(p["timestamp"])
     assert stamp.utcoffset() == datetime.timedelta(0) and stamp.microsecond == 0
+
+
+def test_a_changed_report_does_not_make_the_code_dirty(tmp_path):
+    """What mgmpc writes into the repository (reports/, the README's block) leaves the commit
+    clean; any other tracked file changed makes it dirty."""
+    import mgmpc.records as records
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    for name in ("mgmpc/ocp.py", "reports/table1.md", "README.md"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("v1\n")
+    git("init", "-q")
+    git("add", "-A")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "c")
+    sha = records._git_sha(tmp_path)
+    assert len(sha) == 40
+    (tmp_path / "reports" / "table1.md").write_text("v2\n")
+    (tmp_path / "README.md").write_text("v2\n")
+    assert records._git_sha(tmp_path) == sha
+    (tmp_path / "mgmpc" / "ocp.py").write_text("v2\n")
+    assert records._git_sha(tmp_path) == sha + "-dirty"

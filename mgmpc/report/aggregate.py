@@ -134,7 +134,7 @@ SCHEMA = [
     ("wall_s", "double", "s", "wall time of the run (timing)"),
     ("mc.obstacle<i>.{x,y,a,b,vx}", "double", "m, m/s", "a Monte-Carlo draw's obstacle i"),
     ("mc.x0", "list<double>", "", "a Monte-Carlo draw's start state"),
-    ("prov.git_sha", "string", "", "git commit of the run, `-dirty` with uncommitted changes"),
+    ("prov.git_sha", "string", "", "git commit of the run, `-dirty` with uncommitted code changes"),
     ("prov.pkg.<package>", "string", "", "version of each pinned package"),
     ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
     ("prov.cpu_count", "int64", "", "cores of the host"),
