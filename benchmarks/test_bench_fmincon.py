@@ -1,4 +1,4 @@
-"""The paper's effort claim with an fmincon-class solver (issue 12): every Table I row's 50-step
+"""The paper's effort claim with an fmincon-class solver: every Table I row's 50-step
 closed loop per round, rows rotated from round to round (as test_bench_effort.py), for the dense
 backends and IPOPT in both transcriptions; and the two fmincon stand-in candidates on the same
 replayed OCPs (which is closer to fmincon: mgmpc/solvers/fmincon_like.py).

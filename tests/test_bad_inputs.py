@@ -1,6 +1,6 @@
 """Every bad input ends in exit status 2 and one line on stderr, before any work is done.
 
-The classes of issue 14, each with its cases: values that pass type checks but mean nothing
+The classes of bad input, each with its cases: values that pass type checks but mean nothing
 (RUN_CASES, first block), errors of the OS and of YAML (FS_CASES), directories in use
 (FS_CASES ``*-in-use``), damaged records (test_damaged_run_is_skipped_naming_the_file), the
 reference report (REPORT_CASES), targets, loggers and compilers named by a config (RUN_CASES,

@@ -6,8 +6,8 @@ Table I row, agreement with IPOPT, the paper's computational comparison (effort 
 standard_n10 with bootstrap 95 % intervals over the repeated closed loops, proposed/gran ratio),
 its split into fewer variables and fewer iterations, the same claim with the fmincon-class
 backends in both transcriptions (time and evaluations per step, time per iteration against
-n_vars, solution quality, the two stand-in candidates), the targets of issue 4, and the
-horizon-scaling study.
+n_vars, solution quality, the two stand-in candidates), the vehicle scenario against the paper's,
+the speed targets, and the horizon-scaling study.
 """
 
 from __future__ import annotations
@@ -928,7 +928,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     return "\n".join(L) + "\n"
 
 
-VEHICLE_TARGET = 3.0  # the vehicle's per-step time within 3x the paper scenario's (issue 13)
+VEHICLE_TARGET = 3.0  # the vehicle's per-step time may be at most 3x the paper scenario's
 
 
 def vehicle_section(data: dict) -> list[str]:
