@@ -421,8 +421,10 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     pairs = [(c, base) for c in order if c != base]
     if {PROPOSED, GRAN} <= have:
         pairs.append((PROPOSED, GRAN))
+    names = {}  # quantity -> (controller, the one it is compared with), for the figure
     for a, b in pairs:
         sa, sb = _pair_name(a), _pair_name(b)
+        names |= {f"{q}_ratio_{sa}_{sb}": (a, b) for q in ("cost", "time")}
         per[f"cost_ratio_{sa}_{sb}"] = wide["cost"][a] / wide["cost"][b]
         per[f"time_ratio_{sa}_{sb}"] = wide["solve_ms_mean"][a] / wide["solve_ms_mean"][b]
         per[f"path_changed_{sa}_vs_{sb}"] = changed(a, b)
@@ -449,6 +451,7 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         )
     out["per_scenario"] = frame
     out["stats"] = pd.DataFrame(stats)
+    out["pairs"] = names
     fails = wide["failures"].fillna(0)
     out["runs_with_failures"] = {c: int((fails[c] > 0).sum()) for c in fails.columns}
     clear = wide["min_clearance"]

@@ -434,14 +434,14 @@ def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
     return paths
 
 
-# Titles of the Monte-Carlo quantities, and the row whose colour they take.
-MC_TITLES = {
-    "cost_ratio_proposed_standard": ("V*(proposed) / V*(standard_n10)", "proposed"),
-    "cost_ratio_gran_standard": ("V*(gran) / V*(standard_n10)", "gran"),
-    "cost_ratio_proposed_gran": ("V*(proposed) / V*(gran)", "proposed"),
-    "time_ratio_proposed_gran": ("solve time proposed / gran (timing)", "proposed"),
-    "time_ratio_proposed_standard": ("solve time proposed / standard_n10 (timing)", "proposed"),
-}
+def _mc_title(name: str, pairs: dict) -> tuple[str, str]:
+    """Title of a Monte-Carlo ratio and the row whose colour it takes (the first of its pair)."""
+    if name not in pairs:
+        return name.replace("_", " "), ""
+    a, b = pairs[name]
+    if name.startswith("time_"):
+        return f"solve time {a} / {b} (timing)", a
+    return f"V*({a}) / V*({b})", a
 
 
 def plot_montecarlo(mc: dict, path: Path) -> Figure:
@@ -466,7 +466,7 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
     for ax, name in zip(flat, ratios, strict=False):
         col = frame[name].dropna()
         col = col[col > 0]
-        title, row = MC_TITLES.get(name, (name.replace("_", " "), ""))
+        title, row = _mc_title(name, mc.get("pairs", {}))
         log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
         bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
         ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.7)
