@@ -43,8 +43,6 @@ INDEX_KEY = "scenario.perturbation.index"
 # per group aggregates over them
 REPLICATE_KEYS = (INDEX_KEY, "guess.jitter_seed")
 BASELINE = "standard_n10"
-PROPOSED = "proposed"
-GRAN = "gran"
 N_BOOT = 2000
 SCHEMA_VERSION = 2  # of results.parquet: raise it when a column changes meaning or type
 # Columns of the per-group table that are timings (they vary between identical runs)
@@ -375,8 +373,9 @@ def group_table(runs: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
 
 def _pair_name(controller: str) -> str:
     """Short name of a controller in the Monte-Carlo quantities (``standard`` for the paper's
-    baseline, the vehicle rows without their ``v_``)."""
-    return "standard" if controller == BASELINE else controller.removeprefix("v_")
+    baseline, the vehicle rows without their group and ``v_``)."""
+    name = controller.rsplit("/", 1)[-1]  # a config-group choice: vehicle/proposed
+    return "standard" if name == BASELINE else name.removeprefix("v_")
 
 
 def montecarlo(runs: pd.DataFrame) -> dict:
@@ -418,9 +417,9 @@ def montecarlo(runs: pd.DataFrame) -> dict:
 
     order = list(dict.fromkeys(ok["_ctrl"]))  # sweep order
     base = BASELINE if BASELINE in have else order[0]
-    pairs = [(c, base) for c in order if c != base]
-    if {PROPOSED, GRAN} <= have:
-        pairs.append((PROPOSED, GRAN))
+    order = [base] + [c for c in order if c != base]
+    # every pair, the later against the earlier: each row against the baseline first
+    pairs = [(b, a) for i, a in enumerate(order) for b in order[i + 1 :]]
     names = {}  # quantity -> (controller, the one it is compared with), for the figure
     for a, b in pairs:
         sa, sb = _pair_name(a), _pair_name(b)
@@ -618,12 +617,13 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             f"({', '.join(mc['controllers'])}).",
             "",
             "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
-            f"({N_BOOT} resamples). `path_changed_*` is 1 when the two controllers pass the "
-            "circle on different sides, counted over the scenarios where both passed it (`n`), "
-            "so its mean is the share of scenarios where the longer horizon changes the path "
-            "choice; `reached_proposed_minus_standard` is +1 where only the proposed scheme "
-            "reached the target within the 50 steps (the other stopped in front of an "
-            "obstacle), -1 the other way round.",
+            f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
+            "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
+            "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
+            "different sides, counted over the scenarios where both passed it (`n`), so its mean "
+            "is the share of scenarios where the horizon changes the path choice; "
+            "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
+            "the loop (the other stopped in front of an obstacle), -1 the other way round.",
             "",
             _md(mc["stats"], 3),
             "",

@@ -467,7 +467,8 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
         col = frame[name].dropna()
         col = col[col > 0]
         title, row = _mc_title(name, mc.get("pairs", {}))
-        log_x = name.startswith("time_")  # solve-time ratios are skewed by a few slow runs
+        # solve-time ratios are skewed by a few slow runs, V* ratios where the other's V* is small
+        log_x = name.startswith("time_") or col.max() > 10 * col.min()
         bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
         ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.7)
         if log_x:
@@ -489,10 +490,11 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
         err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
         ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color=NEUTRAL, capsize=4)
         labels = [c.replace("path_changed_", "").replace("_vs_", " vs ") for c in shares]
-        ax.set_xticks(range(len(shares)), labels, fontsize=7)
+        ax.set_xticks(range(len(shares)), labels, fontsize=7, rotation=15, ha="right")
+        ax.set_ylim(bottom=0, top=max(5.0, 1.15 * float(100 * st["mean_ci_high"].max())))
         ax.set_xlabel("pair of controllers")
-        ax.set_ylabel("% of scenarios (both passed the circle)")
-        ax.set_title("other side of the circle (bars: 95 % CI)", fontsize=9)
+        ax.set_ylabel("% of scenarios (both passed it)")
+        ax.set_title("other side of the side obstacle (bars: 95 % CI)", fontsize=9)
     for ax in flat[n:]:
         ax.set_axis_off()
     fig.suptitle(

@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import FuncFormatter, LogLocator, ScalarFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, ScalarFormatter
 
 # One colour per Table I row (the paper's Fig. 2 rows in red, blue, green).
 ROW_COLORS = {
@@ -71,14 +71,17 @@ def robust_upper(values) -> float:
     return float(q90 if hi - q90 > q90 - lo > 0 else hi)
 
 
-def log_axis(ax, which: str = "x") -> None:
-    """A logarithmic axis labelled in plain numbers at 1, 2 and 5 times each power of ten."""
+def log_axis(ax, which: str = "x", decades: float = 2.0) -> None:
+    """A logarithmic axis labelled in plain numbers at 1, 2 and 5 times each power of ten; over
+    more than ``decades`` powers of ten only the powers are labelled (the rest would overlap)."""
     getattr(ax, f"set_{which}scale")("log")
     axis = getattr(ax, f"{which}axis")
     plain = FuncFormatter(lambda v, _: f"{v:g}")
     axis.set_major_formatter(plain)
     axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
-    axis.set_minor_formatter(plain)
+    low, high = getattr(ax, f"get_{which}lim")()
+    wide = low > 0 and high / low > 10**decades
+    axis.set_minor_formatter(NullFormatter() if wide else plain)
 
 
 def short_labels(keys: list[str]) -> dict[str, str]:
