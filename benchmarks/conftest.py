@@ -95,7 +95,13 @@ def problem(row: str, backend: str, *overrides: str):
         validate(cfg)
         scenario = build_scenario(cfg.scenario)
         horizon = build_horizon(cfg.controller, scenario)
-        ocp = build_ocp(horizon, scenario, cfg.solver, cfg.controller.transcription)
+        ocp = build_ocp(
+            horizon,
+            scenario,
+            cfg.solver,
+            scenario_parameters=cfg.controller.scenario_parameters,
+            transcription=cfg.controller.transcription,
+        )
         _PROBLEMS[key] = (cfg, scenario, horizon, ocp)
     return _PROBLEMS[key]
 
