@@ -129,26 +129,29 @@ def steps_frame(cl: ClosedLoop, scenario: Scenario) -> pd.DataFrame:
 
 
 def predictions_frame(cl: ClosedLoop, horizon: Horizon) -> pd.DataFrame:
-    """Long format: one row per (step, segment, node) of every predicted trajectory."""
-    frames = []
+    """Long format: one row per (step, segment, node) of every predicted trajectory.
+
+    Built column by column over all steps at once (one frame per step and segment, concatenated,
+    took 70 ms of a 50-step run; the frame is the same).
+    """
+    cols: dict[str, list] = {k: [] for k in ("step", "segment", "node", "model", "t", "p_x", "p_y")}
+    states, inputs = [], []
     for r in cl.records:
         for j, seg in enumerate(horizon.segments):
             m = seg.model
             xs, us = r.plan.states[j], r.plan.inputs[j]
             n = len(xs)
-            frame = {
-                "step": np.full(n, r.step),
-                "segment": np.full(n, j),
-                "node": np.arange(n),
-                "model": np.full(n, m.name),
-                "t": r.t + r.plan.times[j],
-                "p_x": xs[:, m.position[0]],
-                "p_y": xs[:, m.position[1]],
-                "state": list(xs),
-                "input": [*list(us), np.full(m.nu, np.nan)],  # no input at a segment's last node
-            }
-            frames.append(pd.DataFrame(frame))
-    return pd.concat(frames, ignore_index=True)
+            cols["step"].append(np.full(n, r.step))
+            cols["segment"].append(np.full(n, j))
+            cols["node"].append(np.arange(n))
+            cols["model"].append(np.full(n, m.name))
+            cols["t"].append(r.t + r.plan.times[j])
+            cols["p_x"].append(xs[:, m.position[0]])
+            cols["p_y"].append(xs[:, m.position[1]])
+            states.extend(xs)
+            inputs.extend([*us, np.full(m.nu, np.nan)])  # no input at a segment's last node
+    frame = {k: np.concatenate(v) for k, v in cols.items()}
+    return pd.DataFrame({**frame, "state": states, "input": inputs})
 
 
 def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: float) -> dict:
