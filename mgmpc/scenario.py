@@ -9,6 +9,7 @@ move at constant velocity (``vx``, ``vy``): their centre at time t is (x + vx t,
 from __future__ import annotations
 
 import importlib
+import json
 import re
 from dataclasses import dataclass, field
 
@@ -181,15 +182,29 @@ def instantiate(key: str, node, base: type, name: str | None = None):
         raise ConfigError(f"{key}: {cls.__name__} {why}") from None
 
 
+# Models of this process by name and config entry: a run builds its scenario up to three times
+# (validation before and after a Monte-Carlo draw, then the run), a sweep's runs share models,
+# and instantiating one through Hydra takes ~25 ms. Models are not changed after construction.
+_MODELS: dict[str, Model] = {}
+
+
 def instantiate_model(name: str, node, overrides: dict | None = None) -> Model:
-    """The model of config entry ``scenario.models.<name>`` (with ``overrides`` of its keys)."""
+    """The model of config entry ``scenario.models.<name>`` (with ``overrides`` of its keys);
+    the same object for the same entry, once built in this process."""
     if overrides:
         node = (
             OmegaConf.merge(node, overrides)
             if isinstance(node, DictConfig)
             else {**node, **overrides}
         )
-    return instantiate(f"scenario.models.{name}", node, Model, name=name)
+    data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+    try:
+        key = json.dumps([name, data], sort_keys=True)
+    except TypeError:  # not plain data (an object in the mapping): built every time
+        return instantiate(f"scenario.models.{name}", node, Model, name=name)
+    if key not in _MODELS:
+        _MODELS[key] = instantiate(f"scenario.models.{name}", data, Model, name=name)
+    return _MODELS[key]
 
 
 def _projection(i: int, node, models: dict[str, Model]) -> Projection:
