@@ -20,7 +20,14 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mgmpc import interrupt
 from mgmpc.callbacks import EMPTY_SWEEPS, SWEEP
-from mgmpc.config import ConfigError, check_targets, config_hash, register_configs, validate
+from mgmpc.config import (
+    ConfigError,
+    check_targets,
+    config_hash,
+    ocp_key,
+    register_configs,
+    validate,
+)
 from mgmpc.files import DirLock, os_error_line, yaml_error_line
 from mgmpc.progress import bar, quiet_console_in_sweep_job
 from mgmpc.slurm import IncompleteSweep, task_signals
@@ -86,7 +93,7 @@ def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) 
     from mgmpc.certificate import certify_closed_loop
     from mgmpc.horizon import build_horizon
     from mgmpc.loop import Interrupted, run_closed_loop
-    from mgmpc.ocp import build_ocp
+    from mgmpc.ocp import build_ocp, shared_ocp
     from mgmpc.perturb import perturb
     from mgmpc.records import RRD, predictions_frame, provenance, steps_frame, summarize, write_run
     from mgmpc.rerun_log import RunLog
@@ -105,10 +112,10 @@ def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) 
     wall0 = time.perf_counter()
     scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
-    ocp = build_ocp(
+    ocp = shared_ocp(ocp_key(cfg), horizon, scenario, lambda: build_ocp(
         horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,
         cfg.controller.transcription,
-    )  # fmt: skip
+    ))  # fmt: skip
     build_s = time.perf_counter() - wall0
     rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
     steps_bar = bar(

@@ -446,6 +446,32 @@ def config_hash(cfg: DictConfig) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
+# Scenario keys that no OCP depends on: the start (the measured state is a parameter), the draw
+# (already applied to the obstacles and the start), and what only the records use.
+NOT_IN_OCP = ("x0", "perturbation", "name", "side_obstacle", "reach_tol", "goal", "lanes")
+# ... and, with controller.scenario_parameters, the values that are parameters too
+SCENARIO_PARAMETERS = ("obstacles", "x_ref", "u_ref")
+
+
+def ocp_key(cfg: DictConfig) -> str:
+    """SHA-256 (first 16 hex digits) of everything the OCP of ``cfg`` is built from.
+
+    The controller (horizon, weights, CI placement, transcription), the backend and its options,
+    and the scenario without :data:`NOT_IN_OCP`; with ``controller.scenario_parameters`` the
+    obstacles' values, the reference and the input reference are parameters of the OCP, and only
+    the number of obstacles stays in the key. Runs with equal keys solve the same OCP.
+    """
+    data = OmegaConf.to_container(cfg, resolve=True)
+    scenario = {k: v for k, v in data["scenario"].items() if k not in NOT_IN_OCP}
+    if data["controller"].get("scenario_parameters"):
+        scenario["obstacles"] = len(scenario["obstacles"])
+        for k in SCENARIO_PARAMETERS[1:]:
+            scenario.pop(k, None)
+    key = {"controller": data["controller"], "solver": data["solver"], "scenario": scenario}
+    blob = json.dumps(key, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
 # What a config may name for Hydra to instantiate (``_target_``): mgmpc's callbacks
 # (mgmpc.callbacks.CALLBACKS) and the sweeper and launchers mgmpc ships configs for.
 PLUGIN_TARGETS = (

@@ -558,6 +558,35 @@ def build_ocp(
     )
 
 
+# Built OCPs of this process, by mgmpc.config.ocp_key, most recently used last: the runs of a
+# sweep that share an OCP build (and for the generated backends compile and load) it once per
+# worker process. A few entries: draws with the scenario as constants each have their own OCP.
+SHARED_SIZE = 4
+_SHARED: dict[str, OCP] = {}
+
+
+def shared_ocp(key: str, horizon: Horizon, scenario: Scenario, build: Callable[[], OCP]) -> OCP:
+    """The OCP of ``key`` built by an earlier call of this process, else ``build()``.
+
+    A reused OCP gets the run's ``horizon`` (equal but for the references, which are parameters
+    when they differ between runs of one key) and, when the scenario is a parameter, the run's
+    scenario values (:meth:`OCP.set_scenario`); the solver, its evaluator and what
+    :meth:`OCP.derived_value` built stay. Solves are calls of a stateless function of
+    (x0, p): a reused OCP solves every step exactly as a fresh one (``tests/test_ocp.py``).
+    """
+    ocp = _SHARED.pop(key, None)
+    if ocp is None:
+        ocp = build()
+    else:
+        ocp.horizon = horizon
+        if ocp.layout.scenario:
+            ocp.set_scenario(scenario)
+    _SHARED[key] = ocp
+    while len(_SHARED) > SHARED_SIZE:
+        _SHARED.pop(next(iter(_SHARED)))
+    return ocp
+
+
 def single_shooting(
     nlp: dict,
     states: list,
