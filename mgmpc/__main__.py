@@ -18,7 +18,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from mgmpc import interrupt
+from mgmpc import batch, interrupt
 from mgmpc.callbacks import EMPTY_SWEEPS, SWEEP
 from mgmpc.config import (
     ConfigError,
@@ -219,6 +219,9 @@ def main(cfg: DictConfig) -> None:
         sweep_dir = _sweep_dir(hc, run_dir) if multirun else None
         # the bar of a single run only: a sweep has its own (mgmpc.callbacks.SweepProgress)
         with task_signals():  # in a SLURM/submitit task: its time limit ends the run like Ctrl-C
+            if multirun and hc.sweeper.get("_target_") == batch.SWEEPER_TARGET:
+                batch.run_task(cfg, hc, sweep_dir, run)  # many closed loops, each its own record
+                return
             s = run(cfg, run_dir, not multirun, list(hc.overrides.task), sweep_dir)
     except (ConfigError, OSError) as exc:
         # Exit here rather than in cli(): Hydra would first print its "Error executing job" line.

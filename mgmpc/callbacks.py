@@ -100,7 +100,9 @@ class SweepCheck(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
-        if not any(sweep_dir.glob("*/.hydra")):
+        from mgmpc.batch import TASKS
+
+        if not any(sweep_dir.glob("*/.hydra")) and not any(sweep_dir.glob(f"{TASKS}/*/.hydra")):
             overrides = " ".join(config.hydra.overrides.task) or "(none)"
             EMPTY_SWEEPS.append(f"empty sweep: overrides {overrides} launched no run")
 

@@ -481,6 +481,7 @@ PLUGIN_TARGETS = (
     "hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher",
     "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher",
     "hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher",
+    "hydra_plugins.mgmpc_batch.batch_sweeper.BatchSweeper",
 )
 # Subtrees whose ``_target_`` mgmpc.scenario instantiates itself, restricted to subclasses of
 # mgmpc.models.Model and mgmpc.projection.Projection (a user's own model is one of those)

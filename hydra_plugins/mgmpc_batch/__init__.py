@@ -1,0 +1,1 @@
+"""mgmpc's batch sweeper (``hydra/sweeper=batch``); see :mod:`mgmpc.batch`."""

@@ -1,0 +1,101 @@
+"""Batch mode (hydra/sweeper=batch, mgmpc/batch.py): many closed loops per Hydra task, each
+with the run directory and the record it has in an ordinary sweep."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pandas as pd
+import pytest
+from conftest import run_python
+
+from mgmpc.records import PREDICTIONS, STEPS, SUMMARY, verify_record
+
+# 2 draws x 3 rows of the montecarlo preset, 2 steps each, no report: 6 runs
+SWEEP = [
+    "experiment=montecarlo",
+    "scenario.perturbation.index=range(0,2)",
+    "closed_loop.steps=2",
+    "hydra.callbacks.aggregate.enabled=false",
+]
+BATCH = ["hydra/sweeper=batch", "hydra.sweeper.runs_per_task=4"]
+TIMINGS = {"solve_ms_mean", "solve_ms_median", "solve_ms_p95", "solve_ms_max", "solver_ms_mean",
+           "solver_ms_median", "build_s", "wall_s", "provenance", "files", "checksum"}  # fmt: skip
+
+
+def sweep(directory, *extra, launcher="basic"):
+    proc = run_python(
+        "-m", "mgmpc", "-m", *SWEEP, *extra, f"hydra/launcher={launcher}",
+        f"hydra.sweep.dir={directory}",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc
+
+
+def records(directory) -> dict:
+    out = {}
+    for path in sorted(directory.glob(f"*/{SUMMARY}")):
+        summary, problem = verify_record(path.parent)
+        assert problem is None, (path, problem)
+        out[path.parent.name] = summary
+    return out
+
+
+@pytest.fixture(scope="module")
+def both(tmp_path_factory):
+    """The same sweep, ordinary and in batch mode (2 tasks of up to 4 runs)."""
+    root = tmp_path_factory.mktemp("batch")
+    sweep(root / "ordinary")
+    batch = sweep(root / "batch", *BATCH)
+    return root / "ordinary", root / "batch", batch
+
+
+def test_a_batch_sweep_writes_the_records_of_an_ordinary_one(both):
+    ordinary, batch, proc = both
+    a, b = records(ordinary), records(batch)
+    assert len(a) == 6 and set(a) == set(b)  # the same run directories: job numbers as Hydra's
+    for name in a:
+        same = {k: v for k, v in a[name].items() if k not in TIMINGS}
+        assert same == {k: v for k, v in b[name].items() if k not in TIMINGS}, name
+        steps = [pd.read_parquet(d / name / STEPS) for d in (ordinary, batch)]
+        timing = ["solve_time_s", "t_wall_total_s"]
+        pd.testing.assert_frame_equal(*(s.drop(columns=timing) for s in steps), check_exact=True)
+        preds = [pd.read_parquet(d / name / PREDICTIONS) for d in (ordinary, batch)]
+        pd.testing.assert_frame_equal(*preds, check_exact=True)
+        assert (ordinary / name / "config.yaml").read_bytes() == (
+            batch / name / "config.yaml"
+        ).read_bytes()
+    assert "6 runs in 2 tasks of up to 4" in proc.stderr + proc.stdout
+    tasks = sorted(p.name for p in (batch / ".mgmpc" / "tasks").iterdir() if p.is_dir())
+    assert tasks == ["0", "1"]  # Hydra's files of each task, none in the run directories
+    assert not list(batch.glob("*/.hydra"))
+
+
+def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
+    ordinary, batch, _ = both
+    copy = tmp_path / "sweep"
+    shutil.copytree(ordinary, copy)
+    (copy / "4_gran_1" / SUMMARY).unlink()  # one run lost
+    proc = sweep(copy, *BATCH)
+    out = proc.stderr + proc.stdout
+    assert out.count("complete record found, skipped") == 5
+    assert verify_record(copy / "4_gran_1")[1] is None
+    summary = json.loads((copy / "4_gran_1" / SUMMARY).read_text())
+    assert summary["config_hash"] == records(batch)["4_gran_1"]["config_hash"]
+
+
+def test_runs_per_task_must_be_a_positive_integer():
+    proc = run_python("-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], "hydra.sweeper.runs_per_task=0")
+    assert proc.returncode == 2
+    assert "hydra.sweeper.runs_per_task: must be an integer >= 1, got 0" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+def test_a_batch_sweep_under_submitit(both, tmp_path):
+    ordinary, _, _ = both
+    directory = tmp_path / "submitit"
+    sweep(directory, *BATCH, launcher="submitit_local")
+    assert set(records(directory)) == set(records(ordinary))
+    assert (directory / ".submitit").is_dir()
