@@ -9,6 +9,8 @@ their one-line reason, instead of reaching the solver.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
@@ -73,7 +75,11 @@ def perturb(cfg: DictConfig) -> tuple[DictConfig, dict | None]:
     ix, iy = sc.models[sc.plant_model].position
     scen["x0"][ix] += d["start"][0]
     scen["x0"][iy] += d["start"][1]
-    new = OmegaConf.merge(cfg, {"scenario": scen})  # lists are replaced whole
+    new = copy.deepcopy(cfg)  # with the drawn values set (a merge of the scenario took 6x longer)
+    for node, o in zip(new.scenario.obstacles, scen["obstacles"], strict=True):
+        for k in ("x", "y", "a", "b", "vx"):
+            node[k] = o[k]
+    new.scenario.x0 = scen["x0"]
     info = {
         "index": int(p.index),
         "seed": int(p.seed),

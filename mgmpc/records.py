@@ -14,6 +14,7 @@ nothing here unpickles.
 from __future__ import annotations
 
 import datetime as dt
+import functools
 import hashlib
 import io
 import json
@@ -260,17 +261,24 @@ def _git_sha() -> str:
         return "unknown"
 
 
-def provenance() -> dict:
-    """Where and with what a result was obtained."""
+@functools.cache
+def _package_versions() -> dict:
+    """Versions of :data:`PACKAGES` as installed when this process first asked (the ones it
+    has imported)."""
     versions = {}
     for pkg in PACKAGES:
         try:
             versions[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
             versions[pkg] = None
+    return versions
+
+
+def provenance() -> dict:
+    """Where and with what a result was obtained."""
     return {
         "git_sha": _git_sha(),
-        "packages": versions,
+        "packages": dict(_package_versions()),
         "python": platform.python_version(),
         "host": platform.node(),
         "machine": platform.machine(),
