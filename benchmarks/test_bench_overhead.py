@@ -5,8 +5,14 @@ the three rows of the ``montecarlo`` preset, IPOPT, Rerun logging on), timed by
 ``benchmarks/overhead/sitecustomize.py`` (``MGMPC_PROFILE``): every phase of every run, Hydra's
 share of each job, the sweep's launch and aggregation (``overhead/phases.py``). The overhead of a
 run is its wall time without its solves. ``MGMPC_BENCH_ROOT`` points the sweep at another
-checkout (the same venv): how the "before" figures of reports/bench.md were measured at the
-start commit of issue 18 (reports/bench/overhead_before.json).
+checkout (the same venv; ``MGMPC_BENCH_COMMIT`` names it): how the "before" figures of
+reports/bench.md were measured at the start commit of issue 18::
+
+    git archive 8ec5840 | tar -x -C /tmp/before
+    MGMPC_BENCH_ROOT=/tmp/before MGMPC_BENCH_COMMIT=8ec5840 OPENBLAS_NUM_THREADS=1 \
+        .venv/bin/python -m pytest benchmarks/test_bench_overhead.py --benchmark-only \
+        -p no:cacheprovider -o addopts=--strict-markers \
+        --benchmark-json=reports/bench/overhead_before.json
 
 ``MGMPC_BENCH_BATCH`` adds the same sweep in batch mode (``hydra/sweeper=batch``) when the
 checkout has it.
@@ -81,4 +87,6 @@ def test_sweep_overhead(benchmark, mode, tmp_path):
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
     )
-    benchmark.extra_info["commit"] = commit.stdout.strip() or "not a git checkout"
+    benchmark.extra_info["commit"] = os.environ.get("MGMPC_BENCH_COMMIT") or (
+        commit.stdout.strip() or "not a git checkout"
+    )

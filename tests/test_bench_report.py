@@ -93,3 +93,46 @@ def test_section_says_whether_the_paper_is_reproduced(bench_json, tmp_path):
     # evaluations: 10 iterations of n_vars + 1 each
     assert "| fmincon_like SS | 1.57 | 1.48 | 1.06 |" in text
     assert "In evaluations per step (below) the closest is" in text
+
+
+def overhead_benchmark(mode: str, scale: float) -> dict:
+    """A synthetic result of benchmarks/test_bench_overhead.py: 4 runs, each phase 10 ms x
+    ``scale`` (compose 100 ms)."""
+    phases = ["compose", "hydra_job", "validate", "resume", "perturb", "build", "loop"]
+    phases += ["certificate", "records", "rerun", "other"]
+    per_run = {p: [scale * (0.1 if p == "compose" else 0.01)] * 4 for p in phases}
+    return {
+        "group": "overhead",
+        "stats": {},
+        "extra_info": {
+            "mode": mode,
+            "n_runs": 4,
+            "wall_s": 8.0 * scale,
+            "first_job_s": 2.0,
+            "aggregation_s": 1.0,
+            "per_run": per_run,
+            "overhead_per_run": [scale * 0.2] * 4,
+            "solve_per_run": [0.05] * 4,
+            "wall_minus_solve_per_run": 1.95 * scale,
+            "load": [1.0, 1.0, 1.0],
+            "commit": "abc" if scale == 1 else "def",
+        },
+    }
+
+
+def test_overhead_section_shows_every_phase_before_and_now(tmp_path, monkeypatch):
+    import mgmpc.report.bench as bench
+
+    for name, scale in (("before", 1.0), ("now", 0.5)):
+        modes = ("basic", "joblib") if name == "before" else ("basic", "batch_joblib")
+        data = {"benchmarks": [overhead_benchmark(m, scale) for m in modes]}
+        (tmp_path / f"{name}.json").write_text(json.dumps(data))
+    monkeypatch.setattr(bench, "OVERHEAD_BEFORE", tmp_path / "before.json")
+    text = render(load(tmp_path / "now.json"), "now.json", tmp_path)
+    assert "## Per-run overhead of a sweep" in text
+    header = next(ln for ln in text.splitlines() if "basic, before" in ln)
+    for column in ("basic, before", "joblib (2 jobs), before", "basic, now", "batch, joblib"):
+        assert column in header
+    compose = next(ln for ln in text.splitlines() if ln.startswith("| Hydra: compose"))
+    assert compose.split("|")[2].strip() == "100 / 100" and "50 / 50" in compose
+    assert "| total overhead " in text and "| Monte-Carlo draw " in text

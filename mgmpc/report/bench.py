@@ -31,6 +31,9 @@ from mgmpc.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_JSON = ROOT / "reports" / "bench" / "latest.json"
+# The overhead benchmark run at the start commit of issue 18, against which reports/bench.md
+# shows the per-run overhead (benchmarks/test_bench_overhead.py, MGMPC_BENCH_ROOT)
+OVERHEAD_BEFORE = ROOT / "reports" / "bench" / "overhead_before.json"
 ROWS = list(TABLE1_ROWS)
 BACKENDS = list(SOLVERS)
 # Backends that exploit the stage structure, whose per-step time should grow linearly
@@ -65,6 +68,7 @@ def load(path: Path) -> dict:
         "versus": {},
         "effort_tr": {},
         "candidates": {},
+        "overhead": {},
         "meta": {},
     }
     for b in data["benchmarks"]:
@@ -91,6 +95,8 @@ def load(path: Path) -> dict:
             out["candidates"][(info["row"], info["transcription"])] = info
         elif kind == "peers":
             out["peers"][info["name"]] = {**info, "stats": b["stats"]}
+        elif kind == "overhead":
+            out["overhead"][info["mode"]] = info
     mi = data.get("machine_info", {})
     out["meta"] = {
         "datetime": data.get("datetime", ""),
@@ -921,7 +927,84 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     L += _targets(stats, data)
     if data["scaling"]:
         L += _scaling_section(data["scaling"], out_dir)
+    if data["overhead"]:
+        before = load(OVERHEAD_BEFORE)["overhead"] if OVERHEAD_BEFORE.exists() else {}
+        L += overhead_section(data["overhead"], before)
     return "\n".join(L) + "\n"
+
+
+# Phases of a run in benchmarks/overhead/phases.py, as the report names them
+PHASES = {
+    "compose": "Hydra: compose the job's config (sweeper check + launcher)",
+    "hydra_job": "Hydra: the job around the task (logging, `.hydra/`)",
+    "validate": "validate the config",
+    "resume": "identity and resume check (code version, record lookup)",
+    "perturb": "Monte-Carlo draw",
+    "build": "build scenario, horizon, OCP",
+    "loop": "closed loop without its solves",
+    "certificate": "Theorem 1 certificate",
+    "records": "records (frames, summary, files)",
+    "rerun": "Rerun logging",
+    "other": "rest of the run",
+}
+MODES = {
+    "basic": "basic",
+    "joblib": "joblib (2 jobs)",
+    "batch_basic": "batch, basic",
+    "batch_joblib": "batch, joblib (2 jobs)",
+}
+
+
+def overhead_table(runs: dict, before: dict) -> pd.DataFrame:
+    """Median / p95 over a sweep's runs of every phase (ms), per mode, before and now."""
+    cols = {}
+    for label, src in (("before", before), ("now", runs)):
+        for mode in _present(src, list(MODES)):
+            info = src[mode]
+            per_run = {**info["per_run"], "total overhead": info["overhead_per_run"]}
+            per_run["solves (not overhead)"] = info["solve_per_run"]
+            cols[f"{MODES.get(mode, mode)}, {label}"] = {
+                PHASES.get(k, k): f"{1e3 * np.median(v):.0f} / {1e3 * np.percentile(v, 95):.0f}"
+                for k, v in per_run.items()
+            }
+    return pd.DataFrame(cols)
+
+
+def overhead_section(runs: dict, before: dict) -> list[str]:
+    """Per-run overhead of a sweep by phase (benchmarks/test_bench_overhead.py)."""
+    some = next(iter(runs.values()))
+    sweeps = {}
+    for label, src in (("before", before), ("now", runs)):
+        for mode in _present(src, list(MODES)):
+            i = src[mode]
+            sweeps[f"{MODES.get(mode, mode)}, {label}"] = {
+                "commit": i.get("commit", ""),
+                "runs": i["n_runs"],
+                "wall (s)": f"{i['wall_s']:.1f}",
+                "wall per run without its solves (s)": f"{i['wall_minus_solve_per_run']:.3f}",
+                "command start to first job (s)": f"{i['first_job_s']:.1f}",
+                "aggregation (s)": f"{i['aggregation_s']:.1f}",
+                "load average at the end (1 min)": f"{i['load'][0]:.1f}",
+            }
+    return [
+        "## Per-run overhead of a sweep",
+        "",
+        f"`benchmarks/test_bench_overhead.py`: one real sweep of {some['n_runs']} closed loops "
+        "(draws 0-7 of the `montecarlo` preset x its three rows, IPOPT, Rerun logging on) per "
+        "launcher, every phase of every run timed in every process of the sweep by "
+        "`benchmarks/overhead/sitecustomize.py` (the same timer for any commit; 'before' is the "
+        "start commit of issue 18, `reports/bench/overhead_before.json`). Overhead: a run's wall "
+        "time without its solves. Median / p95 over the runs, ms; Hydra's composition is the "
+        "sweep's total divided by its runs. One sweep each on the shared 2-core machine: the load "
+        "average beside each shows how contended it was; differences of a few ms mean nothing.",
+        "",
+        _md(overhead_table(runs, before).fillna("")),
+        "",
+        "Per sweep (launch and aggregation are paid once):",
+        "",
+        _md(pd.DataFrame(sweeps).fillna("")),
+        "",
+    ]
 
 
 def _scaling_section(scal_by_first: dict, out_dir: Path) -> list[str]:
