@@ -6,7 +6,8 @@ times a fast closed loop. The batch sweeper (:mod:`hydra_plugins.mgmpc_batch`) e
 exactly as Hydra's basic sweeper does, into the same runs with the same job numbers, and hands
 them to the configured launcher (basic, joblib, submitit, SLURM) in tasks of
 ``runs_per_task``. A task (:func:`run_task`) composes the config of each distinct *shape* of its
-runs once, with Hydra (a shape: the config-group choices and the keys of the other overrides),
+runs once, with Hydra (a shape: the config-group choices and the keys of the other overrides;
+once per worker process and sweep),
 and derives every other run of that shape by applying its overrides with Hydra's own
 override code. Each run then goes through :func:`mgmpc.__main__.run` as a job does: its own run
 directory (``hydra.sweep.subdir`` resolved for its job number and config), lock, resume check,
@@ -85,6 +86,11 @@ def read_task(sweep_dir: Path, task: int) -> dict:
     return spec
 
 
+# Configs composed by this process, by sweep and shape: a worker that runs several tasks of a
+# sweep composes each shape once. Every run sets all value keys of its shape anew.
+_COMPOSED: dict[tuple, tuple[DictConfig, DictConfig]] = {}
+
+
 def one_run(run: Callable, cfg: DictConfig, run_dir: Path, overrides: list, sweep_dir: Path):
     """One closed loop of a task, as one job of an ordinary sweep runs it."""
     return run(cfg, run_dir, False, overrides, sweep_dir)
@@ -118,20 +124,21 @@ def run_task(task_cfg: DictConfig, hydra_cfg: DictConfig, sweep_dir: Path, run: 
     with open_dict(master):
         master.hydra = hydra_cfg
     loader = GlobalHydra.instance().config_loader()
-    composed: dict[tuple, tuple[DictConfig, DictConfig]] = {}
+    sweep_key = (str(sweep_dir), tuple(hydra_cfg.overrides.hydra))
+    uses_hydra = "${hydra:" in spec["subdir"]  # the resolver reads HydraConfig: set per run
     dirname = hydra_cfg.job.config.override_dirname
     try:
         for item in spec["runs"]:
             num, overrides = int(item["num"]), [str(o) for o in item["overrides"]]
             parsed = parser.parse_overrides(overrides)
             key = shape(parsed, choices)
-            if key not in composed:  # Hydra composes the first run of each shape
+            if (*sweep_key, key) not in _COMPOSED:  # Hydra composes the first run of a shape
                 full = loader.load_sweep_config(master, overrides)
                 cfg = copy.deepcopy(full)
                 with open_dict(cfg):
                     del cfg["hydra"]
-                composed[key] = full, cfg
-            full, cfg = composed[key]
+                _COMPOSED[(*sweep_key, key)] = full, cfg
+            full, cfg = _COMPOSED[(*sweep_key, key)]
             values = [o for o in parsed if not structural(o, choices)]
             for node in (full, cfg):  # every value key of the shape: nothing of another run stays
                 ConfigLoaderImpl._apply_overrides_to_config(values, node)
@@ -146,9 +153,11 @@ def run_task(task_cfg: DictConfig, hydra_cfg: DictConfig, sweep_dir: Path, run: 
                     exclude_keys=list(dirname.exclude_keys),
                 )
                 full.hydra.sweep.subdir = spec["subdir"]
-            HydraConfig.instance().set_config(full)  # ${hydra:...} of this run
+            if uses_hydra:
+                HydraConfig.instance().set_config(full)
             run_dir = sweep_dir / str(full.hydra.sweep.subdir)
             s = one_run(run, cfg, run_dir, overrides, sweep_dir)
             log.info("%s", summary_line(s, run_dir))
     finally:
-        HydraConfig.instance().set_config(master)
+        if uses_hydra:
+            HydraConfig.instance().set_config(master)

@@ -17,6 +17,9 @@ SWEEP = [
     "experiment=montecarlo",
     "scenario.perturbation.index=range(0,2)",
     "closed_loop.steps=2",
+    # a subdir with Hydra's resolver and the job's overrides, as ground_truth's: resolved per run
+    "hydra.sweep.subdir=${hydra.job.num}_${hydra:runtime.choices.controller}_"
+    "${scenario.perturbation.index}_${hydra.job.override_dirname}",
     "hydra.callbacks.aggregate.enabled=false",
 ]
 BATCH = ["hydra/sweeper=batch", "hydra.sweeper.runs_per_task=4"]
@@ -55,6 +58,7 @@ def test_a_batch_sweep_writes_the_records_of_an_ordinary_one(both):
     ordinary, batch, proc = both
     a, b = records(ordinary), records(batch)
     assert len(a) == 6 and set(a) == set(b)  # the same run directories: job numbers as Hydra's
+    assert "4_gran_1_closed_loop.steps=2,controller=gran" in "".join(a)
     for name in a:
         same = {k: v for k, v in a[name].items() if k not in TIMINGS}
         assert same == {k: v for k, v in b[name].items() if k not in TIMINGS}, name
@@ -76,13 +80,14 @@ def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
     ordinary, batch, _ = both
     copy = tmp_path / "sweep"
     shutil.copytree(ordinary, copy)
-    (copy / "4_gran_1" / SUMMARY).unlink()  # one run lost
+    lost = next(copy.glob("4_gran_1_*"))
+    (lost / SUMMARY).unlink()  # one run lost
     proc = sweep(copy, *BATCH)
     out = proc.stderr + proc.stdout
     assert out.count("complete record found, skipped") == 5
-    assert verify_record(copy / "4_gran_1")[1] is None
-    summary = json.loads((copy / "4_gran_1" / SUMMARY).read_text())
-    assert summary["config_hash"] == records(batch)["4_gran_1"]["config_hash"]
+    assert verify_record(lost)[1] is None
+    summary = json.loads((lost / SUMMARY).read_text())
+    assert summary["config_hash"] == records(batch)[lost.name]["config_hash"]
 
 
 def test_runs_per_task_must_be_a_positive_integer():
