@@ -230,14 +230,29 @@ class _PlainLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
 
+# libyaml's parser with the same constructor and resolver (the same data): a report reads one
+# config.yaml per run, and the pure-Python parser took 25 ms for each
+_FAST = getattr(yaml, "CSafeLoader", None)
+
+
 def read_yaml(path: Path) -> Any:
     """A YAML file of a run directory as plain data (see the module docstring).
+
+    Parsed by libyaml when it is there and the file has no alias; any other file (an alias, a
+    syntax error) goes through :class:`_PlainLoader`, which raises the error with its place.
 
     Raises
     ------
     OSError, yaml.YAMLError
         Unreadable or not plain YAML.
     """
+    text = Path(path).read_text(encoding="utf-8")
+    if _FAST is not None:
+        try:
+            if not any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text, Loader=_FAST)):
+                return yaml.load(text, Loader=_FAST)
+        except yaml.YAMLError:
+            pass
     with open(path, encoding="utf-8") as fh:
         return yaml.load(fh, Loader=_PlainLoader)
 

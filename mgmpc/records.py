@@ -262,11 +262,11 @@ def _git_sha() -> str:
 
 
 @functools.cache
-def _package_versions() -> dict:
-    """Versions of :data:`PACKAGES` as installed when this process first asked (the ones it
-    has imported)."""
+def _package_versions(packages: tuple[str, ...]) -> dict:
+    """Versions of ``packages`` as installed when this process first asked (the ones it has
+    imported)."""
     versions = {}
-    for pkg in PACKAGES:
+    for pkg in packages:
         try:
             versions[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
@@ -278,7 +278,7 @@ def provenance() -> dict:
     """Where and with what a result was obtained."""
     return {
         "git_sha": _git_sha(),
-        "packages": dict(_package_versions()),
+        "packages": dict(_package_versions(tuple(PACKAGES))),
         "python": platform.python_version(),
         "host": platform.node(),
         "machine": platform.machine(),

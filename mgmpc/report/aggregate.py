@@ -20,10 +20,13 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
 import logging
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -164,18 +167,24 @@ def _flatten(data, prefix: str, out: dict) -> None:
 def _overrides(run_dir: Path, summary: dict) -> dict:
     """The run's command-line overrides, key -> value typed as Hydra parses it (``k_s=5`` is
     an int, ``guess.jitter=1e-13`` a float, ``scale_weights=true`` a bool)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    parser = OverridesParser.create()
     out = {}
     for item in run_overrides(run_dir, summary):
-        try:
-            o = parser.parse_override(item)
-            out[o.key_or_group] = o.value()
-        except Exception:  # a grammar Hydra's parser does not take: keep the text
-            key, _, value = item.partition("=")
-            out[key.lstrip("+~")] = value
+        key, value = _parsed_override(str(item))
+        out[key] = copy.deepcopy(value)
     return out
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_override(item: str) -> tuple[str, Any]:
+    """``(key, value)`` of one override (the runs of a sweep repeat most of theirs)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        o = OverridesParser.create().parse_override(item)
+        return o.key_or_group, o.value()
+    except Exception:  # a grammar Hydra's parser does not take: keep the text
+        key, _, value = item.partition("=")
+        return key.lstrip("+~"), value
 
 
 def _segments(cfg: dict) -> list[str] | None:
