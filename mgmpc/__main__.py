@@ -66,7 +66,7 @@ def run(
     Interrupted
         On SIGINT/SIGTERM, after writing the steps so far with ``summary.json`` marked incomplete.
     """
-    validate(cfg)
+    scenario = validate(cfg)
     from mgmpc.resume import code_version, completed
 
     identity = {
@@ -83,10 +83,10 @@ def run(
         if interrupt.requested():  # a worker interrupted in an earlier job takes no new one
             raise KeyboardInterrupt
         with interrupt.running():
-            return _run_locked(cfg, run_dir, progress, identity)
+            return _run_locked(cfg, scenario, run_dir, progress, identity)
 
 
-def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) -> dict:
+def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identity: dict) -> dict:
     import pandas as pd
 
     from mgmpc import ground_truth
@@ -97,20 +97,18 @@ def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) 
     from mgmpc.perturb import perturb
     from mgmpc.records import RRD, predictions_frame, provenance, steps_frame, summarize, write_run
     from mgmpc.rerun_log import RunLog
-    from mgmpc.scenario import build_scenario
 
     config_text = yaml.safe_dump(OmegaConf.to_container(cfg, resolve=True), sort_keys=False)
     cfg, drawn = perturb(cfg)
     if drawn is not None:
         identity["perturbation"] = drawn
         try:
-            validate(cfg)
+            scenario = validate(cfg)
         except ConfigError as exc:  # e.g. the target drawn inside an obstacle: counted, not run
             rejected = {**identity, "status": "rejected", "reason": str(exc), "n_steps": 0}
             write_run(run_dir, {**rejected, "provenance": provenance()}, config_text)
             return rejected
     wall0 = time.perf_counter()
-    scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
     ocp = shared_ocp(ocp_key(cfg), horizon, scenario, lambda: build_ocp(
         horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,

@@ -370,13 +370,18 @@ def validate_controller(c: Any, s: Any) -> None:
         )
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: DictConfig):
     """Check every value that a type alone cannot; raise :class:`ConfigError` on the first bad one.
 
     Parameters
     ----------
     cfg : DictConfig
         The composed configuration (schema :class:`Config`).
+
+    Returns
+    -------
+    Scenario
+        The scenario of ``cfg``, built to check it (:func:`mgmpc.scenario.build_scenario`).
 
     Raises
     ------
@@ -426,6 +431,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}"
         )
+    return scenario
 
 
 def config_hash(cfg: DictConfig) -> str:
