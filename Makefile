@@ -35,13 +35,15 @@ $(STAMP): pyproject.toml
 ## Run every Table I row (all initial-guess strategies, and the globally optimal MPC) and write
 ## reports/ and the README block (the only targets that write them: python -m mgmpc.report alone
 ## writes next to the sweep). GLOBAL=off leaves out the global rows (gurobipy and its licence).
+## Each sweep in one batch task (hydra/sweeper=batch: the same records, Hydra's set-up once).
 GLOBAL ?= on
+ONE_TASK := hydra/sweeper=batch hydra.sweeper.runs_per_task=28
 reproduce: $(STAMP)
 	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; \
-	$(PY) -m mgmpc -m experiment=table1 "hydra.sweep.dir=$$d/local" \
+	$(PY) -m mgmpc -m experiment=table1 "hydra.sweep.dir=$$d/local" $(ONE_TASK) \
 		hydra.callbacks.aggregate.enabled=false && \
 	$(if $(filter off,$(GLOBAL)),true,$(PY) -m mgmpc -m experiment=table1_global \
-		"hydra.sweep.dir=$$d/global" hydra.callbacks.aggregate.enabled=false) && \
+		"hydra.sweep.dir=$$d/global" $(ONE_TASK) hydra.callbacks.aggregate.enabled=false) && \
 	$(PY) -m mgmpc.report "$$d" --reference reports --readme README.md
 
 ## Fast test suite (slow tests and benchmarks skipped). BLAS single-threaded as in `make bench`:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import json
 import logging
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -156,7 +157,14 @@ def run_task(task_cfg: DictConfig, hydra_cfg: DictConfig, sweep_dir: Path, run: 
             if uses_hydra:
                 HydraConfig.instance().set_config(full)
             run_dir = sweep_dir / str(full.hydra.sweep.subdir)
-            s = one_run(run, cfg, run_dir, overrides, sweep_dir)
+            try:
+                s = one_run(run, cfg, run_dir, overrides, sweep_dir)
+            except KeyboardInterrupt as exc:
+                if str(exc):  # mgmpc.loop.Interrupted: name the run, not the task
+                    print(
+                        f"mgmpc: {run_dir}: {exc}; its record is marked incomplete", file=sys.stderr
+                    )
+                raise KeyboardInterrupt from None
             log.info("%s", summary_line(s, run_dir))
     finally:
         if uses_hydra:

@@ -104,3 +104,63 @@ def test_a_batch_sweep_under_submitit(both, tmp_path):
     sweep(directory, *BATCH, launcher="submitit_local")
     assert set(records(directory)) == set(records(ordinary))
     assert (directory / ".submitit").is_dir()
+
+
+def test_compare_sweeps_finds_identical_records_and_sizes_a_difference(both, tmp_path):
+    import importlib.util
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("compare", ROOT / "tools" / "compare_sweeps.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    ordinary, batch, _ = both
+    assert tool.compare(ordinary, batch)["identical"] == 6
+    changed = tmp_path / "changed"
+    shutil.copytree(batch, changed)
+    run = sorted(changed.glob("*/summary.json"))[0]
+    data = json.loads(run.read_text())
+    data["cost"] += 0.5
+    run.write_text(json.dumps(data))
+    result = tool.compare(ordinary, changed)
+    assert result["identical"] == 5 and result["summary_keys"] == {"cost": 1}
+    assert max(result["cost_abs"]) == pytest.approx(0.5)
+    assert "identical (timings aside): 5 of 6" in tool.report(result)
+
+
+@pytest.mark.slow
+def test_an_interrupted_batch_sweep_records_its_run_and_resumes(tmp_path):
+    """Ctrl-C of a joblib batch sweep: exit 130 without a traceback, the run in progress named
+    and recorded as incomplete, and the same command finishes exactly what is missing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import ROOT
+
+    root, log = tmp_path / "sweep", tmp_path / "sweep.log"
+    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,300",
+           "guess.strategy=shifted,hold,previous", "logging.rerun=false",
+           "hydra/launcher=joblib", *BATCH[:1], "hydra.sweeper.runs_per_task=2",
+           f"hydra.sweep.dir={root}", "hydra.callbacks.aggregate.enabled=false"]  # fmt: skip
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT,
+                                start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 180
+    while len(list(root.glob("*/summary.json"))) < 3:
+        assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
+        time.sleep(0.1)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    text = log.read_text()
+    assert "Traceback" not in text, text
+    stopped = [p for p in root.glob("*/summary.json") if not json.loads(p.read_text())["complete"]]
+    assert stopped, text
+    assert f"mgmpc: {stopped[0].parent}: interrupted after" in text
+    assert ".mgmpc/tasks" not in text.split("interrupted after")[0].splitlines()[-1]
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert len(records(root)) == 6
