@@ -34,6 +34,9 @@ DEFAULT_JSON = ROOT / "reports" / "bench" / "latest.json"
 # The overhead benchmark run at the start commit of issue 18, against which reports/bench.md
 # shows the per-run overhead (benchmarks/test_bench_overhead.py, MGMPC_BENCH_ROOT)
 OVERHEAD_BEFORE = ROOT / "reports" / "bench" / "overhead_before.json"
+# ... and its latest run alone, shown when the benchmark file has no overhead benchmark (a run of
+# benchmarks/test_bench_overhead.py by itself, --benchmark-json=reports/bench/overhead.json)
+OVERHEAD_NOW = ROOT / "reports" / "bench" / "overhead.json"
 ROWS = list(TABLE1_ROWS)
 BACKENDS = list(SOLVERS)
 # Backends that exploit the stage structure, whose per-step time should grow linearly
@@ -927,9 +930,10 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     L += _targets(stats, data)
     if data["scaling"]:
         L += _scaling_section(data["scaling"], out_dir)
-    if data["overhead"]:
+    overhead = data["overhead"] or (load(OVERHEAD_NOW)["overhead"] if OVERHEAD_NOW.exists() else {})
+    if overhead:
         before = load(OVERHEAD_BEFORE)["overhead"] if OVERHEAD_BEFORE.exists() else {}
-        L += overhead_section(data["overhead"], before)
+        L += overhead_section(overhead, before, separate=not data["overhead"])
     return "\n".join(L) + "\n"
 
 
@@ -970,8 +974,9 @@ def overhead_table(runs: dict, before: dict) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def overhead_section(runs: dict, before: dict) -> list[str]:
-    """Per-run overhead of a sweep by phase (benchmarks/test_bench_overhead.py)."""
+def overhead_section(runs: dict, before: dict, separate: bool = False) -> list[str]:
+    """Per-run overhead of a sweep by phase (benchmarks/test_bench_overhead.py); ``separate``:
+    from its own run (``reports/bench/overhead.json``), not the run of this report."""
     some = next(iter(runs.values()))
     sweeps = {}
     for label, src in (("before", before), ("now", runs)):
@@ -996,7 +1001,13 @@ def overhead_section(runs: dict, before: dict) -> list[str]:
         "start commit of issue 18, `reports/bench/overhead_before.json`). Overhead: a run's wall "
         "time without its solves. Median / p95 over the runs, ms; Hydra's composition is the "
         "sweep's total divided by its runs. One sweep each on the shared 2-core machine: the load "
-        "average beside each shows how contended it was; differences of a few ms mean nothing.",
+        "average beside each shows how contended it was; differences of a few ms mean nothing."
+        + (
+            " These figures come from a run of the overhead benchmark by itself "
+            "(`reports/bench/overhead.json`, commit in the second table), not from the run above."
+            if separate
+            else ""
+        ),
         "",
         _md(overhead_table(runs, before).fillna("")),
         "",
