@@ -189,10 +189,13 @@ def _variants(table: pd.DataFrame, keys: list[str]) -> tuple[pd.Series, str]:
     labels = short_labels(keys)
     if not keys:
         return pd.Series([""] * len(table), index=table.index), ""
-    combo = table[keys].astype(str).agg(" / ".join, axis=1)
+    # a key that some groups do not have (the global rows of Table I have no guess) reads "–";
+    # pandas' string dtype keeps a missing value a float through astype(str)
+    text = table[keys].astype(object).fillna("–").astype(str)
+    combo = text.agg(" / ".join, axis=1)
     if combo.nunique() <= MAX_MARKERS:
         return combo, " / ".join(labels[k] for k in keys)
-    first = table[keys[0]].astype(str)
+    first = text[keys[0]]
     if first.nunique() <= MAX_MARKERS:
         return first, labels[keys[0]]
     return pd.Series([""] * len(table), index=table.index), ""
@@ -265,7 +268,7 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
             fontsize=8,
         )
         row = table.iloc[i]
-        what = " / ".join(str(row[k]) for k in variant_keys)
+        what = " / ".join("–" if pd.isna(row[k]) else str(row[k]) for k in variant_keys)
         who = f"{row['controller']}: {what}" if by_ctrl and what else (what or "all")
         listing.append(f"{n}. {who}\n    {x[i]:.3g} ms, V* {y[i]:.0f}")
     log_x = x.min() > 0 and x.max() / x.min() > 5
