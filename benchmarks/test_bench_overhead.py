@@ -41,7 +41,13 @@ MODES = {
     "basic": ["hydra/launcher=basic"],
     "joblib": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
     "batch_basic": ["hydra/sweeper=batch", "hydra/launcher=basic"],
-    "batch_joblib": ["hydra/sweeper=batch", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
+    # two tasks of 12: one for each worker
+    "batch_joblib": [
+        "hydra/sweeper=batch",
+        "hydra.sweeper.runs_per_task=12",
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+    ],  # fmt: skip
 }
 
 

@@ -933,7 +933,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
     overhead = data["overhead"] or (load(OVERHEAD_NOW)["overhead"] if OVERHEAD_NOW.exists() else {})
     if overhead:
         before = load(OVERHEAD_BEFORE)["overhead"] if OVERHEAD_BEFORE.exists() else {}
-        L += overhead_section(overhead, before, separate=not data["overhead"])
+        L += ["", *overhead_section(overhead, before, separate=not data["overhead"])]
     return "\n".join(L) + "\n"
 
 
