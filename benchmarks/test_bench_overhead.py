@@ -47,7 +47,7 @@ MODES = {
         "hydra.sweeper.runs_per_task=12",
         "hydra/launcher=joblib",
         "hydra.launcher.n_jobs=2",
-    ],  # fmt: skip
+    ],
 }
 
 
