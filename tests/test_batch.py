@@ -141,7 +141,8 @@ def test_an_interrupted_batch_sweep_records_its_run_and_resumes(tmp_path):
     from conftest import ROOT
 
     root, log = tmp_path / "sweep", tmp_path / "sweep.log"
-    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,300",
+    # three 5-step runs, then three of 1000 steps (seconds each): the interrupt lands in one
+    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,1000",
            "guess.strategy=shifted,hold,previous", "logging.rerun=false",
            "hydra/launcher=joblib", *BATCH[:1], "hydra.sweeper.runs_per_task=2",
            f"hydra.sweep.dir={root}", "hydra.callbacks.aggregate.enabled=false"]  # fmt: skip
@@ -152,7 +153,7 @@ def test_an_interrupted_batch_sweep_records_its_run_and_resumes(tmp_path):
     while len(list(root.glob("*/summary.json"))) < 3:
         assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
         time.sleep(0.1)
-    time.sleep(1.0)
+    time.sleep(2.0)
     os.killpg(proc.pid, signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     text = log.read_text()
@@ -161,6 +162,6 @@ def test_an_interrupted_batch_sweep_records_its_run_and_resumes(tmp_path):
     assert stopped, text
     assert f"mgmpc: {stopped[0].parent}: interrupted after" in text
     assert ".mgmpc/tasks" not in text.split("interrupted after")[0].splitlines()[-1]
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-2000:]
     assert len(records(root)) == 6
