@@ -28,7 +28,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from mgmpc.files import sha256_file, write_atomic
+from mgmpc.files import DirLock, sha256_file, write_atomic
 from mgmpc.solvers import fatrop, ipopt, sqp
 from mgmpc.solvers.common import SolverBuildError, Structure, condense, nlpsol
 
@@ -114,6 +114,15 @@ def compile_library(
     key = "\0".join([source, compiler, *flags, *link, ca.__version__])
     digest = hashlib.sha256(key.encode()).hexdigest()[:16]
     out = cache_root() / digest
+    # workers of a sweep that build the same solver at once: one compiles, the others wait for
+    # it and load the library it wrote
+    with DirLock(out, "compile", wait=True):
+        return _compiled(out, source, compiler, flags, link, stem, backend)
+
+
+def _compiled(out: Path, source: str, compiler: str, flags, link, stem: str, backend: str) -> Path:
+    """The library ``<out>/<stem>.so``, compiled unless cached and whole (the caller holds the
+    cache directory's lock)."""
     lib = out / f"{stem}.so"
     recorded = lib.with_name(lib.name + ".sha256")
     if lib.exists():
