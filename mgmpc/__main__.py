@@ -18,9 +18,16 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from mgmpc import interrupt
+from mgmpc import batch, interrupt
 from mgmpc.callbacks import EMPTY_SWEEPS, SWEEP
-from mgmpc.config import ConfigError, check_targets, config_hash, register_configs, validate
+from mgmpc.config import (
+    ConfigError,
+    check_targets,
+    config_hash,
+    ocp_key,
+    register_configs,
+    validate,
+)
 from mgmpc.files import DirLock, os_error_line, yaml_error_line
 from mgmpc.progress import bar, quiet_console_in_sweep_job
 from mgmpc.slurm import IncompleteSweep, task_signals
@@ -59,7 +66,7 @@ def run(
     Interrupted
         On SIGINT/SIGTERM, after writing the steps so far with ``summary.json`` marked incomplete.
     """
-    validate(cfg)
+    scenario = validate(cfg)
     from mgmpc.resume import code_version, completed
 
     identity = {
@@ -76,39 +83,37 @@ def run(
         if interrupt.requested():  # a worker interrupted in an earlier job takes no new one
             raise KeyboardInterrupt
         with interrupt.running():
-            return _run_locked(cfg, run_dir, progress, identity)
+            return _run_locked(cfg, scenario, run_dir, progress, identity)
 
 
-def _run_locked(cfg: DictConfig, run_dir: Path, progress: bool, identity: dict) -> dict:
+def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identity: dict) -> dict:
     import pandas as pd
 
     from mgmpc import ground_truth
     from mgmpc.certificate import certify_closed_loop
     from mgmpc.horizon import build_horizon
     from mgmpc.loop import Interrupted, run_closed_loop
-    from mgmpc.ocp import build_ocp
+    from mgmpc.ocp import build_ocp, shared_ocp
     from mgmpc.perturb import perturb
     from mgmpc.records import RRD, predictions_frame, provenance, steps_frame, summarize, write_run
     from mgmpc.rerun_log import RunLog
-    from mgmpc.scenario import build_scenario
 
     config_text = yaml.safe_dump(OmegaConf.to_container(cfg, resolve=True), sort_keys=False)
     cfg, drawn = perturb(cfg)
     if drawn is not None:
         identity["perturbation"] = drawn
         try:
-            validate(cfg)
+            scenario = validate(cfg)
         except ConfigError as exc:  # e.g. the target drawn inside an obstacle: counted, not run
             rejected = {**identity, "status": "rejected", "reason": str(exc), "n_steps": 0}
             write_run(run_dir, {**rejected, "provenance": provenance()}, config_text)
             return rejected
     wall0 = time.perf_counter()
-    scenario = build_scenario(cfg.scenario)
     horizon = build_horizon(cfg.controller, scenario)
-    ocp = build_ocp(
+    ocp = shared_ocp(ocp_key(cfg), horizon, scenario, lambda: build_ocp(
         horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,
         cfg.controller.transcription,
-    )  # fmt: skip
+    ))  # fmt: skip
     build_s = time.perf_counter() - wall0
     rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
     steps_bar = bar(
@@ -212,6 +217,9 @@ def main(cfg: DictConfig) -> None:
         sweep_dir = _sweep_dir(hc, run_dir) if multirun else None
         # the bar of a single run only: a sweep has its own (mgmpc.callbacks.SweepProgress)
         with task_signals():  # in a SLURM/submitit task: its time limit ends the run like Ctrl-C
+            if multirun and hc.sweeper.get("_target_") == batch.SWEEPER_TARGET:
+                batch.run_task(cfg, hc, sweep_dir, run)  # many closed loops, each its own record
+                return
             s = run(cfg, run_dir, not multirun, list(hc.overrides.task), sweep_dir)
     except (ConfigError, OSError) as exc:
         # Exit here rather than in cli(): Hydra would first print its "Error executing job" line.
