@@ -391,6 +391,7 @@ def test_small_montecarlo_sweep_counts_its_rejected_draw(tmp_path):
         f"hydra.sweep.dir={root}",
     )
     assert proc.returncode == 0, proc.stderr
+    assert (root / "report" / "montecarlo.csv").is_file(), proc.stderr[-3000:]
     stats = pd.read_csv(root / "report" / "montecarlo.csv").set_index("quantity")
     assert stats.loc["cost_ratio_proposed_standard", "n"] == 1
     text = (root / "report" / "sweep.md").read_text()
