@@ -41,14 +41,15 @@ NOTES = ROOT / "tools" / "mutation_notes.yaml"
 # ~2 min a mutant on the shared 2-core machine.
 MODULE_TESTS = {
     "models": ("test_models.py",),
+    "projection": ("test_projection.py", "test_own_system.py"),
     "horizon": ("test_horizon.py",),
     "ocp": ("test_ocp.py",),
     "guess": ("test_guess.py",),
     "loop": ("test_loop.py",),
     "certificate": ("test_certificate.py",),
-    "metrics": ("test_metrics.py", "test_records.py"),
-    "records": ("test_records.py",),
-    "resume": ("test_resume.py",),
+    "metrics": ("test_metrics.py", "test_summary.py"),
+    "records": ("test_summary.py", "test_records.py"),
+    "resume": ("test_records.py", "test_resume.py"),
     "report/tables": ("test_tables.py",),
 }
 MODULES = tuple(MODULE_TESTS)
