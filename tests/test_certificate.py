@@ -264,3 +264,95 @@ def test_certify_maps_every_row_and_the_closed_loop_pairs_steps():
     assert cl.records[1].certificate == check(
         ocp, candidate(ocp, zero_plan(ocp), xs[1], 0.4), xs[1]
     )
+
+
+def test_candidate_brakes_at_the_end_of_the_first_segment_not_with_the_old_boundary_input():
+    """With a plant step equal to the first segment's, the last detailed input is the brake from
+    the rolled-out state, never the previous plan's boundary input u_ks; u_ks itself is zero and
+    the coarse inputs keep Z_CI (zero)."""
+    *_, ocp = make_problem("controller=proposed")
+    ks, seg = ocp.horizon.start[1], ocp.horizon.segments[0]
+    prev_u = [np.array([0.1 * k + 0.05, -0.01 * k - 0.02]) for k in range(ocp.horizon.n_nodes - 1)]
+    states, _ = ocp.node_values(np.zeros(ocp.n_w))
+    w_prev = trajectory(ocp, states, prev_u)
+    x = np.array([0.0, 1.0, 0.0, 0.1])
+    xs, us = ocp.node_values(candidate(ocp, ocp.unpack(w_prev), x, seg.dt))
+    np.testing.assert_allclose(us[: ks - 1], prev_u[1:ks])
+    brake = seg.model.ci_input(xs[ks - 1], seg.dt)
+    assert np.abs(brake - prev_u[ks]).max() > 0.1  # the two readings differ here
+    np.testing.assert_allclose(us[ks - 1], brake)
+    np.testing.assert_allclose(us[ks], 0.0)
+    assert all(np.allclose(u, 0.0) for u in us[ks + 1 :])
+
+
+@pytest.mark.parametrize(
+    ("bound", "u_ks"),
+    [("input_lower=[0.5,0.5]", [0.5, 0.5]), ("input_upper=[-0.5,-0.2]", [-0.5, -0.2])],
+)
+def test_boundary_input_is_zero_clipped_into_input_bounds_that_exclude_zero(bound, u_ks):
+    *_, ocp = make_problem("controller=proposed", f"scenario.models.detailed.{bound}")
+    _, us = ocp.node_values(candidate(ocp, zero_plan(ocp), np.zeros(4), 0.2))
+    np.testing.assert_allclose(us[ocp.horizon.start[1]], u_ks)
+
+
+def test_check_catches_a_state_below_its_lower_bound():
+    ocp = standard_n10()
+    below = np.array([0.0, 0.0, -5.5, 0.0])
+    cert = check(ocp, trajectory(ocp, [below] * 11, [[0, 0]] * 10), below)
+    assert (cert.feasible, cert.worst) == (False, "bound x_1[2]")
+    assert cert.violation == pytest.approx(0.5)
+
+
+def test_one_ocp_keeps_one_candidate_per_plant_step():
+    """The candidate functions are cached per OCP and plant step: a second plant step on the same
+    OCP builds its own (0.4 s shifts the inputs by two, 0.2 s by one)."""
+    ocp = standard_n10()
+    prev_u = [np.array([0.1 * k, -0.01 * k]) for k in range(10)]
+    w_prev = trajectory(ocp, [np.zeros(4)] * 11, prev_u)
+    for delta, shift in ((0.2, 1), (0.4, 2), (0.2, 1)):
+        _, us = ocp.node_values(candidate(ocp, ocp.unpack(w_prev), np.zeros(4), delta))
+        np.testing.assert_allclose(us[: 10 - shift], prev_u[shift:])
+        certs = certify(ocp, w_prev[None], np.zeros((1, 4)), delta)
+        w = candidate(ocp, ocp.unpack(w_prev), np.zeros(4), delta)
+        assert certs[0] == check(ocp, w, np.zeros(4))
+
+
+# Obstacle 0 moving at 5 m/s along x: at rest at p_x = 25 the robot is clear of it at t = 0 and
+# 1 m from its centre at node 1 at t = 3 s (violation 1 - (1/1.5)^2).
+MOVING = ("controller=standard_n10", "scenario.obstacles.0.vx=5.0")
+PARKED = np.array([25.0, 0.0, -0.1, 0.0])
+INSIDE = 1 - (1 / 1.5) ** 2
+
+
+def test_check_and_certify_put_a_moving_obstacle_where_the_time_says():
+    *_, ocp = make_problem(*MOVING)
+    w = trajectory(ocp, [PARKED] * 11, [[0, 0]] * 10)
+    assert check(ocp, w, PARKED) == check(ocp, w, PARKED, t=0.0)
+    assert check(ocp, w, PARKED).feasible
+    late = check(ocp, w, PARKED, t=3.0)
+    assert (late.feasible, late.worst) == (False, "obstacle0[k=1]")
+    assert late.violation == pytest.approx(INSIDE, rel=1e-12)
+    zero = np.zeros((1, ocp.n_w))
+    assert certify(ocp, zero, PARKED[None], 0.2) == certify(ocp, zero, PARKED[None], 0.2, t=0.0)
+    assert certify(ocp, zero, PARKED[None], 0.2)[0].feasible
+    both = certify(ocp, np.zeros((2, ocp.n_w)), np.array([PARKED, PARKED]), 0.2, t=[0.0, 3.0])
+    assert both[0].feasible and both[1] == late  # the candidate from rest is the rest itself
+
+
+def test_certify_closed_loop_checks_each_step_at_its_own_time():
+    from mgmpc.loop import ClosedLoop, StepRecord
+
+    *_, ocp = make_problem(*MOVING)
+    res = solve_result(np.zeros(ocp.n_vars), success=True)
+    records = [
+        StepRecord(s, t, PARKED, np.zeros(2), PARKED, res, 1, "none", ocp)
+        for s, t in ((0, 0.0), (1, 0.2), (15, 3.0))
+    ]
+    cl = ClosedLoop(records, np.zeros((4, 4)), np.zeros((3, 2)))
+    certify_closed_loop(ocp, cl, 0.2)
+    assert records[0].certificate is None and records[1].certificate.feasible
+    late = records[2].certificate
+    assert (late.feasible, late.worst) == (False, "obstacle0[k=1]")
+    assert late.violation == pytest.approx(INSIDE, rel=1e-12)
+    certify_closed_loop(ocp, cl, 0.2, tol=INSIDE + 1e-9)  # the loop's tolerance reaches check
+    assert records[2].certificate.feasible and records[2].certificate.violation == late.violation

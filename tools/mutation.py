@@ -184,12 +184,21 @@ def _git(*args: str) -> str:
     return out.stdout.strip()
 
 
-def run(modules: list[str], label: str, children: int) -> None:
+def run(modules: list[str], label: str, children: int, again: bool = False) -> None:
+    """mutmut over every mutant of each module, or with ``again`` over those its saved result
+    did not count as killed (after tests were added: a killed mutant stays killed), keeping the
+    full run's time and adding the rerun's (``again_s``)."""
     OUT.mkdir(parents=True, exist_ok=True)
     for module in modules:
-        log = ROOT / "mutants" / f"{module.replace('/', '_')}.log"
+        log = ROOT / "mutants" / f"{module.replace('/', '_')}{'.again' if again else ''}.log"
         log.parent.mkdir(exist_ok=True)
         print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
+        targets = [mutant_glob(module)]
+        if again:
+            old = json.loads(result_path(module, label).read_text())
+            targets = [m["name"] for m in old["not_killed"]]
+            if not targets:
+                continue
         t0 = time.perf_counter()
         env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
         with open(log, "w") as fh:
@@ -201,7 +210,7 @@ def run(modules: list[str], label: str, children: int) -> None:
                     "run",
                     "--max-children",
                     str(children),
-                    mutant_glob(module),
+                    *targets,
                 ],
                 cwd=ROOT,
                 env=env,
@@ -219,7 +228,11 @@ def run(modules: list[str], label: str, children: int) -> None:
         testing = (
             int(tried[-1][0]) / float(rate[-1]) if rate and tried and float(rate[-1]) else None
         )
-        result = collect(module, wall, testing)
+        if again:
+            result = {**collect(module, old["wall_s"], old["testing_s"]), "again_s": round(wall, 1)}
+            result["again_s"] += old.get("again_s", 0.0)
+        else:
+            result = collect(module, wall, testing)
         path = result_path(module, label)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=1) + "\n")
@@ -344,6 +357,9 @@ def main(argv: list[str] | None = None) -> None:
     p_run.add_argument("modules", nargs="*", metavar="MODULE", help=", ".join(MODULES))
     p_run.add_argument("--label", choices=("after", "before"), default="after")
     p_run.add_argument("--children", type=int, default=os.cpu_count() or 2)
+    p_run.add_argument(
+        "--again", action="store_true", help="rerun only the mutants not killed in the saved result"
+    )
     sub.add_parser("report", help="render reports/mutation.md from the saved results")
     p_col = sub.add_parser("collect", help="rewrite saved results from mutants/ (no run)")
     p_col.add_argument("modules", nargs="*", metavar="MODULE")
@@ -356,7 +372,7 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         parser.error(f"unknown module(s) {unknown}; the core is {', '.join(MODULES)}")
     if args.cmd == "run":
-        run(list(args.modules) or list(MODULES), args.label, args.children)
+        run(list(args.modules) or list(MODULES), args.label, args.children, args.again)
     elif args.cmd == "report":
         render()
     elif args.cmd == "collect":

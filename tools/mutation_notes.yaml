@@ -164,6 +164,93 @@ equivalent:
     line: return self.A(dt) @ np.asarray(x, float) + self.B(dt) @ np.asarray(u, None)
     why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
       np.asarray keeps their values'
+  mgmpc.certificate.x__candidate_expr__mutmut_74:
+    line: "*zip(ocp.x_index, states, strict=None),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__candidate_expr__mutmut_77:
+    line: "*zip(ocp.x_index, states, ),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__candidate_expr__mutmut_78:
+    line: "*zip(ocp.x_index, states, strict=False),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__candidate_expr__mutmut_81:
+    line: "*zip(ocp.u_index, inputs, strict=None),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__candidate_expr__mutmut_84:
+    line: "*zip(ocp.u_index, inputs, ),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__candidate_expr__mutmut_85:
+    line: "*zip(ocp.u_index, inputs, strict=False),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify__mutmut_22:
+    line: "p = np.array([ocp.parameter(xi, ti) for xi, ti in zip(x, times, strict=None)])"
+    why: "times is broadcast to the number of rows of x, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify__mutmut_25:
+    line: "p = np.array([ocp.parameter(xi, ti) for xi, ti in zip(x, times, )])"
+    why: "times is broadcast to the number of rows of x, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify__mutmut_26:
+    line: "p = np.array([ocp.parameter(xi, ti) for xi, ti in zip(x, times, strict=False)])"
+    why: "times is broadcast to the number of rows of x, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify_closed_loop__mutmut_24:
+    line: "for (_, r), c in zip(checked, certs, strict=None):"
+    why: "certify returns one certificate per row of previous, which has one row per checked pair, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify_closed_loop__mutmut_27:
+    line: "for (_, r), c in zip(checked, certs, ):"
+    why: "certify returns one certificate per row of previous, which has one row per checked pair, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x_certify_closed_loop__mutmut_28:
+    line: "for (_, r), c in zip(checked, certs, strict=False):"
+    why: "certify returns one certificate per row of previous, which has one row per checked pair, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.certificate.x__function__mutmut_6:
+    line: "w = ca.SX.sym(\"XXwXX\", ocp.n_w)"
+    why: "the name of a CasADi symbol only labels it: the function is called by position"
+  mgmpc.certificate.x__function__mutmut_7:
+    line: "w = ca.SX.sym(\"W\", ocp.n_w)"
+    why: "the name of a CasADi symbol only labels it: the function is called by position"
+  mgmpc.certificate.x__function__mutmut_13:
+    line: "p = ca.SX.sym(\"XXpXX\", ocp.layout.size)"
+    why: "the name of a CasADi symbol only labels it: the function is called by position"
+  mgmpc.certificate.x__function__mutmut_14:
+    line: "p = ca.SX.sym(\"P\", ocp.layout.size)"
+    why: "the name of a CasADi symbol only labels it: the function is called by position"
+  mgmpc.certificate.x__function__mutmut_53:
+    line: "key = (\"XXcertificateXX\", kind, None if delta is None else round(float(delta), 12))"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.certificate.x__function__mutmut_54:
+    line: "key = (\"CERTIFICATE\", kind, None if delta is None else round(float(delta), 12))"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.certificate.x__variable_labels__mutmut_10:
+    line: "return ocp.derived_value(None, build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.certificate.x__variable_labels__mutmut_14:
+    line: "return ocp.derived_value((\"XXvariable_labelsXX\",), build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.certificate.x__variable_labels__mutmut_15:
+    line: "return ocp.derived_value((\"VARIABLE_LABELS\",), build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.certificate.x__function__mutmut_63:
+    line: "key = (\"certificate\", kind, None if delta is None else round(float(delta), 13))"
+    why: "keys differ only for plant steps equal to 12 digits but not to 13, for which the cached function was built with a step 1e-12 s off; no config gives two such steps"
+  mgmpc.certificate.x__candidate_expr__mutmut_20:
+    line: "if j_out == 0 and t_old <= first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs"
+    why: "differs only when a node time plus the plant step equals the first segment's end minus 1e-12 exactly; the margin is there to absorb rounding of sums that hit the end itself"
+  mgmpc.certificate.x_candidate__mutmut_1:
+    line: "def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 1.0) -> np.ndarray:"
+    why: "the candidate is built from the previous solution and the measured state (p[:nx]) only: the time enters the constraints, which candidate does not evaluate"
+  mgmpc.certificate.x_candidate__mutmut_18:
+    line: "return np.asarray(_function(ocp, \"candidate\", delta)(previous.w, ocp.parameter(x, ))).ravel()"
+    why: "the candidate is built from the previous solution and the measured state (p[:nx]) only: the time enters the constraints, which candidate does not evaluate"
+  mgmpc.certificate.x_certify__mutmut_10:
+    line: "times = np.broadcast_to(np.asarray(t, None), (x.shape[0],))"
+    why: "ocp.parameter writes float(t) into a float vector, so the dtype of the time array does not matter"
+  mgmpc.certificate.x_certify__mutmut_12:
+    line: "times = np.broadcast_to(np.asarray(t, ), (x.shape[0],))"
+    why: "ocp.parameter writes float(t) into a float vector, so the dtype of the time array does not matter"
+  mgmpc.certificate.x_certify__mutmut_43:
+    line: "return _certificates(ocp, _function(ocp, \"XXcertifyXX\", delta), previous, p, tol)"
+    why: "any kind other than check and candidate builds the certify function, and the renamed kind is also its cache key"
+  mgmpc.certificate.x_certify__mutmut_44:
+    line: "return _certificates(ocp, _function(ocp, \"CERTIFY\", delta), previous, p, tol)"
+    why: "any kind other than check and candidate builds the certify function, and the renamed kind is also its cache key"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
