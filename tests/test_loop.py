@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from conftest import make_problem, solve_result
 
-from mgmpc.certificate import certify_closed_loop
+from mgmpc.certificate import certify_closed_loop, check
 from mgmpc.guess import hold, homotopy, shifted
 from mgmpc.loop import STOP, Interrupted, _best, run_closed_loop
 from mgmpc.records import summarize
@@ -169,6 +169,17 @@ def test_best_start_is_the_successful_one_of_least_objective_with_effort_summed(
     assert _best([only]) is only
 
 
+def test_best_start_sums_the_function_evaluations_and_keeps_its_other_solver_info():
+    def start(objective, func_count, name):
+        return solve_result(np.zeros(3), objective, info={"func_count": func_count, "name": name})
+
+    best = _best([start(3.0, 10, "a"), start(2.0, 7, "b"), start(5.0, 1, "c")])
+    assert best.info == {"func_count": 18, "name": "b"}
+    # a backend that does not count evaluations: nothing is added
+    plain = _best([solve_result(np.zeros(3), 1.0, info={"name": "a"})] * 2)
+    assert plain.info == {"name": "a"}
+
+
 def test_multistart_loop_applies_the_best_start_and_sums_its_effort():
     _cfg, scenario, _h, ocp = make_problem("controller=gran")
     seen = []
@@ -230,15 +241,20 @@ def test_brake_fallback_stops_a_moving_robot():
 def test_solver_output_fallback_clips_the_failed_first_input():
     _cfg, scenario, _h, ocp = make_problem("controller=standard_n10")
 
+    first = [np.nan, 5.0]
+
     def failing(x, w0, t=0.0):
         w = np.zeros(ocp.n_vars)
-        w[ocp.u_index[0]] = [np.nan, 5.0]
+        w[ocp.u_index[0]] = first
         return result(0.0, False, w=w)
 
     ocp.solve = failing
     cl = run_closed_loop(ocp, scenario, 1, 0.2, fallback="solver_output")
     assert cl.records[0].fallback == "solver_output"
     np.testing.assert_array_equal(cl.U[0], [0.0, 0.5])  # NaN -> 0, 5 -> the bound 0.5
+    first[:] = [-5.0, -np.inf]
+    cl = run_closed_loop(ocp, scenario, 1, 0.2, fallback="solver_output")
+    np.testing.assert_array_equal(cl.U[0], [-3.0, -0.5])  # the lower bounds
 
 
 def test_previous_plan_is_used_while_its_first_segment_lasts_then_brake():
@@ -284,3 +300,83 @@ def test_stop_flag_interrupts_with_the_steps_done():
     partial = info.value.partial
     assert len(partial.records) == 3 and partial.X.shape == (4, 4) and partial.U.shape == (3, 2)
     assert str(info.value) == "interrupted after 3 steps"
+
+
+def recording_solves(ocp):
+    """Replace ``ocp.solve`` by one that records (x, w0, t) of every call."""
+    seen, real = [], ocp.solve
+
+    def recording(x, w0, t=0.0):
+        seen.append((np.array(x), np.array(w0), t))
+        return real(x, w0, t)
+
+    ocp.solve = recording
+    return seen
+
+
+MOVING = ("controller=standard_n10", "scenario.obstacles.0.vx=-1.0")
+
+
+def test_a_moving_obstacle_is_avoided_where_it_is_at_each_solve():
+    """Every solve is posed at the loop's time: its solution keeps clear of the obstacle where it
+    is then (posed at t = 0, steps 3 .. 9 cut into it by up to 0.68)."""
+    _cfg, scenario, _h, ocp = make_problem(*MOVING)
+    seen = recording_solves(ocp)
+    cl = run_closed_loop(ocp, scenario, 10, 0.2)
+    assert [t for *_, t in seen] == pytest.approx([0.2 * k for k in range(10)])
+    for r in cl.records:
+        assert r.result.success
+        assert check(ocp, r.result.w, r.x, t=r.t).violation < 1e-6
+
+
+def test_multistart_guesses_follow_the_moving_obstacle_and_first_guess_multistart():
+    _cfg, scenario, _h, ocp = make_problem(*MOVING)
+    seen = recording_solves(ocp)
+    cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="shifted", first_guess="multistart")
+    assert [r.n_starts for r in cl.records] == [4, 1]  # four homotopy classes, then shifted
+    seen.clear()
+    cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="multistart", guess_speed=1.5)
+    x1, t1 = cl.records[1].x, 0.2
+    for (_, w0, _), sides in zip(seen[4:8], itertools.product((1.0, -1.0), repeat=2), strict=True):
+        np.testing.assert_array_equal(w0, homotopy(ocp, scenario, x1, sides, 1.5, t1))
+    assert cl.records[1].n_starts == 5  # and the shifted previous solution
+
+
+def test_hold_rest_holds_the_position_at_rest():
+    _cfg, scenario, _h, ocp = make_problem("controller=proposed", "scenario.x0=[0,1.0,0,0.2]")
+    seen = recording_solves(ocp)
+    run_closed_loop(ocp, scenario, 1, 0.2, hold_mode="rest")
+    np.testing.assert_array_equal(seen[0][1], hold(ocp, scenario.x0, "rest"))
+    assert not np.array_equal(seen[0][1], hold(ocp, scenario.x0))
+
+
+def test_jitter_multiplies_each_entry_by_one_plus_jitter_times_a_normal_draw():
+    _cfg, scenario, _h, ocp = make_problem("controller=proposed", "scenario.x0=[0,1.0,0,0.2]")
+    seen = recording_solves(ocp)
+    cl = run_closed_loop(ocp, scenario, 2, 0.2, jitter=0.05, jitter_seed=7)
+    rng = np.random.default_rng(7)
+    plain = [
+        hold(ocp, scenario.x0),
+        shifted(ocp, cl.records[0].result.w, cl.records[1].x, 0.2),
+    ]
+    for (_, w0, _), w in zip(seen, plain, strict=True):
+        np.testing.assert_allclose(w0, w * (1.0 + 0.05 * rng.standard_normal(w.shape)), rtol=1e-15)
+
+
+def test_plan_is_used_up_exactly_at_the_end_of_its_first_segment():
+    """Plant step 0.25 s = the first segment's: 10 failures after the first solve are 0.25 ..
+    2.5 s into its plan, and at 2.5 s, its end, the loop brakes."""
+    _cfg, scenario, _h, ocp = make_problem(
+        "controller=standard_n10", "controller.segments.0.dt=0.25"
+    )
+    real = ocp.solve
+
+    def fails_after_one(x, w0, t=0.0):
+        res = real(x, w0, t)
+        res.success = t == 0.0
+        return res
+
+    ocp.solve = fails_after_one
+    cl = run_closed_loop(ocp, scenario, 11, 0.25)
+    assert ocp.horizon.times[10] == 2.5 == 10 * 0.25
+    assert [r.fallback for r in cl.records] == ["none"] + ["previous_plan"] * 9 + ["brake"]

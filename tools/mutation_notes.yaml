@@ -251,6 +251,33 @@ equivalent:
   mgmpc.certificate.x_certify__mutmut_44:
     line: "return _certificates(ocp, _function(ocp, \"CERTIFY\", delta), previous, p, tol)"
     why: "any kind other than check and candidate builds the certify function, and the renamed kind is also its cache key"
+  mgmpc.loop.x_run_closed_loop__mutmut_3:
+    line: "fallback: str = \"XXprevious_planXX\","
+    why: "the loop only asks whether fallback is 'solver_output'; every other value, the renamed default too, is previous_plan then brake"
+  mgmpc.loop.x_run_closed_loop__mutmut_4:
+    line: "fallback: str = \"PREVIOUS_PLAN\","
+    why: "the loop only asks whether fallback is 'solver_output'; every other value, the renamed default too, is previous_plan then brake"
+  mgmpc.loop.x_run_closed_loop__mutmut_6:
+    line: "first_guess: str = \"XXholdXX\","
+    why: "initial_guesses only asks whether first is 'multistart'; every other value, the renamed default too, is hold"
+  mgmpc.loop.x_run_closed_loop__mutmut_7:
+    line: "first_guess: str = \"HOLD\","
+    why: "initial_guesses only asks whether first is 'multistart'; every other value, the renamed default too, is hold"
+  mgmpc.loop.x_run_closed_loop__mutmut_17:
+    line: "rng = np.random.default_rng(jitter_seed) if (jitter) or True else None"
+    why: "with jitter 0 every guess is multiplied by 1 + 0 * N(0, 1) = 1 exactly, and nothing else draws from the generator"
+  mgmpc.loop.x_run_closed_loop__mutmut_28:
+    line: "tau = 1.0 if last_ok is None else (t - last_ok.step) * dt"
+    why: "tau is read only with a previous solution (the guesses' delta, the previous_plan fallback), and there is none while last_ok is None"
+  mgmpc.loop.x__closed_loop__mutmut_10:
+    line: "U = np.array([r.u for r in records]).reshape(-2, scenario.plant.nu)"
+    why: "numpy's reshape takes any negative size as the one unknown dimension"
+  mgmpc.loop.x_run_closed_loop__mutmut_142:
+    line: "u=np.asarray(u, None),"
+    why: "every branch gives u as a float array already (a slice of w, np.clip of floats, sample_plan, ci_input)"
+  mgmpc.loop.x_run_closed_loop__mutmut_144:
+    line: "u=np.asarray(u, ),"
+    why: "every branch gives u as a float array already (a slice of w, np.clip of floats, sample_plan, ci_input)"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
