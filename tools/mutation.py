@@ -186,8 +186,9 @@ def _git(*args: str) -> str:
 
 def run(modules: list[str], label: str, children: int, again: bool = False) -> None:
     """mutmut over every mutant of each module, or with ``again`` over those its saved result
-    did not count as killed (after tests were added: a killed mutant stays killed), keeping the
-    full run's time and adding the rerun's (``again_s``)."""
+    did not count as killed and the notes do not argue equivalent (after tests were added: a
+    killed mutant stays killed), keeping the full run's time and adding the rerun's
+    (``again_s``)."""
     OUT.mkdir(parents=True, exist_ok=True)
     for module in modules:
         log = ROOT / "mutants" / f"{module.replace('/', '_')}{'.again' if again else ''}.log"
@@ -196,7 +197,12 @@ def run(modules: list[str], label: str, children: int, again: bool = False) -> N
         targets = [mutant_glob(module)]
         if again:
             old = json.loads(result_path(module, label).read_text())
-            targets = [m["name"] for m in old["not_killed"]]
+            equivalent = load_notes().get("equivalent") or {}
+            targets = [  # the survivors not argued equivalent (for the same mutated line)
+                m["name"]
+                for m in old["not_killed"]
+                if equivalent.get(m["name"], {}).get("line") != m["mutated"]
+            ]
             if not targets:
                 continue
         t0 = time.perf_counter()
