@@ -198,3 +198,119 @@ def test_homotopy_leaves_a_node_on_the_inflated_outline_and_a_start_at_the_targe
     at_target = np.array([20.0, 0.0, 1.1, 0.0])
     xs, _ = ocp.node_values(homotopy(ocp, scenario, at_target, (1.0,), 2.0))
     assert all(np.array_equal(s, at_target) for s in xs)  # no direction, no motion, no NaN
+
+
+def test_homotopy_pushes_nodes_out_of_a_moving_obstacle_where_it_is_at_the_node_time():
+    """The circle (semi-axes 1.65 inflated, centre y = -0.1) moves at -1 m/s from x = 10; the
+    line runs at 10 m/s from the origin. At time t, node k (t_k = 0.2 k) meets the circle at
+    10 - (t + t_k)."""
+    from mgmpc.guess import homotopy
+
+    circle = "scenario.obstacles=[{name: c, a: 1.5, b: 1.5, x: 10.0, y: -0.1, vx: -1.0}]"
+    _, scenario, h, ocp = make_problem("controller=standard_n10", circle)
+    px = np.minimum(10.0 * h.times, 20.0)
+    for t in (0.0, 1.0):
+        cx = 10.0 - (t + h.times)
+        inside = ((px - cx) / 1.65) ** 2 + (0.1 / 1.65) ** 2 < 1
+        py = np.where(inside, -0.1 + 1.65 * np.sqrt(np.clip(1 - ((px - cx) / 1.65) ** 2, 0, 1)), 0)
+        xs, _ = ocp.node_values(homotopy(ocp, scenario, np.zeros(4), (1.0,), 10.0, t))
+        np.testing.assert_allclose([s[2] for s in xs[1:]], py[1:], atol=1e-12)
+        assert inside.sum() == (2 if t == 0.0 else 1)  # t = 0: nodes 4, 5; t = 1: node 4
+    default = homotopy(ocp, scenario, np.zeros(4), (1.0,), 10.0)
+    np.testing.assert_array_equal(default, homotopy(ocp, scenario, np.zeros(4), (1.0,), 10.0, 0.0))
+
+
+def test_homotopy_moves_towards_a_target_less_than_a_metre_away_and_needs_one_side_each():
+    from mgmpc.guess import homotopy
+
+    _, scenario, h, ocp = make_problem("controller=standard_n10")
+    x = np.array([19.4, 0.0, 0.0, 0.0])  # 0.6 m from the target (20, 0)
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, x, (1.0, 1.0), 2.0))
+    np.testing.assert_allclose([s[0] for s in xs], 19.4 + np.minimum(2.0 * h.times, 0.6))
+    with pytest.raises(ValueError):
+        homotopy(ocp, scenario, x, (1.0,), 2.0)  # two obstacles, one side
+
+
+def test_homotopy_measures_the_height_in_semi_axes_and_clips_to_the_corridor():
+    from mgmpc.guess import homotopy
+
+    # a line 1 m above the centre of the circle (1.65 inflated): inside where |p_x - 10| < 1.31
+    _, scenario, _h, ocp = make_problem(
+        "controller=standard_n10",
+        "scenario.obstacles=[{name: c, a: 1.5, b: 1.5, x: 10.0, y: -0.1}]",
+        "scenario.x0=[0,0,0.9,0]",
+        "scenario.x_ref=[20,0,0.9,0]",
+    )
+    xs, _ = ocp.node_values(homotopy(ocp, scenario, scenario.x0, (1.0,), 10.0))
+    px = np.array([s[0] for s in xs])
+    lifted = np.array([s[2] for s in xs]) != 0.9
+    np.testing.assert_array_equal(lifted, np.abs(px - 10.0) < np.sqrt(1.65**2 - 1.0))
+    assert lifted.sum() == 1  # node 5, at p_x = 10
+    # an obstacle taller than the corridor (|p_y| <= 5): pushed to its edge, not beyond
+    _, scenario, _, ocp = make_problem(
+        "controller=standard_n10", "scenario.obstacles=[{name: c, a: 1.0, b: 5.0, x: 10.0, y: 0.0}]"
+    )
+    for side in (1.0, -1.0):
+        xs, _ = ocp.node_values(homotopy(ocp, scenario, np.zeros(4), (side,), 10.0))
+        assert xs[5][0] == 10.0 and xs[5][2] == side * 5.0  # 5.5 inflated, clipped at 5
+
+
+def test_multistart_guesses_pass_each_side_at_the_time_now_by_default_at_two_metres_a_second():
+    from mgmpc.guess import homotopy
+
+    _, scenario, _h, ocp = make_problem("controller=standard_n10", "scenario.obstacles.0.vx=-1.0")
+    x = np.array([6.0, 0.5, 0.0, 0.0])  # 4 m before the circle: the guesses cross it
+    sides = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+    for t, kw in ((0.0, {}), (1.0, {"t": 1.0})):
+        starts = initial_guesses("multistart", ocp, scenario, x, None, 0.0, **kw)
+        for w, side in zip(starts, sides, strict=True):
+            np.testing.assert_array_equal(w, homotopy(ocp, scenario, x, side, 2.0, t))
+    above, below = starts[0], starts[2]  # the sides differ: some node is inside the circle
+    assert not np.array_equal(above, below)
+    later = initial_guesses("multistart", ocp, scenario, x, None, 0.0, t=1.0)[0]
+    assert not np.array_equal(later, initial_guesses("multistart", ocp, scenario, x, None, 0.0)[0])
+
+
+def test_hold_keeps_the_whole_state_unless_asked_for_rest():
+    _, scenario, _h, ocp = make_problem("controller=standard_n10")
+    x = np.array([1.0, 0.5, -0.3, 0.2])
+    for kw in ({}, {"hold_mode": "state"}):
+        (w,) = initial_guesses("hold", ocp, scenario, x, None, 0.0, **kw)
+        np.testing.assert_array_equal(w, hold(ocp, x))
+    assert not np.array_equal(hold(ocp, x), hold(ocp, x, "rest"))
+
+
+def test_sample_plan_at_a_segment_end_is_the_next_segments_first_node():
+    """At the end of the first segment the sample is the coarse segment's first node with its
+    input (not the last detailed input projected)."""
+    _, _, _h, ocp = make_problem("controller=proposed")
+    w = np.random.default_rng(2).normal(size=ocp.n_w)
+    plan = ocp.unpack(w)
+    joint = sample_plan(plan, ocp, plan.times[0][-1], 1)
+    np.testing.assert_allclose(joint, [*plan.states[1][0], *plan.inputs[1][0]], rtol=1e-12)
+
+
+def test_guesses_through_a_nonlinear_projection_node_by_node():
+    """The vehicle's bicycle-to-point projection is a function, not a matrix: hold and shifted
+    run node by node. Hold: the state in the detailed nodes, its position in the coarse ones;
+    shifted by half a step: midpoints of the detailed states, inputs held."""
+    _, _, h, ocp = make_problem("scenario=vehicle", "controller=vehicle/proposed")
+    assert not h.linear and h.start[1] == 10
+    x = np.array([3.0, 1.0, 0.2, 20.0])  # p_x, p_y, heading, speed
+    xs, us = ocp.node_values(hold(ocp, x))
+    assert all(np.array_equal(s, x) for s in xs[:11])
+    assert all(np.array_equal(s, x[:2]) for s in xs[11:])
+    assert not np.concatenate(us).any()
+    xs, _ = ocp.node_values(hold(ocp, x, "rest"))
+    np.testing.assert_array_equal(xs[0], x)
+    assert all(np.array_equal(s, [3.0, 1.0, 0.2, 0.0]) for s in xs[1:11])
+    rng = np.random.default_rng(1)
+    states, inputs = ocp.node_values(np.zeros(ocp.n_w))
+    prev_x = [rng.normal(size=s.shape) for s in states]
+    prev_u = [rng.normal(size=u.shape) for u in inputs]
+    x_now = np.array([7.0, 1.5, 0.1, 19.0])
+    xs, us = ocp.node_values(shifted(ocp, ocp.pack(prev_x, prev_u), x_now, 0.1))
+    np.testing.assert_array_equal(xs[0], x_now)
+    for k in range(1, 10):
+        np.testing.assert_allclose(xs[k], (prev_x[k] + prev_x[k + 1]) / 2, rtol=1e-12)
+        np.testing.assert_array_equal(us[k], prev_u[k])

@@ -278,6 +278,81 @@ equivalent:
   mgmpc.loop.x_run_closed_loop__mutmut_144:
     line: "u=np.asarray(u, ),"
     why: "every branch gives u as a float array already (a slice of w, np.clip of floats, sample_plan, ci_input)"
+  mgmpc.guess.x__hold_nodes__mutmut_17:
+    line: "if k <= h.n_nodes - 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x__hold_nodes__mutmut_18:
+    line: "if k < h.n_nodes + 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x__shifted_nodes__mutmut_15:
+    line: "if k <= h.n_nodes - 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x__shifted_nodes__mutmut_16:
+    line: "if k < h.n_nodes + 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x_homotopy__mutmut_123:
+    line: "if k <= h.n_nodes - 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x_homotopy__mutmut_124:
+    line: "if k < h.n_nodes + 1:"
+    why: "OCP.pack writes the inputs of u_index (n_nodes - 1 of them) in order: an input made for the last node is never written"
+  mgmpc.guess.x__shifted_nodes__mutmut_22:
+    line: "states[0] = np.zeros_like(states[1])  # replaced by the measured state"
+    why: "node 1 belongs to the first segment (every segment has a step, a boundary node belongs to the earlier one), so states[1] has the shape of states[0]"
+  mgmpc.guess.x_hold__mutmut_7:
+    line: "x = np.asarray(x, None)"
+    why: "the state is a float vector (the measured state, a row of X) and only enters products with float matrices and a float w"
+  mgmpc.guess.x_hold__mutmut_9:
+    line: "x = np.asarray(x, )"
+    why: "the state is a float vector (the measured state, a row of X) and only enters products with float matrices and a float w"
+  mgmpc.guess.x_homotopy__mutmut_130:
+    line: "states[0] = np.asarray(x, None)"
+    why: "the state is a float vector (the measured state, a row of X) and only enters products with float matrices and a float w"
+  mgmpc.guess.x_homotopy__mutmut_132:
+    line: "states[0] = np.asarray(x, )"
+    why: "the state is a float vector (the measured state, a row of X) and only enters products with float matrices and a float w"
+  mgmpc.guess.x_initial_guesses__mutmut_61:
+    line: "return [np.array(previous, None)]"
+    why: "previous is the float vector w of a solve: np.array copies it with its own dtype"
+  mgmpc.guess.x_initial_guesses__mutmut_63:
+    line: "return [np.array(previous, )]"
+    why: "previous is the float vector w of a solve: np.array copies it with its own dtype"
+  mgmpc.guess.x_hold__mutmut_18:
+    line: "H = ocp.derived_value(None, lambda: frozen(_hold_nodes(ocp, np.eye(first.nx))))"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.guess.x_hold__mutmut_22:
+    line: "H = ocp.derived_value((\"XXholdXX\",), lambda: frozen(_hold_nodes(ocp, np.eye(first.nx))))"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.guess.x_hold__mutmut_23:
+    line: "H = ocp.derived_value((\"HOLD\",), lambda: frozen(_hold_nodes(ocp, np.eye(first.nx))))"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.guess.x_shifted__mutmut_6:
+    line: "(\"XXshiftedXX\", round(float(delta), 12)),"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.guess.x_shifted__mutmut_7:
+    line: "(\"SHIFTED\", round(float(delta), 12)),"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.guess.x_shifted__mutmut_13:
+    line: "(\"shifted\", round(float(delta), 13)),"
+    why: "keys differ only for plant steps equal to 12 digits but not to 13, for which the cached operator was built with a step 1e-12 s off; no config gives two such steps"
+  mgmpc.guess.x_initial_guesses__mutmut_2:
+    line: "first: str = \"XXholdXX\","
+    why: "initial_guesses only asks whether first is 'multistart'; every other value, the renamed default too, is hold"
+  mgmpc.guess.x_initial_guesses__mutmut_3:
+    line: "first: str = \"HOLD\","
+    why: "initial_guesses only asks whether first is 'multistart'; every other value, the renamed default too, is hold"
+  mgmpc.guess.x_homotopy__mutmut_63:
+    line: "half = b * np.sqrt(np.clip(1 - ((pos[inside, 0] - cx_in) / a) ** 2, None, None))"
+    why: "a node is inside only if ((p_x - c_x)/a)^2 < 1 - ((p_y - c_y)/b)^2 <= 1, so the clipped value is never negative"
+  mgmpc.guess.x_sample_plan__mutmut_34:
+    line: "n = int(np.clip(np.searchsorted(ts, t, side=\"right\") - 1, None, len(us) - 1))"
+    why: "sample_plan's callers ask for t >= 0, and segment i is chosen with t >= its first time, so the index is never below 0"
+  mgmpc.guess.x_sample_plan__mutmut_35:
+    line: "n = int(np.clip(np.searchsorted(ts, t, side=\"right\") - 1, 0, None))"
+    why: "segment i is chosen with t < its last time, so searchsorted(..., 'right') - 1 <= len(ts) - 2 = len(us) - 1 already"
+  mgmpc.guess.x_sample_plan__mutmut_50:
+    line: "n = int(np.clip(np.searchsorted(ts, t, side=\"right\") - 1, 0, len(us) + 1))"
+    why: "segment i is chosen with t < its last time, so searchsorted(..., 'right') - 1 <= len(ts) - 2 = len(us) - 1 already"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
