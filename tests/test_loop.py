@@ -334,11 +334,14 @@ def test_multistart_guesses_follow_the_moving_obstacle_and_first_guess_multistar
     seen = recording_solves(ocp)
     cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="shifted", first_guess="multistart")
     assert [r.n_starts for r in cl.records] == [4, 1]  # four homotopy classes, then shifted
-    seen.clear()
+    # from x = 5 m the guesses reach the circle within 2 s
+    _cfg, scenario, _h, ocp = make_problem(*MOVING, "scenario.x0=[5.0,0,0,0]")
+    seen = recording_solves(ocp)
     cl = run_closed_loop(ocp, scenario, 2, 0.2, guess="multistart", guess_speed=1.5)
     x1, t1 = cl.records[1].x, 0.2
     for (_, w0, _), sides in zip(seen[4:8], itertools.product((1.0, -1.0), repeat=2), strict=True):
         np.testing.assert_array_equal(w0, homotopy(ocp, scenario, x1, sides, 1.5, t1))
+    assert not np.array_equal(seen[4][1], homotopy(ocp, scenario, x1, (1.0, 1.0), 1.5, 0.0))
     assert cl.records[1].n_starts == 5  # and the shifted previous solution
 
 
