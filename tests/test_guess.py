@@ -281,9 +281,11 @@ def test_hold_keeps_the_whole_state_unless_asked_for_rest():
 
 
 def test_sample_plan_at_a_segment_end_is_the_next_segments_first_node():
-    """At the end of the first segment the sample is the coarse segment's first node with its
-    input (not the last detailed input projected)."""
-    _, _, _h, ocp = make_problem("controller=proposed")
+    """At the end of the first segment the sample is the coarse segment's first node, the
+    projection of (x_ks, u_ks), not of (x_ks, u_(ks-1)): a projection whose v reads the force
+    tells the two apart."""
+    reads_u = "[[1,0,0,0,0,0],[0,0,1,0,0,0],[0,1,0,0,0.1,0],[0,0,0,1,0,0]]"
+    _, _, _h, ocp = make_problem("controller=proposed", f"scenario.projections.0.matrix={reads_u}")
     w = np.random.default_rng(2).normal(size=ocp.n_w)
     plan = ocp.unpack(w)
     joint = sample_plan(plan, ocp, plan.times[0][-1], 1)

@@ -286,26 +286,23 @@ def render() -> None:
     lines += ["", "## Score per module", "", notes.get("score_intro", "").strip(), ""]
     lines += [
         "| module | mutants | killed | survived | equivalent | no tests | timeout | score % "
-        "| run s |",
-        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|",
+        "| killed % | run s | again s |",
+        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|",
     ]
     for label, results in (("before", before), ("after", after)):
-        for module in MODULES:
-            r = results.get(module)
-            if r is None:
-                continue
+        rows = [(module, results[module]) for module in MODULES if module in results]
+        if len(rows) > 1:
+            total = {s: sum(r[s] for _, r in rows) for s in (*_STATUSES, "mutants")}
+            total["score_pct"] = score(total)
+            for key in ("wall_s", "again_s"):
+                total[key] = sum(r.get(key, 0.0) for _, r in rows)
+            rows.append(("**all**", total))
+        for module, r in rows:
+            raw = round(100.0 * r["killed"] / r["mutants"], 1) if r["mutants"] else None
             lines.append(
                 f"| {module} ({label}) | {r['mutants']} | {r['killed']} | {r['survived']} | "
                 f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['score_pct']} | "
-                f"{r['wall_s']:.0f} |"
-            )
-        if results:
-            total = {s: sum(r[s] for r in results.values()) for s in (*_STATUSES, "mutants")}
-            wall = sum(r["wall_s"] for r in results.values())
-            lines.append(
-                f"| **all ({label})** | {total['mutants']} | {total['killed']} | "
-                f"{total['survived']} | {total['equivalent']} | {total['no tests']} | "
-                f"{total['timeout']} | {score(total)} | {wall:.0f} |"
+                f"{raw} | {r['wall_s']:.0f} | {r.get('again_s', 0.0):.0f} |"
             )
     conditions = sorted({(r["commit"], r["date"][:10], r["mutmut"]) for r in after.values()})
     if conditions:

@@ -3,7 +3,7 @@ intro: >-
   A mutation tester changes the code one small piece at a time (a `<` into `<=`, a `+` into a
   `-`, a number, a string, an argument dropped) and runs the tests against each such mutant: a
   test suite that lets a mutant pass would also let that bug pass. `make mutation` runs mutmut
-  3.8.1 over the ten core modules in turn, `make mutation MODULE=certificate` over one. mutmut
+  3.8.1 over the eleven core modules in turn, `make mutation MODULE=certificate` over one. mutmut
   copies the code into `mutants/`, learns from one run of the core's test files which tests call
   which function, and then runs every mutant, forked from that warm process, against the tests
   of the module's own test file (`MODULE_TESTS` in tools/mutation.py) that call the mutated
@@ -35,15 +35,20 @@ removed_tests:
     why: implied by test_number_of_decision_variables (76 < 88 in its table); 6 s of `make test`
     now: removed
 score_intro: >-
-  score = (killed + timeout) / (mutants - equivalent). "no tests": no test of the module's file
-  calls the mutated function. "run s": wall time of the module's `make mutation MODULE=...` on
-  the shared 2-core machine (2 mutants at a time), including mutmut's one-off run of the test
-  files to learn which tests call which function (in the first module's figure) and its run of
-  the module's tests without a mutant; the load average at the end of each run is in its JSON
-  file. Before: the tests at a242430 (main 9df9c0d with scipy declared), each module against the
-  files that held its tests then (metrics: test_loop.py and test_certificate.py; records:
-  test_sweeps.py, test_rerun.py and test_loop.py; resume: test_sweeps.py; report/tables:
-  test_loop.py).
+  score = (killed + timeout) / (mutants - equivalent); "killed %" = killed / mutants, with no
+  mutant set aside as equivalent. "no tests": no test of the module's files calls the mutated
+  function. "run s": wall time of the module's full `make mutation MODULE=...` run on the shared
+  2-core machine (2 mutants at a time, other developers' jobs running: load average 5-9),
+  including mutmut's run of the test files to learn which tests call which function; "again s":
+  the reruns of the survivors after tests were added (`python tools/mutation.py run --again
+  MODULE`). Before: the code and tests of 9df9c0d (main before issue 17's test work) with
+  tools/mutation.py, the [tool.mutmut] section and the conftest hook that keeps a mutant to its
+  module's test files copied in, each module against the files that held its tests then
+  (certificate: test_certificate.py; loop: test_loop.py; metrics: test_loop.py and
+  test_certificate.py; records: test_sweeps.py, test_rerun.py and test_loop.py; resume:
+  test_sweeps.py; report/tables: test_loop.py). Its code differs (no projection.py, no
+  parameter layout), so its mutants are not the same ones, and none is set aside as equivalent
+  there: compare its score with the after rows' "killed %".
 equivalent_intro: >-
   A mutant is equivalent when no input reachable through the module's callers behaves
   differently. Each line gives the reason; tools/mutation.py checks that the recorded mutated
