@@ -326,3 +326,86 @@ def test_unpack_of_three_segments_and_pack_of_columns():
     np.testing.assert_array_equal(cols.states[2][:, :, 1], 2 * plan.states[2])
     xs2, us2 = ocp.node_values(W)
     np.testing.assert_array_equal(ocp.pack(xs2, us2), W)
+
+
+def test_quadratic_cost_with_an_input_reference_by_hand():
+    import casadi as ca
+
+    from mgmpc.ocp import quadratic_cost
+
+    x, u, Q, R = (
+        np.array([1.0, 2.0]),
+        np.array([3.0, 4.0]),
+        np.array([1.0, 2.0]),
+        np.array([0.5, 0.25]),
+    )
+    ref, u_ref = np.array([0.0, 1.0]), np.array([1.0, 1.0])
+    hand = 1 + 2 * 1 + 0.5 * 2**2 + 0.25 * 3**2  # 7.25
+    assert quadratic_cost(x, u, Q, R, ref, u_ref) == hand
+    sym = quadratic_cost(ca.DM(x), ca.DM(u), Q, R, ca.DM(ref), ca.DM(u_ref))
+    assert float(sym) == hand
+
+
+def test_scenario_as_parameters_splits_p_and_solves_another_scenario():
+    """With controller.scenario_parameters the obstacles and the reference are entries of p:
+    p = [x (4), t, obstacles (6 each: x, y, a, b, vx, vy), x_ref (4), u_ref (2)]."""
+    import casadi as ca
+
+    from mgmpc.guess import hold
+
+    _, scenario, _, ocp = make_problem(
+        "controller=standard_n10", "controller.scenario_parameters=true"
+    )
+    layout = ocp.layout
+    assert layout.size == 4 + 1 + 12 + 4 + 2
+    x, t, obstacles, x_ref, u_ref = layout.split(ca.DM(np.arange(23.0)))
+    assert np.asarray(x).ravel().tolist() == [0, 1, 2, 3] and float(t) == 4
+    assert [np.asarray(o).ravel().tolist() for o in obstacles] == [
+        list(range(5, 11)),
+        list(range(11, 17)),
+    ]
+    assert np.asarray(x_ref).ravel().tolist() == [17, 18, 19, 20]
+    assert np.asarray(u_ref).ravel().tolist() == [21, 22]
+    np.testing.assert_array_equal(
+        ocp.scenario_values,
+        [10, -0.1, 1.5, 1.5, 0, 0, 15.2, 1.3, 5, 1.4, 0, 0, 20, 0, 0, 0, 0, 0],
+    )
+    _, one, _, _ = make_problem("scenario.obstacles=[{name: c, a: 1.5, b: 1.5, x: 10.0, y: 0}]")
+    with pytest.raises(
+        ValueError, match=r"^the OCP was built for 2 obstacles, the scenario has 1$"
+    ):
+        ocp.set_scenario(one)
+    # the same optimum as with the scenario as constants, before and after set_scenario
+    _, moved, _, const_moved = make_problem("controller=standard_n10", "scenario.obstacles.0.y=0.6")
+    *_, const = make_problem("controller=standard_n10")
+    for sc, reference in ((scenario, const), (moved, const_moved), (scenario, const)):
+        ocp.set_scenario(sc)
+        a = ocp.solve(sc.x0, hold(ocp, sc.x0))
+        b = reference.solve(sc.x0, hold(reference, sc.x0))
+        assert a.success and b.success
+        np.testing.assert_allclose(a.w, b.w, atol=1e-6)
+    with pytest.raises(ValueError, match="built with the scenario as constants"):
+        const.set_scenario(moved)
+
+
+def test_single_shooting_solve_returns_the_multiple_shooting_layout():
+    """The backend solves over the inputs alone; the result is lifted back by forward
+    simulation, its g that of the multiple-shooting constraints at the lifted w."""
+    from mgmpc.guess import hold
+
+    _, scenario, h, ocp = make_problem(
+        "controller=standard_n10", "controller.transcription=single_shooting"
+    )
+    *_, ms = make_problem("controller=standard_n10")
+    res = ocp.solve(scenario.x0, hold(ocp, scenario.x0))
+    ref = ms.solve(scenario.x0, hold(ms, scenario.x0))
+    assert res.success and res.w.shape == (ocp.n_w,)
+    xs, us = ocp.node_values(res.w)
+    model = h.segments[0].model
+    np.testing.assert_array_equal(xs[0], scenario.x0)
+    for k in range(10):
+        np.testing.assert_allclose(xs[k + 1], model.step(xs[k], us[k], 0.2), atol=1e-12)
+    g = np.asarray(ocp.constraints(res.w, ocp.parameter(scenario.x0))).ravel()
+    np.testing.assert_allclose(res.g, g, atol=1e-12)
+    assert res.objective == pytest.approx(ref.objective, rel=1e-6)
+    np.testing.assert_allclose(res.w, ref.w, atol=1e-4)

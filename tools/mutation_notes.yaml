@@ -358,6 +358,36 @@ equivalent:
   mgmpc.guess.x_sample_plan__mutmut_50:
     line: "n = int(np.clip(np.searchsorted(ts, t, side=\"right\") - 1, 0, len(us) + 1))"
     why: "segment i is chosen with t < its last time, so searchsorted(..., 'right') - 1 <= len(ts) - 2 = len(us) - 1 already"
+  mgmpc.metrics.x_min_clearance__mutmut_4:
+    line: "return float(\"INF\")"
+    why: "float(\"INF\") is float(\"inf\")"
+  mgmpc.metrics.x_min_clearance__mutmut_11:
+    line: "t = 0.0 if times is None else np.asarray(times, None)"
+    why: "the sample times are floats (plant_dt * arange), so np.asarray without a dtype gives the same array"
+  mgmpc.metrics.x_min_clearance__mutmut_13:
+    line: "t = 0.0 if times is None else np.asarray(times, )"
+    why: "the sample times are floats (plant_dt * arange), so np.asarray without a dtype gives the same array"
+  mgmpc.metrics.x_penetration__mutmut_12:
+    line: "s = np.linspace(0.0, 1.0, substeps, endpoint=None)"
+    why: "endpoint=None is falsy, as endpoint=False"
+  mgmpc.metrics.x_penetration__mutmut_37:
+    line: "pts = np.vstack([pts.reshape(-2, 2), positions[-1:]])"
+    why: "numpy's reshape takes any negative size as the one unknown dimension"
+  mgmpc.metrics.x_penetration__mutmut_53:
+    line: "t = times if (o.moving) or True else 0.0"
+    why: "a fixed obstacle's centre x + 0 * t does not depend on t"
+  mgmpc.metrics.x_penetration__mutmut_54:
+    line: "t = times if o.moving else 1.0"
+    why: "a fixed obstacle's centre x + 0 * t does not depend on t"
+  mgmpc.metrics.x_stage_costs__mutmut_20:
+    line: "u_cost = np.einsum(\"TI,I,TI->T\", du, model.R, du)"
+    why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
+  mgmpc.metrics.x_stage_costs__mutmut_32:
+    line: "printed = np.einsum(\"TI,I,TI->T\", e_next, model.Q, e_next) + u_cost"
+    why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
+  mgmpc.metrics.x_stage_costs__mutmut_44:
+    line: "alternative = np.einsum(\"TI,I,TI->T\", e_now, model.Q, e_now) + u_cost"
+    why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
