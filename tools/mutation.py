@@ -188,14 +188,22 @@ def run(modules: list[str], label: str, children: int, again: bool = False) -> N
     """mutmut over every mutant of each module, or with ``again`` over those its saved result
     did not count as killed and the notes do not argue equivalent (after tests were added: a
     killed mutant stays killed), keeping the full run's time and adding the rerun's
-    (``again_s``)."""
+    (``again_s``); without a saved result (a full run stopped part-way), over every mutant that
+    mutmut has not seen killed."""
     OUT.mkdir(parents=True, exist_ok=True)
     for module in modules:
         log = ROOT / "mutants" / f"{module.replace('/', '_')}{'.again' if again else ''}.log"
         log.parent.mkdir(exist_ok=True)
         print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
         targets = [mutant_glob(module)]
-        if again:
+        if again and not result_path(module, label).exists():  # a full run that was stopped
+            from mutmut.mutation.data import SourceFileMutationData
+
+            data = SourceFileMutationData(path=module_path(module))
+            data.load()
+            old = {"wall_s": 0.0, "testing_s": None}
+            targets = [n for n, c in data.exit_code_by_key.items() if STATUS.get(c) != "killed"]
+        elif again:
             old = json.loads(result_path(module, label).read_text())
             equivalent = load_notes().get("equivalent") or {}
             targets = [  # the survivors not argued equivalent (for the same mutated line)
