@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from conftest import ROOT, make_cfg, resign
 
@@ -225,3 +226,87 @@ def test_a_directory_lock_refuses_a_second_owner_and_survives_sigkill(tmp_path):
         holder.kill()
         holder.wait()
         holder.stdout.close()
+
+
+def test_strict_json_text_and_its_refusals():
+    from mgmpc.records import dumps, finite
+
+    assert dumps({"a": [1, 2], "b": {"c": None}}) == (
+        '{\n  "a": [\n    1,\n    2\n  ],\n  "b": {\n    "c": null\n  }\n}\n'
+    )
+    for bad in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(ValueError):
+            dumps({"x": bad})
+    for text, name in (
+        ("NaN", "NaN"),
+        ('{"a": Infinity}', "Infinity"),
+        ("[-Infinity]", "-Infinity"),
+    ):
+        with pytest.raises(ValueError, match=rf"^not strict JSON \({name}\)$"):
+            loads(text)
+    nan, inf = float("nan"), float("inf")
+    data = {"a": 1.0, "b": [1.0, nan, {"c": inf}], "d": {"e": np.float64("nan")}, "f": (2.0, -inf)}
+    clean, bad = finite(data)
+    assert clean == {"a": 1.0, "b": [1.0, None, {"c": None}], "d": {"e": None}, "f": [2.0, None]}
+    assert bad == ["b[1]", "b[2].c", "d.e", "f[1]"]
+
+
+def test_summary_checksum_ignores_key_order_and_itself_and_refuses_non_finite_values():
+    from mgmpc.records import _self_checksum
+
+    a = _self_checksum({"cost": 1.5, "n_steps": 3})
+    assert a == _self_checksum({"n_steps": 3, "cost": 1.5})
+    assert a == _self_checksum({"n_steps": 3, "cost": 1.5, "checksum": "anything"})
+    assert a != _self_checksum({"n_steps": 3, "cost": 1.25})
+    with pytest.raises(ValueError):
+        _self_checksum({"cost": float("nan")})
+
+
+def test_summary_line_of_a_failed_and_a_rejected_run(tmp_path):
+    from mgmpc.records import summary_line
+
+    for status in ("failed", "rejected"):
+        s = {"controller": "proposed", "guess": "hold", "status": status, "reason": "why"}
+        assert summary_line(s, tmp_path) == f"proposed [hold]: {status}: why -> {tmp_path}"
+
+
+def _steps(tmp_path, costs):
+    import pandas as pd
+
+    from mgmpc.records import write_parquet
+
+    path = tmp_path / STEPS
+    write_parquet(path, pd.DataFrame({"step": range(len(costs)), "stage_cost": costs}))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("costs", "cost", "problem"),
+    [
+        ([1.0, 2.0], 3.0, None),
+        ([1.0, 2.0, 3.0], 6.0, "steps.parquet holds 3 steps, summary.json says 2"),
+        ([1e-9, 0.0], 0.0, None),  # |total - cost| exactly the tolerance 1e-9 (|V*| < 1)
+        ([1.5e-9, 0.0], 0.0, "is not the sum of the stage costs in steps.parquet (1.5e-09)"),
+        ([1000.0, 0.0000005], 1000.0, None),  # relative for |V*| > 1: 1e-6 here
+        ([1000.0, 0.000002], 1000.0, "V* 1000.0 in summary.json is not the sum"),
+        ([1.0, 2.0], None, "summary.json has no V*, steps sum to 3.0"),
+        ([1.0, float("nan")], None, None),  # a non-finite V* was written as null
+    ],
+)
+def test_cross_check_of_the_step_count_and_v_star_by_hand(tmp_path, costs, cost, problem):
+    from mgmpc.records import _cross_check
+
+    n = 2 if len(costs) == 3 else len(costs)
+    found = _cross_check(_steps(tmp_path, costs), {"n_steps": n, "cost": cost})
+    assert found == problem if problem is None else problem in found
+
+
+def test_read_json_names_the_file_and_what_is_wrong(tmp_path):
+    from mgmpc.records import read_json
+
+    (tmp_path / "a.json").write_text("{not json")
+    (tmp_path / "b.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"a\.json: unreadable \(Expecting property name"):
+        read_json(tmp_path / "a.json")
+    with pytest.raises(ValueError, match=r"b\.json: not a JSON object$"):
+        read_json(tmp_path / "b.json")
