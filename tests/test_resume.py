@@ -1,9 +1,20 @@
-"""The code version a sweep's records are matched on when it resumes (which records are reused
-and what is removed before a job reruns: test_records.py)."""
+"""Resume: the code version records are matched on, the sweep's index and pool, and which
+record a job takes, moves or removes (records written by hand, no solves; resuming real runs
+and damaged records: test_records.py)."""
 
 from __future__ import annotations
 
-from mgmpc.resume import ENV, code_version
+import json
+import logging
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from mgmpc.files import DirLock
+from mgmpc.records import STEPS, SUMMARY, write_run
+from mgmpc.resume import ENV, STATE, build_index, code_version, completed, identity_key, kept
 
 
 def test_code_version_is_the_commit_unless_overridden(monkeypatch):
@@ -34,3 +45,135 @@ def test_code_version_outside_a_git_checkout_is_the_package_version(monkeypatch)
     assert cmd == ["git", "rev-parse", "HEAD"] and check and (cwd / "mgmpc" / "resume.py").is_file()
     monkeypatch.setattr(resume.subprocess, "run", lambda *a, **kw: (_ for _ in ()).throw(OSError))
     assert code_version() == "mgmpc-0.1.0"
+
+
+V = "v1"
+
+
+def record(d, config_hash, version=V, complete=True):
+    """A verified record of one step (V* = 1) of identity (config_hash, version) in ``d``."""
+    d.mkdir(parents=True, exist_ok=True)
+    summary = {"config_hash": config_hash, "code_version": version, "status": "ok"}
+    summary |= {"n_steps": 1, "cost": 1.0}
+    steps = pd.DataFrame({"step": [0], "stage_cost": [1.0]})
+    preds = pd.DataFrame({"step": [0], "p_x": [0.0]})
+    return write_run(d, summary, "a: 1\n", steps, preds, complete=complete)
+
+
+def index_of(sweep):
+    return json.loads((sweep / STATE / "index.json").read_text())
+
+
+def test_identity_key_is_the_hash_and_eight_digits_of_the_code_version():
+    assert (
+        identity_key("abc", "v1") == "abc-" + "3bfc269594ef649228e9a74bab00f042efc91d5acc6e8ecb"[:8]
+    )
+    assert identity_key("abc", "v1") != identity_key("abc", "v2") != identity_key("abd", "v2")
+
+
+def test_build_index_lists_each_complete_identity_once(tmp_path):
+    record(tmp_path / "a", "h1")
+    record(tmp_path / "b" / "deep", "h2")
+    record(tmp_path / "c", "h1")  # the same identity again: the first (sorted) is kept
+    record(tmp_path / "d", "h3", complete=False)
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / SUMMARY).write_text("{broken")
+    (tmp_path / "f").mkdir()
+    (tmp_path / "f" / SUMMARY).write_text('{"complete": true}')  # no config hash
+    want = {identity_key("h1", V): "a", identity_key("h2", V): "b/deep"}
+    assert build_index(tmp_path) == want
+    assert index_of(tmp_path) == want
+    assert (tmp_path / STATE / "index.json").read_text() == json.dumps(
+        want, indent=1, sort_keys=True
+    )
+
+
+def test_own_record_is_returned_and_another_codes_is_removed_naming_why(tmp_path, caplog):
+    run = tmp_path / "run"
+    mine = record(run, "h1")
+    assert completed(run, "h1", V) == mine
+    assert completed(run, "h1", V, tmp_path) == mine
+    with caplog.at_level(logging.WARNING, logger="mgmpc"):
+        assert completed(run, "h1", "v2") is None
+    assert "rerunning (record of code v1, running v2)" in caplog.text
+    assert not (run / SUMMARY).exists() and not (run / STEPS).exists()
+    record(run, "h1")
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="mgmpc"):
+        assert completed(run, "h9", V) is None  # a lone run directory reused for another config
+    assert "rerunning (record of config h1, job is h9)" in caplog.text
+    assert not (run / SUMMARY).exists()
+
+
+def test_a_record_of_another_config_goes_to_the_pool_and_to_the_job_it_belongs_to(tmp_path):
+    sweep = tmp_path
+    theirs = record(sweep / "0", "h2")  # job 0 is now h1: its directory holds h2's record
+    build_index(sweep)
+    assert completed(sweep / "0", "h1", V, sweep) is None
+    pool = sweep / STATE / "pool" / identity_key("h2", V)
+    assert (pool / SUMMARY).exists() and not (sweep / "0" / SUMMARY).exists()
+    assert index_of(sweep) == {identity_key("h2", V): f"{STATE}/pool/{identity_key('h2', V)}"}
+    assert completed(sweep / "1", "h2", V, sweep) == theirs  # job 1 is h2: it takes it
+    assert (sweep / "1" / SUMMARY).exists() and not pool.exists()
+    assert index_of(sweep) == {identity_key("h2", V): "1"}
+
+
+def test_a_record_elsewhere_in_the_sweep_is_moved_not_copied(tmp_path):
+    sweep = tmp_path
+    mine = record(sweep / "old", "h1")
+    build_index(sweep)
+    (sweep / STATE / "index.json").unlink()  # a lost index is rebuilt
+    assert completed(sweep / "new", "h1", V, sweep) == mine
+    assert not (sweep / "old" / SUMMARY).exists() and (sweep / "new" / SUMMARY).exists()
+    assert index_of(sweep) == {identity_key("h1", V): "new"}
+    # a fresh job with nothing to find changes nothing
+    before = (sweep / STATE / "index.json").read_text()
+    assert completed(sweep / "fresh", "h7", V, sweep) is None
+    assert (sweep / STATE / "index.json").read_text() == before
+
+
+HOLD = (
+    "import fcntl, os, sys, time; fd = os.open(sys.argv[1], os.O_RDWR | os.O_CREAT); "
+    "fcntl.flock(fd, fcntl.LOCK_EX); print('held', flush=True); time.sleep(60)"
+)
+
+
+@pytest.mark.parametrize("case", ["running", "outside", "damaged", "other-identity", "itself"])
+def test_a_record_that_is_not_free_and_whole_is_not_taken(tmp_path, case):
+    sweep, outside = tmp_path / "sweep", tmp_path / "elsewhere"
+    key = identity_key("h1", V)
+    src = {"outside": outside}.get(case, sweep / "old")
+    record(src, "h1" if case != "other-identity" else "h2")
+    if case == "damaged":
+        (src / STEPS).write_bytes(b"no parquet")
+    where = {"outside": "../elsewhere", "itself": "new"}.get(case, "old")
+    if case == "itself":
+        record(sweep / "new", "h1", version="v0")  # removed: another code version
+    (sweep / STATE).mkdir(parents=True, exist_ok=True)
+    (sweep / STATE / "index.json").write_text(json.dumps({key: where}))
+    holder = None
+    if case == "running":  # another process holds the run directory's lock
+        holder = subprocess.Popen(
+            [sys.executable, "-c", HOLD, str(DirLock(src, "run").path)],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert holder.stdout.readline() == "held\n"
+    try:
+        assert completed(sweep / "new", "h1", V, sweep) is None
+    finally:
+        if holder is not None:
+            holder.kill()
+            holder.communicate()
+    assert (src / SUMMARY).exists() and not (sweep / "new" / SUMMARY).exists()
+
+
+def test_kept_counts_whole_and_interrupted_records(tmp_path):
+    record(tmp_path / "a", "h1")
+    record(tmp_path / "b", "h2")
+    record(tmp_path / "c", "h3", complete=False)
+    record(tmp_path / "d", "h4")
+    (tmp_path / "d" / STEPS).write_bytes(b"damaged")  # neither whole nor marked incomplete
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / SUMMARY).write_text("[1]")
+    assert kept(tmp_path) == (2, 1)
