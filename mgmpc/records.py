@@ -363,8 +363,10 @@ def verify_record(run_dir: Path) -> tuple[dict | None, str | None]:
         if not file.is_file():
             return None, f"{name} missing"
         if file.stat().st_size != entry.get("bytes"):
-            return None, f"{name} truncated or changed ({file.stat().st_size} bytes, "
-            f"written {entry.get('bytes')})"
+            return None, (
+                f"{name} truncated or changed ({file.stat().st_size} bytes, "
+                f"written {entry.get('bytes')})"
+            )
         if sha256_file(file) != entry.get("sha256"):
             return None, f"{name} corrupt (SHA-256 differs from {SUMMARY})"
     if STEPS in files:
