@@ -310,3 +310,43 @@ def test_read_json_names_the_file_and_what_is_wrong(tmp_path):
         read_json(tmp_path / "a.json")
     with pytest.raises(ValueError, match=r"b\.json: not a JSON object$"):
         read_json(tmp_path / "b.json")
+
+
+def _hand_record(d, status="ok", frames=True, complete=True):
+    import pandas as pd
+
+    from mgmpc.records import write_run
+
+    steps = pd.DataFrame({"step": [0], "stage_cost": [1.0]}) if frames else None
+    preds = pd.DataFrame({"step": [0], "p_x": [0.0]}) if frames else None
+    summary = {"status": status, "n_steps": 1, "cost": 1.0}
+    d.mkdir(parents=True, exist_ok=True)
+    return write_run(d, summary, "a: 1\n", steps, preds, complete=complete)
+
+
+def test_verify_record_says_what_is_wrong_in_one_phrase(tmp_path):
+    d = tmp_path / "r"
+    d.mkdir()
+    (d / SUMMARY).write_text("{broken")
+    assert verify_record(d)[1].startswith("summary.json unreadable (Expecting property name")
+    _hand_record(d, status="interrupted", complete=False)
+    assert verify_record(d) == (None, "incomplete (interrupted)")
+    (d / SUMMARY).write_text('{"complete": false}')
+    assert verify_record(d) == (None, "incomplete (unknown)")
+    older = "no checksums (written by an older mgmpc)"
+    for text in ('{"complete": true, "files": {}}', '{"complete": true, "checksum": "x"}'):
+        (d / SUMMARY).write_text(text)
+        assert verify_record(d) == (None, older)
+    # a record of a run needs its frames; a rejected config's record only its config
+    _hand_record(d, frames=False)
+    assert verify_record(d) == (None, "predictions.parquet not listed in summary.json")
+    rejected = _hand_record(tmp_path / "rejected", status="rejected", frames=False)
+    assert verify_record(tmp_path / "rejected") == (rejected, None)
+    data = _hand_record(d)
+    size = (d / STEPS).stat().st_size
+    (d / STEPS).write_bytes((d / STEPS).read_bytes()[:100])
+    assert verify_record(d) == (
+        None,
+        f"steps.parquet truncated or changed (100 bytes, written {size})",
+    )
+    assert data["files"][STEPS]["bytes"] == size

@@ -9,11 +9,13 @@ import datetime
 import os
 import platform
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import make_problem, solve_result
 
+import mgmpc.records
 from mgmpc.certificate import Certificate
 from mgmpc.loop import ClosedLoop, StepRecord
 from mgmpc.records import (
@@ -223,6 +225,8 @@ def fake_git(sha="a" * 40, porcelain="", fail=None):
             raise fail
         out = sha if cmd[1] == "rev-parse" else porcelain
         assert kw["check"] and kw["capture_output"] and kw["text"]
+        # in the checkout of the code itself, wherever the run was started
+        assert kw["cwd"] == Path(mgmpc.records.__file__).resolve().parent.parent
         return subprocess.CompletedProcess(cmd, 0, stdout=out + "\n", stderr="")
 
     return run

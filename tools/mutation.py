@@ -184,6 +184,40 @@ def _git(*args: str) -> str:
     return out.stdout.strip()
 
 
+def _exit_codes(module: str) -> dict:
+    """mutmut's outcome of every mutant of ``module`` that it generated (None: not run)."""
+    from mutmut.mutation.data import SourceFileMutationData
+
+    data = SourceFileMutationData(path=module_path(module))
+    data.load()
+    return data.exit_code_by_key
+
+
+def _unrun(module: str) -> list[str]:
+    """Mutants of ``module`` without an outcome (those of a function changed since the last run:
+    mutmut resets them when it generates the mutants again, at the start of a run)."""
+    return [n for n, c in _exit_codes(module).items() if c is None]
+
+
+def _mutmut(module: str, targets: list[str], children: int, log: Path) -> str:
+    """``mutmut run`` over ``targets`` with the tests of ``module``'s files; its output."""
+    env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
+    with open(log, "a") as fh:
+        proc = subprocess.run(
+            [sys.executable, "-m", "mutmut", "run", "--max-children", str(children), *targets],
+            cwd=ROOT,
+            env=env,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            check=False,
+        )
+    text = log.read_text(errors="replace")
+    if proc.returncode != 0:
+        tail = text.replace("\r", "\n").strip().splitlines()[-15:]
+        sys.exit(f"mutation: mutmut failed on {module}:\n" + "\n".join(tail))
+    return text
+
+
 def run(modules: list[str], label: str, children: int, again: bool = False) -> None:
     """mutmut over every mutant of each module, or with ``again`` over those its saved result
     did not count as killed and the notes do not argue equivalent (after tests were added: a
@@ -197,12 +231,8 @@ def run(modules: list[str], label: str, children: int, again: bool = False) -> N
         print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
         targets = [mutant_glob(module)]
         if again and not result_path(module, label).exists():  # a full run that was stopped
-            from mutmut.mutation.data import SourceFileMutationData
-
-            data = SourceFileMutationData(path=module_path(module))
-            data.load()
             old = {"wall_s": 0.0, "testing_s": None}
-            targets = [n for n, c in data.exit_code_by_key.items() if STATUS.get(c) != "killed"]
+            targets = [n for n, c in _exit_codes(module).items() if STATUS.get(c) != "killed"]
         elif again:
             old = json.loads(result_path(module, label).read_text())
             equivalent = load_notes().get("equivalent") or {}
@@ -213,30 +243,12 @@ def run(modules: list[str], label: str, children: int, again: bool = False) -> N
             ]
             if not targets:
                 continue
+        log.write_text("")
         t0 = time.perf_counter()
-        env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
-        with open(log, "w") as fh:
-            proc = subprocess.run(
-                [
-                    sys.executable,
-                    "-m",
-                    "mutmut",
-                    "run",
-                    "--max-children",
-                    str(children),
-                    *targets,
-                ],
-                cwd=ROOT,
-                env=env,
-                stdout=fh,
-                stderr=subprocess.STDOUT,
-                check=False,
-            )
+        text = _mutmut(module, targets, children, log)
+        if again and _unrun(module):  # functions changed since: their mutants anew
+            text = _mutmut(module, _unrun(module), children, log)
         wall = time.perf_counter() - t0
-        text = log.read_text(errors="replace")
-        if proc.returncode != 0:
-            tail = text.replace("\r", "\n").strip().splitlines()[-15:]
-            sys.exit(f"mutation: mutmut failed on {module}:\n" + "\n".join(tail))
         rate = re.findall(r"([\d.]+) mutations/second", text)
         tried = re.findall(r"(\d+)/(\d+) ", text.replace("\r", "\n"))
         testing = (
