@@ -350,3 +350,18 @@ def test_verify_record_says_what_is_wrong_in_one_phrase(tmp_path):
         f"steps.parquet truncated or changed (100 bytes, written {size})",
     )
     assert data["files"][STEPS]["bytes"] == size
+
+
+def test_write_parquet_keeps_the_given_column_types_and_no_index(tmp_path):
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from mgmpc.records import write_parquet
+
+    df = pd.DataFrame({"lanes": [[], []], "x": [1.0, 2.0]}, index=[5, 7])
+    schema = pa.schema([("lanes", pa.list_(pa.int64())), ("x", pa.float64())])
+    write_parquet(tmp_path / "a.parquet", df, schema=schema)
+    table = pq.read_table(tmp_path / "a.parquet")
+    assert table.schema.field("lanes").type == pa.list_(pa.int64())  # inferred: list<null>
+    assert table.column_names == ["lanes", "x"]  # the index 5, 7 is not written

@@ -12,6 +12,7 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from conftest import make_problem, solve_result
 
@@ -259,3 +260,49 @@ def test_provenance_names_the_commit_and_marks_a_dirty_tree(monkeypatch):
     )  # fmt: skip
     stamp = datetime.datetime.fromisoformat(p["timestamp"])
     assert stamp.utcoffset() == datetime.timedelta(0) and stamp.microsecond == 0
+
+
+def test_summary_of_a_moving_obstacle_an_input_reference_and_lanes():
+    """The circle moves at (2, -3) m/s from (10, -0.1): at the samples (0.2 s apart) of the hand
+    loop's path its centre is at (10 + 0.4 k, -0.1 - 0.6 k); lanes at p_y = 0 and -0.8."""
+    _, scenario, horizon, ocp = make_problem(
+        "controller=standard_n10",
+        "scenario.obstacles.0.vx=2.0",
+        "scenario.obstacles.0.vy=-3.0",
+        "scenario.u_ref=[0.5,0.0]",
+        "scenario.lanes=[0.0,-0.8]",
+    )
+    cl = hand_loop(ocp, PATH, RESULTS)
+    s = summarize(cl, scenario, horizon, 0.2)
+    # (12, -0.7) at 0.4 s is (1.2, 0.6) from the centre (10.8, -1.3): the nearest sample
+    assert s["min_clearance"] == pytest.approx((1.2 / 1.5) ** 2 + (0.6 / 1.5) ** 2, rel=1e-12)
+    # relative to the centre the path goes from (-2.4, 0) at 0.2 s to (1.2, 0.6) at 0.4 s:
+    # level with it two thirds of the way, 0.4 above (below the circle where it was at 0)
+    assert s["side"] == "above"
+    e = [np.array([px, 1.0, py, 0.0]) - [20, 0, 0, 0] for px, py in PATH]
+    Q, u_cost = np.array([1.0, 0.0, 5.0, 0.0]), 0.1 * (0.0**2 + 0.2**2)  # U - u_ref = (0, -0.2)
+    assert s["cost"] == pytest.approx(sum(e[k] @ (Q * e[k]) + u_cost for k in (1, 2, 3)))
+    assert s["lanes_visited"] == [0, 1, 0]  # p_y 0, -0.7, -0.7, 0
+
+
+def test_summary_of_one_step_means_the_evaluations_and_counts_a_candidate_at_the_margin(problem):
+    _, scenario, horizon, ocp = problem
+    cl = hand_loop(ocp, PATH[:2], RESULTS[:1])
+    cl.records[0].result.info.update(func_count=12)
+    assert summarize(cl, scenario, horizon, 0.2)["func_count_mean"] == 12.0
+    cl = hand_loop(ocp, PATH[:3], RESULTS[:1] * 2)
+    cl.records[0].result.info.update(func_count=12)
+    cl.records[1].result.info.update(func_count=7)
+    assert summarize(cl, scenario, horizon, 0.2)["func_count_mean"] == 9.5
+    # a candidate exactly at the margin below the optimum is not counted
+    objective = 100.0
+    edge = Certificate(True, 0.0, "", objective - 1e-6 * max(1.0, abs(objective)))
+    cl = hand_loop(ocp, PATH[:3], [(True, objective, 0.001, 0.001, 1)] * 2, [None, edge])
+    assert summarize(cl, scenario, horizon, 0.2)["candidate_below_optimum"] == 0
+
+
+def test_predictions_frame_has_a_plain_row_index():
+    _, _, horizon, ocp = make_problem("controller=proposed")
+    cl = hand_loop(ocp, PATH[:3], RESULTS[:1] * 2)
+    df = predictions_frame(cl, horizon)
+    assert df.index.equals(pd.RangeIndex(len(df)))

@@ -388,6 +388,48 @@ equivalent:
   mgmpc.metrics.x_stage_costs__mutmut_44:
     line: "alternative = np.einsum(\"TI,I,TI->T\", e_now, model.Q, e_now) + u_cost"
     why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
+  mgmpc.records.x_steps_frame__mutmut_24:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=None)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_27:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, )}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_28:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=False)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_33:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=None)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_36:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, )}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_37:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=False)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_42:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=None)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_45:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, )}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_steps_frame__mutmut_46:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=False)}"
+    why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
+  mgmpc.records.x_dumps__mutmut_4:
+    line: "return json.dumps(data, indent=2, allow_nan=None) + \"\\n\""
+    why: "json.dumps only tests allow_nan for truth: None refuses NaN as False does"
+  mgmpc.records.x__self_checksum__mutmut_8:
+    line: "return hashlib.sha256(json.dumps(body, sort_keys=True, allow_nan=None).encode()).hexdigest()"
+    why: "json.dumps only tests allow_nan for truth: None refuses NaN as False does"
+  mgmpc.records.x__cross_check__mutmut_3:
+    line: "table = pq.read_table(steps_path, columns=None)"
+    why: "reading every column of steps.parquet instead of stage_cost alone gives the same row count and the same stage costs"
+  mgmpc.records.x__cross_check__mutmut_5:
+    line: "table = pq.read_table(steps_path, )"
+    why: "reading every column of steps.parquet instead of stage_cost alone gives the same row count and the same stage costs"
+  mgmpc.records.x_finite__mutmut_19:
+    line: "return walk(data, None), bad"
+    why: "finite is called with the summary, a dict: its top-level keys start the path with or without a prefix"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
