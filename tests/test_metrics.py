@@ -170,3 +170,16 @@ def test_lanes_visited_by_hand():
     p_y = np.array([-2.1, -1.2, -0.8, 0.1, 0.9, 1.1, 1.9, 0.5])
     assert lanes_visited(p_y, [-2.0, 0.0, 2.0]) == [0, 1, 2, 1]
     assert lanes_visited(np.array([0.2, 0.3]), [-2.0, 0.0, 2.0]) == [1]
+
+
+def test_side_passed_a_moving_obstacle_needs_the_path_to_come_from_behind_it():
+    level = Obstacle(1.0, 1.0, 10.0, 0.0, vx=-1.0)  # relative x = 2 t - 10 for p_x = t
+    times = np.arange(8.0)
+    for start in (10.0, 10.5):  # level with the centre at the start, or half a metre ahead
+        path = np.column_stack([start + times, np.full(8, 0.3)])
+        assert side_passed(path, level, times) == "none"
+    # exactly at the centre's height where it draws level: not above
+    fixed_y = Obstacle(1.0, 1.0, 10.5, 0.0, vx=-1.0)
+    path = np.column_stack([TIMES, np.where(TIMES == 5, 0.1, np.where(TIMES == 6, -0.3, 0.0))])
+    assert 0.1 + 0.25 * (-0.3 - 0.1) == 0.0
+    assert side_passed(path, fixed_y, TIMES) == "below"

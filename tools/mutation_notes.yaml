@@ -430,6 +430,30 @@ equivalent:
   mgmpc.records.x_finite__mutmut_19:
     line: "return walk(data, None), bad"
     why: "finite is called with the summary, a dict: its top-level keys start the path with or without a prefix"
+  mgmpc.metrics.x__relative__mutmut_2:
+    line: "return positions + np.array([obstacle.x, obstacle.y])"
+    why: "_relative is called only for a moving obstacle (side_passed handles a fixed one itself), so its fixed branch is never reached"
+  mgmpc.metrics.x__relative__mutmut_3:
+    line: "return positions - np.array(None)"
+    why: "_relative is called only for a moving obstacle (side_passed handles a fixed one itself), so its fixed branch is never reached"
+  mgmpc.metrics.x__relative__mutmut_7:
+    line: "cx, cy = obstacle.centre(np.asarray(times, None))"
+    why: "the sample times are floats (plant_dt * arange), and a moving centre x + vx t is a float array for integer times too"
+  mgmpc.metrics.x__relative__mutmut_9:
+    line: "cx, cy = obstacle.centre(np.asarray(times, ))"
+    why: "the sample times are floats (plant_dt * arange), and a moving centre x + vx t is a float array for integer times too"
+  mgmpc.metrics.x_lanes_visited__mutmut_6:
+    line: "nearest = np.abs(np.asarray(p_y, None)[:, None] - np.asarray(lanes, float)[None]).argmin(1)"
+    why: "the positions are floats (a column of X) and the lane centres numbers: the distances, and their argmin, are the same without the float conversion"
+  mgmpc.metrics.x_lanes_visited__mutmut_8:
+    line: "nearest = np.abs(np.asarray(p_y, )[:, None] - np.asarray(lanes, float)[None]).argmin(1)"
+    why: "the positions are floats (a column of X) and the lane centres numbers: the distances, and their argmin, are the same without the float conversion"
+  mgmpc.metrics.x_lanes_visited__mutmut_10:
+    line: "nearest = np.abs(np.asarray(p_y, float)[:, None] - np.asarray(lanes, None)[None]).argmin(1)"
+    why: "the positions are floats (a column of X) and the lane centres numbers: the distances, and their argmin, are the same without the float conversion"
+  mgmpc.metrics.x_lanes_visited__mutmut_12:
+    line: "nearest = np.abs(np.asarray(p_y, float)[:, None] - np.asarray(lanes, )[None]).argmin(1)"
+    why: "the positions are floats (a column of X) and the lane centres numbers: the distances, and their argmin, are the same without the float conversion"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
