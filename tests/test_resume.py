@@ -72,20 +72,20 @@ def test_identity_key_is_the_hash_and_eight_digits_of_the_code_version():
 
 
 def test_build_index_lists_each_complete_identity_once(tmp_path):
-    record(tmp_path / "a", "h1")
-    record(tmp_path / "b" / "deep", "h2")
-    record(tmp_path / "c", "h1")  # the same identity again: the first (sorted) is kept
+    (tmp_path / "0").mkdir()
+    (tmp_path / "0" / SUMMARY).write_text("{broken")  # skipped, and the search goes on
+    record(tmp_path / "a", "hz")
+    record(tmp_path / "b" / "deep", "ha")
+    record(tmp_path / "c", "hz")  # the same identity again: the first (sorted) is kept
     record(tmp_path / "d", "h3", complete=False)
-    (tmp_path / "e").mkdir()
-    (tmp_path / "e" / SUMMARY).write_text("{broken")
     (tmp_path / "f").mkdir()
     (tmp_path / "f" / SUMMARY).write_text('{"complete": true}')  # no config hash
-    want = {identity_key("h1", V): "a", identity_key("h2", V): "b/deep"}
+    want = {identity_key("hz", V): "a", identity_key("ha", V): "b/deep"}
     assert build_index(tmp_path) == want
     assert index_of(tmp_path) == want
-    assert (tmp_path / STATE / "index.json").read_text() == json.dumps(
-        want, indent=1, sort_keys=True
-    )
+    text = (tmp_path / STATE / "index.json").read_text()
+    assert text == json.dumps(want, indent=1, sort_keys=True)
+    assert text.index(identity_key("ha", V)) < text.index(identity_key("hz", V))  # sorted
 
 
 def test_own_record_is_returned_and_another_codes_is_removed_naming_why(tmp_path, caplog):
@@ -118,14 +118,23 @@ def test_a_record_of_another_config_goes_to_the_pool_and_to_the_job_it_belongs_t
     assert index_of(sweep) == {identity_key("h2", V): "1"}
 
 
-def test_a_record_elsewhere_in_the_sweep_is_moved_not_copied(tmp_path):
+def test_a_record_elsewhere_in_the_sweep_is_moved_not_copied(tmp_path, caplog):
     sweep = tmp_path
     mine = record(sweep / "old", "h1")
     build_index(sweep)
-    (sweep / STATE / "index.json").unlink()  # a lost index is rebuilt
-    assert completed(sweep / "new", "h1", V, sweep) == mine
+    (sweep / STATE / "index.json").write_text("[1]")  # not an index: rebuilt
+    (sweep / "new").mkdir()  # the job's directory exists (its lock lives there)
+    with caplog.at_level(logging.INFO, logger="mgmpc"):
+        assert completed(sweep / "new", "h1", V, sweep) == mine
+    assert (
+        f"{sweep / 'new'}: complete record of this config found in {sweep / 'old'}, moved here"
+        in (caplog.text)
+    )
     assert not (sweep / "old" / SUMMARY).exists() and (sweep / "new" / SUMMARY).exists()
     assert index_of(sweep) == {identity_key("h1", V): "new"}
+    (sweep / STATE / "index.json").unlink()  # a lost index is rebuilt too
+    assert completed(sweep / "again", "h1", V, sweep) == mine  # one record per identity
+    assert index_of(sweep) == {identity_key("h1", V): "again"}
     # a fresh job with nothing to find changes nothing
     before = (sweep / STATE / "index.json").read_text()
     assert completed(sweep / "fresh", "h7", V, sweep) is None
@@ -172,8 +181,9 @@ def test_kept_counts_whole_and_interrupted_records(tmp_path):
     record(tmp_path / "a", "h1")
     record(tmp_path / "b", "h2")
     record(tmp_path / "c", "h3", complete=False)
+    record(tmp_path / "g", "h5", complete=False)
     record(tmp_path / "d", "h4")
     (tmp_path / "d" / STEPS).write_bytes(b"damaged")  # neither whole nor marked incomplete
     (tmp_path / "e").mkdir()
     (tmp_path / "e" / SUMMARY).write_text("[1]")
-    assert kept(tmp_path) == (2, 1)
+    assert kept(tmp_path) == (2, 2)
