@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import subprocess
 import sys
 
@@ -143,8 +144,21 @@ def test_a_record_elsewhere_in_the_sweep_is_moved_not_copied(tmp_path, caplog):
 
 HOLD = (
     "import fcntl, os, sys, time; fd = os.open(sys.argv[1], os.O_RDWR | os.O_CREAT); "
-    "fcntl.flock(fd, fcntl.LOCK_EX); print('held', flush=True); time.sleep(60)"
+    "fcntl.flock(fd, fcntl.LOCK_EX); print('held', flush=True); time.sleep(float(sys.argv[2])); "
+    "open(sys.argv[3], 'w').close(); os.close(fd)"
 )
+
+
+def hold(lock_path, seconds, marker):
+    """Another process holding ``lock_path`` for ``seconds``, touching ``marker`` just before it
+    lets go."""
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(lock_path), str(seconds), str(marker)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert holder.stdout.readline() == "held\n"
+    return holder
 
 
 @pytest.mark.parametrize("case", ["running", "outside", "damaged", "other-identity", "itself"])
@@ -162,12 +176,7 @@ def test_a_record_that_is_not_free_and_whole_is_not_taken(tmp_path, case):
     (sweep / STATE / "index.json").write_text(json.dumps({key: where}))
     holder = None
     if case == "running":  # another process holds the run directory's lock
-        holder = subprocess.Popen(
-            [sys.executable, "-c", HOLD, str(DirLock(src, "run").path)],
-            stdout=subprocess.PIPE,
-            text=True,
-        )
-        assert holder.stdout.readline() == "held\n"
+        holder = hold(DirLock(src, "run").path, 60, tmp_path / "released")
     try:
         assert completed(sweep / "new", "h1", V, sweep) is None
     finally:
@@ -187,3 +196,53 @@ def test_kept_counts_whole_and_interrupted_records(tmp_path):
     (tmp_path / "e").mkdir()
     (tmp_path / "e" / SUMMARY).write_text("[1]")
     assert kept(tmp_path) == (2, 2)
+
+
+def test_jobs_take_the_sweeps_index_one_at_a_time(tmp_path):
+    """A job waits for the index lock that another job holds (steps 2 and 4 of the module
+    docstring), and then finds what that one left."""
+    sweep = tmp_path / "sweep"
+    mine = record(sweep / "old", "h1")
+    build_index(sweep)
+    marker = tmp_path / "released"
+    holder = hold(DirLock(sweep / STATE, "index").path, 0.5, marker)
+    try:
+        assert completed(sweep / "new", "h1", V, sweep) == mine
+        assert marker.exists()  # it waited for the other job
+    finally:
+        holder.kill()
+        holder.communicate()
+
+
+def test_what_is_removed_before_a_job_reruns_is_logged_with_why(tmp_path, caplog):
+    from mgmpc.files import temporary_path
+
+    sweep, run = tmp_path, tmp_path / "run"
+    record(run, "h1", version="v0")
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    pid = int(dead.stdout)
+    stale = run / temporary_path(run / STEPS).name.replace(f".{os.getpid()}.", f".{pid}.")
+    stale.write_text("half")
+    with caplog.at_level(logging.WARNING, logger="mgmpc"):
+        assert completed(run, "h1", V, sweep) is None
+    files = "['steps.parquet', 'predictions.parquet', 'config.yaml', 'summary.json']"
+    assert f"{run}: rerunning (record of code v0, running v1); removing {files}" in caplog.text
+    assert f"{run}: removed temporaries of processes that no longer run: ['{stale.name}']" in (
+        caplog.text
+    )
+    assert not stale.exists()
+    (run / "config.yaml").write_text("a: 1\n")  # a run killed before its summary
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="mgmpc"):
+        assert completed(run, "h1", V) is None
+    assert f"{run}: rerunning (no summary.json); removing ['config.yaml']" in caplog.text
+
+
+def test_a_record_moved_to_the_pool_is_logged(tmp_path, caplog):
+    record(tmp_path / "0", "h2")
+    with caplog.at_level(logging.INFO, logger="mgmpc"):
+        completed(tmp_path / "0", "h1", V, tmp_path)
+    pool = tmp_path / STATE / "pool" / identity_key("h2", V)
+    assert f"{tmp_path / '0'}: record of config h2 moved to {pool}" in caplog.text
