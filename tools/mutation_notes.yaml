@@ -454,6 +454,30 @@ equivalent:
   mgmpc.metrics.x_lanes_visited__mutmut_12:
     line: "nearest = np.abs(np.asarray(p_y, float)[:, None] - np.asarray(lanes, )[None]).argmin(1)"
     why: "the positions are floats (a column of X) and the lane centres numbers: the distances, and their argmin, are the same without the float conversion"
+  mgmpc.resume.x__write_index__mutmut_1:
+    line: "(sweep_dir / STATE).mkdir(parents=None, exist_ok=True)"
+    why: "the sweep directory exists whenever its index is written (the sweep's and the index's lock files are in it), so no parent is ever created"
+  mgmpc.resume.x__write_index__mutmut_3:
+    line: "(sweep_dir / STATE).mkdir(exist_ok=True)"
+    why: "the sweep directory exists whenever its index is written (the sweep's and the index's lock files are in it), so no parent is ever created"
+  mgmpc.resume.x__write_index__mutmut_6:
+    line: "(sweep_dir / STATE).mkdir(parents=False, exist_ok=True)"
+    why: "the sweep directory exists whenever its index is written (the sweep's and the index's lock files are in it), so no parent is ever created"
+  mgmpc.resume.x__clear__mutmut_16:
+    line: "(run_dir / name).unlink(missing_ok=None)"
+    why: "present lists the record files that exist just before; only a concurrent deletion, which the run directory's lock rules out, would make missing_ok matter"
+  mgmpc.resume.x__clear__mutmut_18:
+    line: "(run_dir / name).unlink(missing_ok=False)"
+    why: "present lists the record files that exist just before; only a concurrent deletion, which the run directory's lock rules out, would make missing_ok matter"
+  mgmpc.resume.x__clear__mutmut_14:
+    line: "log.warning(\"%s: rerunning (%s); removing %s\", run_dir, why or \"XXno summaryXX\", present)"
+    why: "_clear is given no reason only after the record was moved to the pool, when none of the record files is left to name"
+  mgmpc.resume.x__clear__mutmut_15:
+    line: "log.warning(\"%s: rerunning (%s); removing %s\", run_dir, why or \"NO SUMMARY\", present)"
+    why: "_clear is given no reason only after the record was moved to the pool, when none of the record files is left to name"
+  mgmpc.resume.x_code_version__mutmut_25:
+    line: "return f\"mgmpc-{metadata.version('MGMPC')}\""
+    why: "importlib.metadata normalises distribution names: MGMPC is mgmpc"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
