@@ -365,3 +365,5 @@ def test_write_parquet_keeps_the_given_column_types_and_no_index(tmp_path):
     table = pq.read_table(tmp_path / "a.parquet")
     assert table.schema.field("lanes").type == pa.list_(pa.int64())  # inferred: list<null>
     assert table.column_names == ["lanes", "x"]  # the index 5, 7 is not written
+    write_parquet(tmp_path / "b.parquet", df[["x"]])
+    assert pq.read_table(tmp_path / "b.parquet").column_names == ["x"]  # without a schema too

@@ -282,6 +282,7 @@ def test_summary_of_a_moving_obstacle_an_input_reference_and_lanes():
     e = [np.array([px, 1.0, py, 0.0]) - [20, 0, 0, 0] for px, py in PATH]
     Q, u_cost = np.array([1.0, 0.0, 5.0, 0.0]), 0.1 * (0.0**2 + 0.2**2)  # U - u_ref = (0, -0.2)
     assert s["cost"] == pytest.approx(sum(e[k] @ (Q * e[k]) + u_cost for k in (1, 2, 3)))
+    assert steps_frame(cl, scenario)["stage_cost"].sum() == pytest.approx(s["cost"], rel=1e-15)
     assert s["lanes_visited"] == [0, 1, 0]  # p_y 0, -0.7, -0.7, 0
 
 
