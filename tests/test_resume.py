@@ -61,6 +61,11 @@ def record(d, config_hash, version=V, complete=True):
     return write_run(d, summary, "a: 1\n", steps, preds, complete=complete)
 
 
+def messages(caplog):
+    """The log lines, whole (not a substring of the captured text)."""
+    return [r.getMessage() for r in caplog.records]
+
+
 def index_of(sweep):
     return json.loads((sweep / STATE / "index.json").read_text())
 
@@ -228,16 +233,16 @@ def test_what_is_removed_before_a_job_reruns_is_logged_with_why(tmp_path, caplog
     with caplog.at_level(logging.WARNING, logger="mgmpc"):
         assert completed(run, "h1", V, sweep) is None
     files = "['steps.parquet', 'predictions.parquet', 'config.yaml', 'summary.json']"
-    assert f"{run}: rerunning (record of code v0, running v1); removing {files}" in caplog.text
+    assert f"{run}: rerunning (record of code v0, running v1); removing {files}" in messages(caplog)
     assert f"{run}: removed temporaries of processes that no longer run: ['{stale.name}']" in (
-        caplog.text
+        messages(caplog)
     )
     assert not stale.exists()
     (run / "config.yaml").write_text("a: 1\n")  # a run killed before its summary
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="mgmpc"):
         assert completed(run, "h1", V) is None
-    assert f"{run}: rerunning (no summary.json); removing ['config.yaml']" in caplog.text
+    assert f"{run}: rerunning (no summary.json); removing ['config.yaml']" in messages(caplog)
 
 
 def test_a_record_moved_to_the_pool_is_logged(tmp_path, caplog):
@@ -245,4 +250,4 @@ def test_a_record_moved_to_the_pool_is_logged(tmp_path, caplog):
     with caplog.at_level(logging.INFO, logger="mgmpc"):
         completed(tmp_path / "0", "h1", V, tmp_path)
     pool = tmp_path / STATE / "pool" / identity_key("h2", V)
-    assert f"{tmp_path / '0'}: record of config h2 moved to {pool}" in caplog.text
+    assert f"{tmp_path / '0'}: record of config h2 moved to {pool}" in messages(caplog)
