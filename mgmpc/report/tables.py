@@ -319,6 +319,9 @@ def table1_latex(t: pd.DataFrame, note: str) -> str:
     """
     long, dt2 = _horizon_cells(t)
     paper_effort = [f"{v:.0f}" if pd.notna(v) else "" for v in t["paper_effort_pct"]]
+    # a row of one's own has no paper values: a dash, as in the Markdown table, not "nan"
+    paper_cost = [f"{c:.0f}" if pd.notna(c) else "–" for c in t["paper_cost"]]
+    paper_side = [s if isinstance(s, str) else "–" for s in t["paper_side"]]
     cols = pd.MultiIndex.from_tuples(
         [
             ("", "MPC"),
@@ -342,9 +345,9 @@ def table1_latex(t: pd.DataFrame, note: str) -> str:
                 [f"{d:g}" for d in t["dt1"]],
                 long,
                 dt2,
-                [f"{c:.0f}" for c in t["paper_cost"]],
+                paper_cost,
                 [f"{c:.0f}" for c in t["cost"]],
-                t["paper_side"],
+                paper_side,
                 t["side"],
                 paper_effort,
                 effort_cells(t),
