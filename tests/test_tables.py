@@ -205,3 +205,71 @@ def test_relative_difference_needs_a_finite_non_zero_reference():
 
     assert _pct(110.0, 100.0) == pytest.approx(10.0) and _pct(90.0, -100.0) == pytest.approx(-190.0)
     assert all(math.isnan(_pct(1.0, ref)) for ref in (None, 0.0, math.nan, math.inf))
+
+
+def small_table():
+    from mgmpc.report.tables import with_bench_effort
+
+    runs = pd.DataFrame(
+        [
+            run("standard_n10", n_long=0, dt2=None, long_model=None, cost=5549.4, side="above"),
+            run("proposed", cost=5040.0, side="below", solve_ms_mean=5.0),
+            run("my_row", k_s=8, dt1=0.4, n_long=2, dt2=0.8, long_model="detailed", cost=7.0,
+                side="none"),
+        ]
+    )  # fmt: skip
+    bench = {"rows": {"standard_n10": (100.0, 98.6, 101.4), "proposed": (128.4, 127.2, 130.6)}}
+    return with_bench_effort(table1(runs, PAPER, "shifted"), bench)
+
+
+def test_table1_latex_by_hand():
+    """The paper's columns beside ours; a row of one's own has no paper values (dashes) and no
+    bench effort; names escaped; the note a comment line above."""
+    from mgmpc.report.tables import table1_latex
+
+    assert table1_latex(small_table(), "made by hand") == (
+        "% made by hand\n"
+        "{\\footnotesize\\setlength{\\tabcolsep}{3pt}\n"
+        "\\begin{tabular}{lrrrrrrllrr}\n"
+        "\\toprule\n"
+        " & \\multicolumn{4}{c}{horizon} & \\multicolumn{2}{c}{cost $V^*$} & "
+        "\\multicolumn{2}{c}{side} & \\multicolumn{2}{c}{effort (\\%)} \\\\\n"
+        "MPC & $k_\\mathrm{s}$ & $\\Delta t_1$ & $k_\\mathrm{f} - k_\\mathrm{s}$ & $\\Delta t_2$ & "
+        "paper & mgmpc & paper & mgmpc & paper & mgmpc \\\\\n"
+        "\\midrule\n"
+        "standard & 10 & 0.2 &  &  & 5900 & 5549 & above & above & 100 & 100 [99, 101] \\\\\n"
+        "proposed & 10 & 0.2 & 3 (cor.) & 0.4 & 5600 & 5040 & below & below & 151 & "
+        "128 [127, 131] \\\\\n"
+        "my\\_row & 8 & 0.4 & 2 (det.) & 0.8 & -- & 7 & -- & none &  & -- \\\\\n"
+        "\\bottomrule\n"
+        "\\end{tabular}\n"
+        "}\n"
+    )
+
+
+def test_results_view_drops_single_loop_timings_and_puts_the_bench_effort_first():
+    from mgmpc.report.tables import results_view, with_bench_effort
+
+    t = small_table()
+    view = results_view(t, ["controller", "cost", "effort_pct", "paper_effort_pct", "side"])
+    assert list(view.columns) == ["controller", "cost", "effort_bench", "paper_effort_pct", "side"]
+    assert view["effort_bench"].tolist() == ["100 [99, 101]", "128 [127, 131]", "–"]
+    assert list(results_view(t, ["controller", "cost"]).columns) == [
+        "controller", "cost", "effort_bench",
+    ]  # fmt: skip
+    plain = with_bench_effort(t, None)  # no bench run: no effort
+    assert plain["effort_bench_pct"].isna().all() and plain["effort_bench_high"].isna().all()
+    assert t["effort_bench_low"].tolist()[:2] == [98.6, 127.2]  # the input is left as it was
+
+
+def test_commit_note_names_every_commit_and_warns_of_a_dirty_tree():
+    from mgmpc.report.tables import commit_note
+
+    text, warning = commit_note(["a" * 40, "b" * 40 + "-dirty", None, "", "a" * 40])
+    assert text == "commits `aaaaaaaaaaaa`, `bbbbbbbbbbbb-dirty`"
+    assert warning == (
+        "**Warning: produced from a working tree with uncommitted changes (bbbbbbbbbbbb-dirty): "
+        "the commit alone may not give these numbers. Commit, then run again.**"
+    )
+    assert commit_note(["c" * 40]) == ("commit `cccccccccccc`", "")
+    assert commit_note([None]) == ("an unknown commit", "")
