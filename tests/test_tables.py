@@ -273,3 +273,28 @@ def test_commit_note_names_every_commit_and_warns_of_a_dirty_tree():
     )
     assert commit_note(["c" * 40]) == ("commit `cccccccccccc`", "")
     assert commit_note([None]) == ("an unknown commit", "")
+
+
+def test_collect_skips_unsolved_runs_drops_bookkeeping_and_says_when_none_is_left(tmp_path):
+    rejected = {"status": "rejected", "reason": "bad"}
+    ok = {**run("proposed"), "status": "ok", "overrides": ["a=1"], "files": {}, "checksum": "x"}
+    df = collect([(tmp_path / "0", rejected), (tmp_path / "1", ok)])
+    assert len(df) == 1 and df["run_dir"].tolist() == [str(tmp_path / "1")]
+    assert not {"overrides", "files", "checksum", "provenance"} & set(df.columns)
+    with pytest.raises(ReportError, match=r"^the sweep holds no solved run$"):
+        collect([(tmp_path / "0", rejected)])
+
+
+def test_flags_at_the_inside_tolerance_and_without_a_feasibility_count():
+    edge = pd.Series(run("proposed", min_clearance=1 - INSIDE_TOL))
+    assert flags(edge) == ""  # at the tolerance: not inside
+    older = pd.Series({k: v for k, v in run("proposed", failures=1, fallbacks=1,
+                       failed_steps=[3]).items() if k != "failures_feasible"})  # fmt: skip
+    assert flags(older) == "1 failed solves (1 fallbacks) at step 3"
+
+
+def test_markdown_has_no_index_column():
+    text = to_markdown(pd.DataFrame({"controller": ["a", "b"], "cost": [1.25, float("nan")]}))
+    lines = text.splitlines()
+    assert lines[0].split("|")[1].strip() == "controller"
+    assert lines[2].split("|")[1].strip() == "a" and "–" in lines[3]

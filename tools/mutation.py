@@ -143,7 +143,9 @@ def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
     }
 
 
-_STATUSES = ("killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious")
+_STATUSES = (
+    "killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious", "not run",
+)  # fmt: skip
 
 
 def judged(result: dict, notes: dict) -> dict:
@@ -164,8 +166,8 @@ def judged(result: dict, notes: dict) -> dict:
 
 
 def score(c: dict) -> float | None:
-    """Killed share of the mutants that are not equivalent (timeouts count as killed)."""
-    real = c["mutants"] - c.get("equivalent", 0)
+    """Killed share of the mutants run that are not equivalent (timeouts count as killed)."""
+    real = c["mutants"] - c.get("equivalent", 0) - c.get("not run", 0)
     return None if real == 0 else round(100.0 * (c["killed"] + c.get("timeout", 0)) / real, 1)
 
 
@@ -305,9 +307,9 @@ def render() -> None:
         lines.append(f"| `{t['test']}` | {t['why']} | {t['now']} |")
     lines += ["", "## Score per module", "", notes.get("score_intro", "").strip(), ""]
     lines += [
-        "| module | mutants | killed | survived | equivalent | no tests | timeout | score % "
-        "| killed % | run s | again s |",
-        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|",
+        "| module | mutants | killed | survived | equivalent | no tests | timeout | not run "
+        "| score % | killed % | run s | again s |",
+        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|",
     ]
     for label, results in (("before", before), ("after", after)):
         rows = [(module, results[module]) for module in MODULES if module in results]
@@ -321,7 +323,8 @@ def render() -> None:
             raw = round(100.0 * r["killed"] / r["mutants"], 1) if r["mutants"] else None
             lines.append(
                 f"| {module} ({label}) | {r['mutants']} | {r['killed']} | {r['survived']} | "
-                f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['score_pct']} | "
+                f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['not run']} | "
+                f"{r['score_pct']} | "
                 f"{raw} | {r['wall_s']:.0f} | {r.get('again_s', 0.0):.0f} |"
             )
     conditions = sorted({(r["commit"], r["date"][:10], r["mutmut"]) for r in after.values()})

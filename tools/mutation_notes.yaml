@@ -478,6 +478,51 @@ equivalent:
   mgmpc.resume.x_code_version__mutmut_25:
     line: "return f\"mgmpc-{metadata.version('MGMPC')}\""
     why: "importlib.metadata normalises distribution names: MGMPC is mgmpc"
+  mgmpc.report.tables.x_table1__mutmut_67:
+    line: "t[\"cost_delta_pct\"] = [_pct(a, b) for a, b in zip(t[\"cost\"], t[\"paper_cost\"], strict=None)]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_70:
+    line: "t[\"cost_delta_pct\"] = [_pct(a, b) for a, b in zip(t[\"cost\"], t[\"paper_cost\"], )]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_75:
+    line: "t[\"cost_delta_pct\"] = [_pct(a, b) for a, b in zip(t[\"cost\"], t[\"paper_cost\"], strict=False)]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_85:
+    line: "_pct(a, b) for a, b in zip(t[\"cost_alt\"], t[\"paper_cost\"], strict=None)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_88:
+    line: "_pct(a, b) for a, b in zip(t[\"cost_alt\"], t[\"paper_cost\"], )"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_93:
+    line: "_pct(a, b) for a, b in zip(t[\"cost_alt\"], t[\"paper_cost\"], strict=False)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_103:
+    line: "f\"{h}/{c}\" for h, c in zip(t[\"certificate_held\"], t[\"certificate_checked\"], strict=None)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_106:
+    line: "f\"{h}/{c}\" for h, c in zip(t[\"certificate_held\"], t[\"certificate_checked\"], )"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1__mutmut_111:
+    line: "f\"{h}/{c}\" for h, c in zip(t[\"certificate_held\"], t[\"certificate_checked\"], strict=False)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_pattern_matches__mutmut_18:
+    line: "rows = {c: s for c, s in zip(grp[\"controller\"], grp[\"side\"], strict=None) if c in paper}"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_pattern_matches__mutmut_21:
+    line: "rows = {c: s for c, s in zip(grp[\"controller\"], grp[\"side\"], ) if c in paper}"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_pattern_matches__mutmut_26:
+    line: "rows = {c: s for c, s in zip(grp[\"controller\"], grp[\"side\"], strict=False) if c in paper}"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_collect__mutmut_25:
+    line: "prov = s.pop(\"provenance\", None) or {}"
+    why: "a summary's provenance is a dict or absent: pop's default None or {} both end as {}"
+  mgmpc.report.tables.x_flags__mutmut_26:
+    line: "feasible = run.get(\"failures_feasible\", None)"
+    why: "pd.notna(None) is False, as int(0) is: no feasibility count adds nothing either way"
+  mgmpc.report.tables.x_flags__mutmut_28:
+    line: "feasible = run.get(\"failures_feasible\", )"
+    why: "pd.notna(None) is False, as int(0) is: no feasibility count adds nothing either way"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
