@@ -148,6 +148,16 @@ def test_guess_table_and_pattern_matches(runs):
         "global", 2, 1, "standard_n10",
     ]  # fmt: skip
     assert pattern_matches(runs[runs.controller == "proposed"], PAPER)["mismatched"][0] == "-"
+    assert list(pattern_matches(runs, PAPER).columns) == ["guess", "rows", "matching", "mismatched"]
+    flipped = {
+        c: {**v, "side": "above" if v["side"] == "below" else "below"} for c, v in PAPER.items()
+    }
+    assert pattern_matches(runs, flipped).set_index("guess").loc["shifted", "mismatched"] == (
+        "proposed, standard_n10"
+    )
+    # a row of one's own: no paper cell; a method it was not run with: an empty cell
+    assert (full.loc["custom", "paper"], full.loc["custom", "hold"]) == ("", "")
+    assert g.columns.name is None
 
 
 def test_display_rounding_and_missing_values():
