@@ -282,7 +282,6 @@ def test_summary_of_a_moving_obstacle_an_input_reference_and_lanes():
     e = [np.array([px, 1.0, py, 0.0]) - [20, 0, 0, 0] for px, py in PATH]
     Q, u_cost = np.array([1.0, 0.0, 5.0, 0.0]), 0.1 * (0.0**2 + 0.2**2)  # U - u_ref = (0, -0.2)
     assert s["cost"] == pytest.approx(sum(e[k] @ (Q * e[k]) + u_cost for k in (1, 2, 3)))
-    assert steps_frame(cl, scenario)["stage_cost"].sum() == pytest.approx(s["cost"], rel=1e-15)
     assert s["lanes_visited"] == [0, 1, 0]  # p_y 0, -0.7, -0.7, 0
 
 
@@ -307,3 +306,11 @@ def test_predictions_frame_has_a_plain_row_index():
     cl = hand_loop(ocp, PATH[:3], RESULTS[:1] * 2)
     df = predictions_frame(cl, horizon)
     assert df.index.equals(pd.RangeIndex(len(df)))
+
+
+def test_steps_frame_stage_costs_use_the_input_reference():
+    _, scenario, _, ocp = make_problem("controller=standard_n10", "scenario.u_ref=[0.5,0.0]")
+    df = steps_frame(hand_loop(ocp, PATH[:2], RESULTS[:1]), scenario)
+    e = np.array([8.0, 1.0, -0.7, 0.0]) - [20, 0, 0, 0]
+    hand = e @ (np.array([1.0, 0.0, 5.0, 0.0]) * e) + 0.1 * 0.2**2  # U - u_ref = (0, -0.2)
+    assert df["stage_cost"].tolist() == [pytest.approx(hand, rel=1e-15)]
