@@ -267,6 +267,11 @@ def test_results_view_drops_single_loop_timings_and_puts_the_bench_effort_first(
     assert list(results_view(t, ["controller", "cost"]).columns) == [
         "controller", "cost", "effort_bench",
     ]  # fmt: skip
+    every = results_view(t)  # all columns but the timings, the bench effort before the paper's
+    assert "effort_pct" not in every and "effort_bench_pct" not in every
+    assert list(every.columns).index("effort_bench") + 1 == list(every.columns).index(
+        "paper_effort_pct"
+    )
     plain = with_bench_effort(t, None)  # no bench run: no effort
     assert plain["effort_bench_pct"].isna().all() and plain["effort_bench_high"].isna().all()
     assert t["effort_bench_low"].tolist()[:2] == [98.6, 127.2]  # the input is left as it was
@@ -282,6 +287,8 @@ def test_commit_note_names_every_commit_and_warns_of_a_dirty_tree():
         "the commit alone may not give these numbers. Commit, then run again.**"
     )
     assert commit_note(["c" * 40]) == ("commit `cccccccccccc`", "")
+    _, both = commit_note(["a" * 40 + "-dirty", "b" * 40 + "-dirty"])
+    assert "(aaaaaaaaaaaa-dirty, bbbbbbbbbbbb-dirty)" in both
     assert commit_note([None]) == ("an unknown commit", "")
 
 

@@ -523,6 +523,57 @@ equivalent:
   mgmpc.report.tables.x_flags__mutmut_28:
     line: "feasible = run.get(\"failures_feasible\", )"
     why: "pd.notna(None) is False, as int(0) is: no feasibility count adds nothing either way"
+  mgmpc.report.tables.x__horizon_cells__mutmut_17:
+    line: "for n, m in zip(t[\"n_long\"], t[\"long_model\"], strict=None)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x__horizon_cells__mutmut_20:
+    line: "for n, m in zip(t[\"n_long\"], t[\"long_model\"], )"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x__horizon_cells__mutmut_25:
+    line: "for n, m in zip(t[\"n_long\"], t[\"long_model\"], strict=False)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x__horizon_cells__mutmut_32:
+    line: "dt2 = [f\"{d:g}\" if n else \"\" for n, d in zip(t[\"n_long\"], t[\"dt2\"], strict=None)]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x__horizon_cells__mutmut_35:
+    line: "dt2 = [f\"{d:g}\" if n else \"\" for n, d in zip(t[\"n_long\"], t[\"dt2\"], )]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x__horizon_cells__mutmut_40:
+    line: "dt2 = [f\"{d:g}\" if n else \"\" for n, d in zip(t[\"n_long\"], t[\"dt2\"], strict=False)]"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_effort_cells__mutmut_5:
+    line: "for m, lo, hi in zip(*(t[c] for c in BENCH_COLUMNS), strict=None)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_effort_cells__mutmut_7:
+    line: "for m, lo, hi in zip(*(t[c] for c in BENCH_COLUMNS), )"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_effort_cells__mutmut_8:
+    line: "for m, lo, hi in zip(*(t[c] for c in BENCH_COLUMNS), strict=False)"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1_latex__mutmut_87:
+    line: "strict=None,"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1_latex__mutmut_99:
+    line: "removed: strict=True,"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_table1_latex__mutmut_116:
+    line: "strict=False,"
+    why: "the zipped columns are columns of one frame, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.report.tables.x_commit_note__mutmut_8:
+    line: "short = [s.removeprefix(\"-dirty\")[:12] + s[len(s.removesuffix(\"-dirty\")) :] for s in shas]"
+    why: "a commit is 40 hex digits: its first 12 are the same whether the -dirty suffix is cut off before or not at all"
+  mgmpc.report.tables.x_commit_note__mutmut_9:
+    line: "short = [s.removesuffix(\"XX-dirtyXX\")[:12] + s[len(s.removesuffix(\"-dirty\")) :] for s in shas]"
+    why: "a commit is 40 hex digits: its first 12 are the same whether the -dirty suffix is cut off before or not at all"
+  mgmpc.report.tables.x_commit_note__mutmut_10:
+    line: "short = [s.removesuffix(\"-DIRTY\")[:12] + s[len(s.removesuffix(\"-dirty\")) :] for s in shas]"
+    why: "a commit is 40 hex digits: its first 12 are the same whether the -dirty suffix is cut off before or not at all"
+  mgmpc.report.tables.x_table1__mutmut_132:
+    line: "t[\"global_cost\"] = [best[\"cost\"].get(c, None) for c in t[\"controller\"]]"
+    why: "pandas stores None among floats as NaN, and a global_cost column that is all None is shown and written as missing as one of NaN is"
+  mgmpc.report.tables.x_table1__mutmut_134:
+    line: "t[\"global_cost\"] = [best[\"cost\"].get(c, ) for c in t[\"controller\"]]"
+    why: "pandas stores None among floats as NaN, and a global_cost column that is all None is shown and written as missing as one of NaN is"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
