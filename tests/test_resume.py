@@ -134,7 +134,7 @@ def test_a_record_elsewhere_in_the_sweep_is_moved_not_copied(tmp_path, caplog):
         assert completed(sweep / "new", "h1", V, sweep) == mine
     assert (
         f"{sweep / 'new'}: complete record of this config found in {sweep / 'old'}, moved here"
-        in (caplog.text)
+        in messages(caplog)
     )
     assert not (sweep / "old" / SUMMARY).exists() and (sweep / "new" / SUMMARY).exists()
     assert index_of(sweep) == {identity_key("h1", V): "new"}
