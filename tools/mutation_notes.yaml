@@ -48,7 +48,18 @@ score_intro: >-
   test_certificate.py; records: test_sweeps.py, test_rerun.py and test_loop.py; resume:
   test_sweeps.py; report/tables: test_loop.py). Its code differs (no projection.py, no
   parameter layout), so its mutants are not the same ones, and none is set aside as equivalent
-  there: compare its score with the after rows' "killed %".
+  there: compare its score with the after rows' "killed %". "not run": mutants mutmut never
+  ran because the run was stopped; the score counts only the mutants run.
+
+  Not measured in this pass (2026-12-15, ~2 hours of a shared machine): horizon, models and
+  projection have no figures; ocp's full run was stopped twice to give the other modules the
+  machine, so part of its mutants are "not run" and its survivors have neither a test nor an
+  argument yet; before-figures exist for certificate, loop, guess, metrics, records, resume and
+  report/tables only. Two bugs were found on the way and fixed: verify_record's message of a
+  truncated file lost its second half (an f-string on a line of its own after the return), and
+  Table I in LaTeX printed "nan" for the paper columns of a row of one's own. A third is left:
+  metrics.penetration gives depth 0 to a sample exactly at an obstacle's centre (radius 0 times
+  1/sqrt(level) with the level floored at 1e-300), where the depth is the semi-axis.
 equivalent_intro: >-
   A mutant is equivalent when no input reachable through the module's callers behaves
   differently. Each line gives the reason; tools/mutation.py checks that the recorded mutated
@@ -574,6 +585,90 @@ equivalent:
   mgmpc.report.tables.x_table1__mutmut_134:
     line: "t[\"global_cost\"] = [best[\"cost\"].get(c, ) for c in t[\"controller\"]]"
     why: "pandas stores None among floats as NaN, and a global_cost column that is all None is shown and written as missing as one of NaN is"
+  mgmpc.report.tables.x_to_markdown__mutmut_3:
+    line: "return shown.astype(object).where(shown.notna(), \"–\").to_markdown(index=None)"
+    why: "pandas passes index=None to tabulate as showindex=None, which shows no index, as False does"
+  mgmpc.ocp.x_build_ocp__mutmut_37:
+    line: "p = ca.SX.sym(\"XXpXX\", layout.size)"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_build_ocp__mutmut_38:
+    line: "p = ca.SX.sym(\"P\", layout.size)"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_single_shooting__mutmut_102:
+    line: "lift=ca.Function(\"XXliftXX\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_single_shooting__mutmut_103:
+    line: "lift=ca.Function(\"LIFT\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_build_ocp__mutmut_113:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=None))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_116:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, ))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_117:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=False))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_91:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=None)],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_94:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, )],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_95:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=False)],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_70:
+    line: "lbx.append(np.asarray(lo, None))"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_72:
+    line: "lbx.append(np.asarray(lo, ))"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_75:
+    line: "ubx.append(np.asarray(hi, None))"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_77:
+    line: "ubx.append(np.asarray(hi, ))"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_89:
+    line: "lo, hi = np.broadcast_to(lo, size).astype(None), np.broadcast_to(hi, size).astype(float)"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_94:
+    line: "lo, hi = np.broadcast_to(lo, size).astype(float), np.broadcast_to(hi, size).astype(None)"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁOCPǁparameter__mutmut_4:
+    line: "return np.concatenate([np.asarray(x, None), [float(t)], self.scenario_values])"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁOCPǁparameter__mutmut_6:
+    line: "return np.concatenate([np.asarray(x, ), [float(t)], self.scenario_values])"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁOCPǁunpack__mutmut_4:
+    line: "w = np.asarray(w, None)"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁOCPǁunpack__mutmut_6:
+    line: "w = np.asarray(w, )"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁSingleShootingǁrestrict__mutmut_2:
+    line: "return np.asarray(w, None)[self.kept]"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁSingleShootingǁrestrict__mutmut_4:
+    line: "return np.asarray(w, )[self.kept]"
+    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.xǁOCPǁsolve__mutmut_73:
+    line: "success=bool(stats.get(\"success\", None)),"
+    why: "bool(None) is False, the default the line gives"
+  mgmpc.ocp.xǁOCPǁsolve__mutmut_75:
+    line: "success=bool(stats.get(\"success\", )),"
+    why: "bool(None) is False, the default the line gives"
+  mgmpc.ocp.xǁOCPǁpack__mutmut_4:
+    line: "w = np.zeros((self.n_w, *np.shape(states[1])[1:]))"
+    why: "every node's state has the same trailing column axis, so states[1] gives the shape states[0] does"
+  mgmpc.ocp.xǁOCPǁsegment_costs__mutmut_1:
+    line: "def segment_costs(self, w: np.ndarray, x_current: np.ndarray, t: float = 1.0) -> np.ndarray:"
+    why: "the objective does not depend on the time (only the obstacles' places do, in the constraints)"
+  mgmpc.ocp.xǁOCPǁsegment_costs__mutmut_10:
+    line: "return np.asarray(self.cost_terms(w, self.parameter(x_current, ))).ravel()"
+    why: "the objective does not depend on the time (only the obstacles' places do, in the constraints)"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
