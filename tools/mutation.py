@@ -41,14 +41,15 @@ NOTES = ROOT / "tools" / "mutation_notes.yaml"
 # ~2 min a mutant on the shared 2-core machine.
 MODULE_TESTS = {
     "models": ("test_models.py",),
+    "projection": ("test_projection.py", "test_own_system.py"),
     "horizon": ("test_horizon.py",),
     "ocp": ("test_ocp.py",),
     "guess": ("test_guess.py",),
     "loop": ("test_loop.py",),
     "certificate": ("test_certificate.py",),
-    "metrics": ("test_metrics.py", "test_records.py"),
-    "records": ("test_records.py",),
-    "resume": ("test_resume.py",),
+    "metrics": ("test_metrics.py", "test_summary.py"),
+    "records": ("test_summary.py", "test_records.py"),
+    "resume": ("test_records.py", "test_resume.py"),
     "report/tables": ("test_tables.py",),
 }
 MODULES = tuple(MODULE_TESTS)
@@ -142,7 +143,9 @@ def collect(module: str, wall_s: float, testing_s: float | None) -> dict:
     }
 
 
-_STATUSES = ("killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious")
+_STATUSES = (
+    "killed", "survived", "equivalent", "stale", "no tests", "timeout", "suspicious", "not run",
+)  # fmt: skip
 
 
 def judged(result: dict, notes: dict) -> dict:
@@ -163,8 +166,8 @@ def judged(result: dict, notes: dict) -> dict:
 
 
 def score(c: dict) -> float | None:
-    """Killed share of the mutants that are not equivalent (timeouts count as killed)."""
-    real = c["mutants"] - c.get("equivalent", 0)
+    """Killed share of the mutants run that are not equivalent (timeouts count as killed)."""
+    real = c["mutants"] - c.get("equivalent", 0) - c.get("not run", 0)
     return None if real == 0 else round(100.0 * (c["killed"] + c.get("timeout", 0)) / real, 1)
 
 
@@ -183,42 +186,81 @@ def _git(*args: str) -> str:
     return out.stdout.strip()
 
 
-def run(modules: list[str], label: str, children: int) -> None:
+def _exit_codes(module: str) -> dict:
+    """mutmut's outcome of every mutant of ``module`` that it generated (None: not run)."""
+    from mutmut.mutation.data import SourceFileMutationData
+
+    data = SourceFileMutationData(path=module_path(module))
+    data.load()
+    return data.exit_code_by_key
+
+
+def _unrun(module: str) -> list[str]:
+    """Mutants of ``module`` without an outcome (those of a function changed since the last run:
+    mutmut resets them when it generates the mutants again, at the start of a run)."""
+    return [n for n, c in _exit_codes(module).items() if c is None]
+
+
+def _mutmut(module: str, targets: list[str], children: int, log: Path) -> str:
+    """``mutmut run`` over ``targets`` with the tests of ``module``'s files; its output."""
+    env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
+    with open(log, "a") as fh:
+        proc = subprocess.run(
+            [sys.executable, "-m", "mutmut", "run", "--max-children", str(children), *targets],
+            cwd=ROOT,
+            env=env,
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            check=False,
+        )
+    text = log.read_text(errors="replace")
+    if proc.returncode != 0:
+        tail = text.replace("\r", "\n").strip().splitlines()[-15:]
+        sys.exit(f"mutation: mutmut failed on {module}:\n" + "\n".join(tail))
+    return text
+
+
+def run(modules: list[str], label: str, children: int, again: bool = False) -> None:
+    """mutmut over every mutant of each module, or with ``again`` over those its saved result
+    did not count as killed and the notes do not argue equivalent (after tests were added: a
+    killed mutant stays killed), keeping the full run's time and adding the rerun's
+    (``again_s``); without a saved result (a full run stopped part-way), over every mutant that
+    mutmut has not seen killed."""
     OUT.mkdir(parents=True, exist_ok=True)
     for module in modules:
-        log = ROOT / "mutants" / f"{module.replace('/', '_')}.log"
+        log = ROOT / "mutants" / f"{module.replace('/', '_')}{'.again' if again else ''}.log"
         log.parent.mkdir(exist_ok=True)
         print(f"mutation: {module} (mutmut log: {log.relative_to(ROOT)})", flush=True)
+        targets = [mutant_glob(module)]
+        if again and not result_path(module, label).exists():  # a full run that was stopped
+            old = {"wall_s": 0.0, "testing_s": None}
+            targets = [n for n, c in _exit_codes(module).items() if STATUS.get(c) != "killed"]
+        elif again:
+            old = json.loads(result_path(module, label).read_text())
+            equivalent = load_notes().get("equivalent") or {}
+            targets = [  # the survivors not argued equivalent (for the same mutated line)
+                m["name"]
+                for m in old["not_killed"]
+                if equivalent.get(m["name"], {}).get("line") != m["mutated"]
+            ]
+            if not targets:
+                continue
+        log.write_text("")
         t0 = time.perf_counter()
-        env = {**os.environ, "MGMPC_MUTATION_TESTS": ",".join(MODULE_TESTS[module])}
-        with open(log, "w") as fh:
-            proc = subprocess.run(
-                [
-                    sys.executable,
-                    "-m",
-                    "mutmut",
-                    "run",
-                    "--max-children",
-                    str(children),
-                    mutant_glob(module),
-                ],
-                cwd=ROOT,
-                env=env,
-                stdout=fh,
-                stderr=subprocess.STDOUT,
-                check=False,
-            )
+        text = _mutmut(module, targets, children, log)
+        if again and _unrun(module):  # functions changed since: their mutants anew
+            text = _mutmut(module, _unrun(module), children, log)
         wall = time.perf_counter() - t0
-        text = log.read_text(errors="replace")
-        if proc.returncode != 0:
-            tail = text.replace("\r", "\n").strip().splitlines()[-15:]
-            sys.exit(f"mutation: mutmut failed on {module}:\n" + "\n".join(tail))
         rate = re.findall(r"([\d.]+) mutations/second", text)
         tried = re.findall(r"(\d+)/(\d+) ", text.replace("\r", "\n"))
         testing = (
             int(tried[-1][0]) / float(rate[-1]) if rate and tried and float(rate[-1]) else None
         )
-        result = collect(module, wall, testing)
+        if again:
+            result = {**collect(module, old["wall_s"], old["testing_s"]), "again_s": round(wall, 1)}
+            result["again_s"] += old.get("again_s", 0.0)
+        else:
+            result = collect(module, wall, testing)
         path = result_path(module, label)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=1) + "\n")
@@ -265,27 +307,25 @@ def render() -> None:
         lines.append(f"| `{t['test']}` | {t['why']} | {t['now']} |")
     lines += ["", "## Score per module", "", notes.get("score_intro", "").strip(), ""]
     lines += [
-        "| module | mutants | killed | survived | equivalent | no tests | timeout | score % "
-        "| run s |",
-        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|",
+        "| module | mutants | killed | survived | equivalent | no tests | timeout | not run "
+        "| score % | killed % | run s | again s |",
+        "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|",
     ]
     for label, results in (("before", before), ("after", after)):
-        for module in MODULES:
-            r = results.get(module)
-            if r is None:
-                continue
+        rows = [(module, results[module]) for module in MODULES if module in results]
+        if len(rows) > 1:
+            total = {s: sum(r[s] for _, r in rows) for s in (*_STATUSES, "mutants")}
+            total["score_pct"] = score(total)
+            for key in ("wall_s", "again_s"):
+                total[key] = sum(r.get(key, 0.0) for _, r in rows)
+            rows.append(("**all**", total))
+        for module, r in rows:
+            raw = round(100.0 * r["killed"] / r["mutants"], 1) if r["mutants"] else None
             lines.append(
                 f"| {module} ({label}) | {r['mutants']} | {r['killed']} | {r['survived']} | "
-                f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['score_pct']} | "
-                f"{r['wall_s']:.0f} |"
-            )
-        if results:
-            total = {s: sum(r[s] for r in results.values()) for s in (*_STATUSES, "mutants")}
-            wall = sum(r["wall_s"] for r in results.values())
-            lines.append(
-                f"| **all ({label})** | {total['mutants']} | {total['killed']} | "
-                f"{total['survived']} | {total['equivalent']} | {total['no tests']} | "
-                f"{total['timeout']} | {score(total)} | {wall:.0f} |"
+                f"{r['equivalent']} | {r['no tests']} | {r['timeout']} | {r['not run']} | "
+                f"{r['score_pct']} | "
+                f"{raw} | {r['wall_s']:.0f} | {r.get('again_s', 0.0):.0f} |"
             )
     conditions = sorted({(r["commit"], r["date"][:10], r["mutmut"]) for r in after.values()})
     if conditions:
@@ -343,6 +383,9 @@ def main(argv: list[str] | None = None) -> None:
     p_run.add_argument("modules", nargs="*", metavar="MODULE", help=", ".join(MODULES))
     p_run.add_argument("--label", choices=("after", "before"), default="after")
     p_run.add_argument("--children", type=int, default=os.cpu_count() or 2)
+    p_run.add_argument(
+        "--again", action="store_true", help="rerun only the mutants not killed in the saved result"
+    )
     sub.add_parser("report", help="render reports/mutation.md from the saved results")
     p_col = sub.add_parser("collect", help="rewrite saved results from mutants/ (no run)")
     p_col.add_argument("modules", nargs="*", metavar="MODULE")
@@ -355,7 +398,7 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         parser.error(f"unknown module(s) {unknown}; the core is {', '.join(MODULES)}")
     if args.cmd == "run":
-        run(list(args.modules) or list(MODULES), args.label, args.children)
+        run(list(args.modules) or list(MODULES), args.label, args.children, args.again)
     elif args.cmd == "report":
         render()
     elif args.cmd == "collect":
