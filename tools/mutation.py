@@ -40,7 +40,7 @@ NOTES = ROOT / "tools" / "mutation_notes.yaml"
 # most tests (every test builds an OCP); running all of those for every mutant that survives took
 # ~2 min a mutant on the shared 2-core machine.
 MODULE_TESTS = {
-    "models": ("test_models.py",),
+    "models": ("test_models.py", "test_own_system.py"),  # the model classes: own systems
     "projection": ("test_projection.py", "test_own_system.py"),
     "horizon": ("test_horizon.py",),
     "ocp": ("test_ocp.py",),

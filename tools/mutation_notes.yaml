@@ -51,10 +51,12 @@ score_intro: >-
   there: compare its score with the after rows' "killed %". "not run": mutants mutmut never
   ran because the run was stopped; the score counts only the mutants run.
 
-  Not measured in this pass (2026-12-15, ~2 hours of a shared machine): horizon, models and
-  projection have no figures; ocp's full run was stopped twice to give the other modules the
-  machine, so part of its mutants are "not run" and its survivors have neither a test nor an
-  argument yet; before-figures exist for certificate, loop, guess, metrics, records, resume and
+  Not finished in this pass (2026-12-15, ~2 hours of a shared machine): horizon, models and
+  projection were run once at the end, without the kills and arguments of the other modules
+  (their survivors are listed below as they are; models is tested by test_models.py and
+  test_own_system.py); ocp's full run was stopped twice to give the other modules the machine,
+  so part of its mutants are "not run" and its survivors have neither a test nor an argument
+  yet; before-figures exist for certificate, loop, guess, metrics, records, resume and
   report/tables only. Two bugs were found on the way and fixed: verify_record's message of a
   truncated file lost its second half (an f-string on a line of its own after the return), and
   Table I in LaTeX printed "nan" for the paper columns of a row of one's own. A third is left:
