@@ -185,8 +185,15 @@ MAX_MARKERS = len(MARKERS)
 
 
 def _text(values):
-    """Values as text, a missing one as "–" (pandas' ``astype(str)`` keeps NaN as NaN)."""
-    return values.astype(object).fillna("–").astype(str)
+    """Values as text, a missing one as "–" (pandas' ``astype(str)`` keeps NaN as NaN), a
+    number as it reads (8, 0.4)."""
+    return values.astype(object).map(_cell)
+
+
+def _cell(v) -> str:
+    if v is None or (isinstance(v, float) and np.isnan(v)):
+        return "–"
+    return f"{v:g}" if isinstance(v, float) else str(v)  # k_s 8, not 8.0
 
 
 def _variants(table: pd.DataFrame, keys: list[str]) -> tuple[pd.Series, str]:
@@ -251,13 +258,15 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
             )
     top = robust_upper(y)
     above = y > top
+    # named in the title, not over the markers it would hide
+    above_note = (
+        f"\n▲ on the top edge: {above.sum()} groups above the plot (V* up to {y.max():.0f})"
+    )
     if above.any():  # outliers would squeeze the rest into a line: drawn on the top edge
         pad = 0.04 * (top - y.min())
         ax.set_ylim(y.min() - pad, top + 2 * pad)
         ax.scatter(x[above], np.full(above.sum(), top + 1.6 * pad), marker="^", s=30,
                    color=[colour[c] for c in ctrl[above]], zorder=3)  # fmt: skip
-        ax.text(0.01, 0.99, f"▲ {above.sum()} groups above the plot (V* up to {y.max():.0f})",
-                transform=ax.transAxes, va="top", fontsize=7)  # fmt: skip
     order = np.flatnonzero(front)[np.argsort(x[front])]
     ax.plot(x[order], y[order], color="0.4", lw=0.8, ls="--", zorder=1)
     listing = []
@@ -271,7 +280,7 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         )
         row = table.iloc[i]
         what = " / ".join(_text(pd.Series([row[k] for k in variant_keys])))
-        who = f"{row['controller']}: {what}" if by_ctrl and what else (what or "all")
+        who = ": ".join(p for p in (row["controller"] if by_ctrl else "", what) if p) or "all"
         listing.append(f"{n}. {who}\n    {x[i]:.3g} ms, V* {y[i]:.0f}")
     log_x = x.min() > 0 and x.max() / x.min() > 5
     if log_x:
@@ -285,7 +294,10 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         "between runs" + (f"; {note}" if note else "") + ")"
     )
     ax.set_ylabel("V* (closed-loop cost, mean over the group)")
-    ax.set_title("Cost against computational effort (filled: Pareto-efficient, dashed: front)")
+    ax.set_title(
+        "Cost against computational effort (filled: Pareto-efficient, dashed: front)"
+        + (above_note if above.any() else "")
+    )
     side.set_axis_off()
     handles = [Line2D([], [], ls="none", marker="o", color=colour[c], label=c) for c in colour if c]
     if handles:
