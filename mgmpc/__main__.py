@@ -19,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from mgmpc import batch, interrupt
-from mgmpc.callbacks import EMPTY_SWEEPS, SWEEP
+from mgmpc.callbacks import EMPTY_SWEEPS, FAILED_REPORTS, SWEEP
 from mgmpc.config import (
     ConfigError,
     check_targets,
@@ -330,6 +330,9 @@ def cli() -> None:
         main()
         if EMPTY_SWEEPS:
             raise HydraException(EMPTY_SWEEPS[0])
+        if FAILED_REPORTS:
+            print(f"mgmpc: error: {FAILED_REPORTS[0]}", file=sys.stderr)
+            raise SystemExit(1)
     except KeyboardInterrupt as exc:
         print(_interrupted_line(exc), file=sys.stderr)
         raise SystemExit(130) from None

@@ -24,6 +24,8 @@ log = logging.getLogger("mgmpc")
 # Sweeps that launched no job, read by mgmpc.__main__.cli after Hydra returns (Hydra turns an
 # exception raised in a callback into a warning, so the exit status is decided there).
 EMPTY_SWEEPS: list[str] = []
+# Sweeps whose runs finished but whose aggregation failed, read there too (exit status 1).
+FAILED_REPORTS: list[str] = []
 # The sweep this process launches (dir, total), for mgmpc.__main__.cli's interrupt message.
 SWEEP: dict[str, Any] = {}
 CALLBACKS = ("DirectoryLock", "SweepCheck", "SweepProgress", "Aggregate")
@@ -233,9 +235,10 @@ class Aggregate(Callback):
     ``out`` defaults to ``<sweep dir>/report``. ``reference`` (``make sweep`` passes
     ``reports/<preset>``) is written instead only when the sweep is the whole preset, unchanged
     and with every run verified (:func:`mgmpc.report.__main__.reference_refusal`); otherwise the
-    report goes to ``out`` and a line says why the reference was left alone. Hydra turns an
-    exception raised here into a warning, so a failed aggregation never fails the sweep; rerun
-    the report by hand.
+    report goes to ``out`` and a line says why the reference was left alone. A failed
+    aggregation leaves the runs as they are and is noted in :data:`FAILED_REPORTS` (the sweep
+    then exits 1 with a line saying how to rerun the report); an unexpected error's traceback
+    is logged first. Hydra would turn an exception raised here into a warning and exit 0.
     """
 
     def __init__(self, enabled: bool = True, out: str | None = None, reference: str | None = None):
@@ -256,4 +259,16 @@ class Aggregate(Callback):
         guess = str(config.guess.strategy)
         out = Path(self.out) if self.out else sweep_dir / "report"
         reference = Path(self.reference) if self.reference else None
-        report_sweep(sweep_dir, out, guess=guess, reference=reference)
+        try:
+            report_sweep(sweep_dir, out, guess=guess, reference=reference)
+        except Exception as exc:
+            from mgmpc.report.tables import ReportError
+
+            if not isinstance(exc, ReportError | OSError):
+                log.exception("aggregating %s failed", sweep_dir)
+            why = os_error_line(exc) if isinstance(exc, OSError) else f"{exc}"
+            again = f"python -m mgmpc.report {sweep_dir}" + (f" --out {out}" if self.out else "")
+            FAILED_REPORTS.append(
+                f"{sweep_dir}: the sweep's runs are kept, but its report failed "
+                f"({type(exc).__name__}: {why}); rerun it with {again}"
+            )

@@ -173,6 +173,36 @@ def test_montecarlo_plot(tmp_path):
     check_axes(fig)
 
 
+@pytest.mark.parametrize(
+    "values",
+    [
+        [0.2188232194149646],  # one scenario: np.geomspace(a, a, 30) has edges that step back
+        [0.2188232194149646, 0.2188232194149646 * (1 + 1e-15)],
+        [],
+    ],
+    ids=["one-scenario", "equal-ratios", "none"],
+)
+def test_montecarlo_plot_degenerate_ratios(tmp_path, values):
+    frame = pd.DataFrame({"time_ratio_proposed_gran": pd.Series(values, dtype=float)})
+    m = frame["time_ratio_proposed_gran"].mean() if values else np.nan
+    stats = pd.DataFrame(
+        [
+            {
+                "quantity": "time_ratio_proposed_gran",
+                "mean": m,
+                "mean_ci_low": np.nan,
+                "mean_ci_high": np.nan,
+                "median": m,
+            }
+        ]
+    )
+    fig = figures.plot_montecarlo(
+        {"per_scenario": frame, "stats": stats, "rejected": 0}, tmp_path / "m.png"
+    )
+    assert (tmp_path / "m.png").is_file()
+    assert fig.axes[0].get_title()
+
+
 def test_scaling_plot(tmp_path):
     df = pd.DataFrame(
         {

@@ -400,6 +400,22 @@ def test_small_montecarlo_sweep_counts_its_rejected_draw(tmp_path):
     assert (df["status"] == "rejected").sum() == 3 and len(df) == 6
 
 
+def test_a_sweep_whose_report_fails_keeps_its_runs_and_exits_1_with_one_line(tmp_path):
+    root, blocker = tmp_path / "sweep", tmp_path / "not-a-dir"
+    blocker.write_text("")  # the report directory cannot be created where a file is
+    proc = run_python(
+        "-m", "mgmpc", "-m", "controller=standard_n10,proposed", "closed_loop.steps=3",
+        "logging.rerun=false", f"hydra.sweep.dir={root}",
+        f"hydra.callbacks.aggregate.out={blocker}",
+    )  # fmt: skip
+    assert proc.returncode == 1, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"mgmpc: error: {root}: the sweep's runs are kept, but its report")
+    assert last.endswith(f"python -m mgmpc.report {root} --out {blocker}")
+    assert "Traceback" not in proc.stderr
+    assert len(list(root.glob("*/summary.json"))) == 2
+
+
 def _solved(log_text):
     return log_text.count("V*=")
 

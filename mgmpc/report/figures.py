@@ -479,9 +479,16 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
         col = frame[name].dropna()
         col = col[col > 0]
         title, row = _mc_title(name, mc.get("pairs", {}))
+        if col.empty:
+            ax.set_title(title, fontsize=9)
+            ax.text(0.5, 0.5, "no scenario with this ratio", ha="center", transform=ax.transAxes)
+            ax.set_axis_off()
+            continue
         # solve-time ratios are skewed by a few slow runs, V* ratios where the other's V* is small
-        log_x = name.startswith("time_") or col.max() > 10 * col.min()
-        bins = np.geomspace(col.min(), col.max(), 30) if log_x else 30
+        spread = col.max() > col.min()
+        log_x = spread and (name.startswith("time_") or col.max() > 10 * col.min())
+        # np.unique: geomspace of nearly equal ends can round to edges that step backwards
+        bins = np.unique(np.geomspace(col.min(), col.max(), 30)) if log_x else 30
         ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.7)
         if log_x:
             log_axis(ax)
