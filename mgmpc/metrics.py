@@ -76,7 +76,8 @@ def penetration(positions: np.ndarray, obstacles, dt: float, substeps: int = 20)
 
     The plant's positions move on a straight line within a step (x+ = A x + B u moves p by
     dt v), so each step is checked at ``substeps`` evenly spaced points. Depth is radial, in
-    metres: the distance from a point inside to the outline along the ray from the centre.
+    metres: the distance from a point inside to the outline along the ray from the centre (at the
+    centre itself, the smaller semi-axis).
 
     Returns
     -------
@@ -99,6 +100,10 @@ def penetration(positions: np.ndarray, obstacles, dt: float, substeps: int = 20)
         radius = np.hypot(pts[:, 0] - cx, pts[:, 1] - cy)
         hit = level < 1.0
         d = np.zeros(len(pts))
-        d[hit] = radius[hit] * (1.0 / np.sqrt(np.maximum(level[hit], 1e-300)) - 1.0)
+        r, lv = radius[hit], level[hit]
+        # at the centre every ray is a way out: the depth is the nearest outline, the minor axis
+        centre = r == 0.0
+        out = r * (1.0 / np.sqrt(np.where(centre, 1.0, lv)) - 1.0)
+        d[hit] = np.where(centre, min(o.a, o.b), out)
         depth, inside = np.maximum(depth, d), inside | hit
     return float(depth.max()), float(inside[:-1].sum() * dt / substeps)

@@ -153,6 +153,16 @@ def test_penetration_counts_the_samples_and_sub_steps_it_should():
     assert penetration(ends, [circle], 1.0, substeps=3) == (0.5, pytest.approx(1.0 / 3))
 
 
+def test_penetration_at_an_obstacles_centre_is_its_smaller_semi_axis():
+    # sub-points x = 0 (the centre), 2 (on the outline), 4, ..., 10: only the centre is inside
+    ellipse = Obstacle(2.0, 0.5, 0.0, 0.0)
+    path = np.array([[0.0, 0.0], [10.0, 0.0]])
+    assert penetration(path, [ellipse], 1.0, substeps=5) == (0.5, pytest.approx(0.2))
+    # next to the centre the radial depth tends to the outline along that ray
+    near = np.array([[1e-9, 0.0], [10.0, 0.0]])
+    assert penetration(near, [ellipse], 1.0, substeps=5)[0] == pytest.approx(2.0, rel=1e-6)
+
+
 def test_stage_costs_with_an_input_reference_by_hand():
     _, scenario, _, _ = make_problem("controller=standard_n10")
     X = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.5, 0.2, 0.0]])
