@@ -37,6 +37,7 @@ from mgmpc.slurm import IncompleteSweep, task_signals
 
 log = logging.getLogger("mgmpc")
 register_configs()
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
 def run(
@@ -69,10 +70,11 @@ def run(
     scenario = validate(cfg)
     from mgmpc.resume import code_version, completed
 
+    resolved = OmegaConf.to_container(cfg, resolve=True)  # once: hash, config.yaml, Rerun
     identity = {
         "controller": cfg.controller.name,
         "guess": cfg.guess.strategy,
-        "config_hash": config_hash(cfg),
+        "config_hash": config_hash(resolved),
         "code_version": code_version(),
         "overrides": list(overrides or []),
     }
@@ -83,10 +85,12 @@ def run(
         if interrupt.requested():  # a worker interrupted in an earlier job takes no new one
             raise KeyboardInterrupt
         with interrupt.running():
-            return _run_locked(cfg, scenario, run_dir, progress, identity)
+            return _run_locked(cfg, resolved, scenario, run_dir, progress, identity)
 
 
-def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identity: dict) -> dict:
+def _run_locked(
+    cfg: DictConfig, resolved: dict, scenario, run_dir: Path, progress: bool, identity: dict
+) -> dict:
     import pandas as pd
 
     from mgmpc import ground_truth
@@ -98,7 +102,8 @@ def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identi
     from mgmpc.records import RRD, predictions_frame, provenance, steps_frame, summarize, write_run
     from mgmpc.rerun_log import RunLog
 
-    config_text = yaml.safe_dump(OmegaConf.to_container(cfg, resolve=True), sort_keys=False)
+    # libyaml's emitter (as yaml.safe_dump's, byte for byte) when PyYAML has it: ~10x faster
+    config_text = yaml.dump(resolved, Dumper=SAFE_DUMPER, sort_keys=False)
     cfg, drawn = perturb(cfg)
     if drawn is not None:
         identity["perturbation"] = drawn
@@ -108,14 +113,17 @@ def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identi
             rejected = {**identity, "status": "rejected", "reason": str(exc), "n_steps": 0}
             write_run(run_dir, {**rejected, "provenance": provenance()}, config_text)
             return rejected
+    data = resolved if drawn is None else OmegaConf.to_container(cfg, resolve=True)
     wall0 = time.perf_counter()
     horizon = build_horizon(cfg.controller, scenario)
-    ocp = shared_ocp(ocp_key(cfg), horizon, scenario, lambda: build_ocp(
+    ocp = shared_ocp(ocp_key(data), horizon, scenario, lambda: build_ocp(
         horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,
         cfg.controller.transcription,
     ))  # fmt: skip
     build_s = time.perf_counter() - wall0
-    rlog = RunLog(cfg, scenario, horizon, run_dir, cfg.closed_loop.dt)  # no-op if disabled
+    rlog = RunLog(  # no-op if disabled; a Monte-Carlo draw's own config in its properties
+        cfg, scenario, horizon, run_dir, cfg.closed_loop.dt, identity["config_hash"], data
+    )
     steps_bar = bar(
         cfg.closed_loop.steps, cfg.controller.name, enabled=None if progress else False, unit="step"
     )
@@ -190,7 +198,7 @@ def _run_locked(cfg: DictConfig, scenario, run_dir: Path, progress: bool, identi
         config_text,
         steps,
         predictions_frame(cl, horizon),
-        extra=(RRD,) if written else (),
+        extra={RRD: rlog.sha256} if written else None,
     )
 
 

@@ -8,6 +8,7 @@ is a :class:`ConfigError` whose message is one line naming the offending key.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -434,9 +435,14 @@ def validate(cfg: DictConfig):
     return scenario
 
 
-def config_hash(cfg: DictConfig) -> str:
-    """SHA-256 (first 12 hex digits) of everything in ``cfg`` that can change a result."""
-    data = OmegaConf.to_container(cfg, resolve=True)
+def config_hash(cfg: DictConfig | dict) -> str:
+    """SHA-256 (first 12 hex digits) of everything in ``cfg`` that can change a result.
+
+    ``cfg`` is the composed config or the plain data it resolves to (left unchanged).
+    """
+    data = (
+        copy.deepcopy(cfg) if isinstance(cfg, dict) else OmegaConf.to_container(cfg, resolve=True)
+    )
     data.pop("logging", None)
     data.pop("hydra", None)
     # Defaults that cannot change a result stay out, so hashes of older records still match.
@@ -459,15 +465,16 @@ NOT_IN_OCP = ("x0", "perturbation", "name", "side_obstacle", "reach_tol", "goal"
 SCENARIO_PARAMETERS = ("obstacles", "x_ref", "u_ref")
 
 
-def ocp_key(cfg: DictConfig) -> str:
+def ocp_key(cfg: DictConfig | dict) -> str:
     """SHA-256 (first 16 hex digits) of everything the OCP of ``cfg`` is built from.
 
     The controller (horizon, weights, CI placement, transcription), the backend and its options,
     and the scenario without :data:`NOT_IN_OCP`; with ``controller.scenario_parameters`` the
     obstacles' values, the reference and the input reference are parameters of the OCP, and only
     the number of obstacles stays in the key. Runs with equal keys solve the same OCP.
+    ``cfg`` may be given as the plain data it resolves to.
     """
-    data = OmegaConf.to_container(cfg, resolve=True)
+    data = cfg if isinstance(cfg, dict) else OmegaConf.to_container(cfg, resolve=True)
     scenario = {k: v for k, v in data["scenario"].items() if k not in NOT_IN_OCP}
     if data["controller"].get("scenario_parameters"):
         scenario["obstacles"] = len(scenario["obstacles"])

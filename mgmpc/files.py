@@ -1,7 +1,8 @@
 """Durable files and directory ownership: what records, reports and sweeps are written with.
 
 - :func:`write_atomic`: a file appears under its final name only after it was completely written
-  and flushed to disk (``fsync`` of the file, then of its directory after the rename). The
+  (and, unless ``durable=False``, flushed to disk: ``fsync`` of the file, then of its directory
+  after the rename). The
   temporary name carries this host and process id (:func:`temporary_path`), so a process removes
   only its own temporaries, and the file gets the permissions of any file the process creates
   (``0666`` less the umask, as Hydra's own files), not the ``0600`` of :mod:`tempfile`.
@@ -49,8 +50,14 @@ def _fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
-def write_atomic(path: Path, data: bytes) -> str:
-    """Write ``data`` to ``path`` durably and atomically; return its SHA-256 (hex).
+def write_atomic(path: Path, data: bytes, durable: bool = True) -> str:
+    """Write ``data`` to ``path`` atomically, and durably unless ``durable=False``; return its
+    SHA-256 (hex).
+
+    ``durable=False`` leaves the flush to the OS: for the files of a record, whose
+    ``summary.json`` (written durably, last) lists every file's size and SHA-256, so that a file
+    a machine crash lost or tore is found by :func:`mgmpc.records.verify_record` and the run is
+    done again. A process that dies loses nothing either way (the page cache outlives it).
 
     Raises
     ------
@@ -73,7 +80,8 @@ def write_atomic(path: Path, data: bytes) -> str:
             view = memoryview(data)
             while view:
                 view = view[os.write(fd, view) :]
-            os.fsync(fd)
+            if durable:
+                os.fsync(fd)
         finally:
             os.close(fd)
         os.replace(tmp, path)
@@ -83,7 +91,8 @@ def write_atomic(path: Path, data: bytes) -> str:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _fsync_dir(path.parent)
+    if durable:
+        _fsync_dir(path.parent)
     return hashlib.sha256(data).hexdigest()
 
 

@@ -1,9 +1,12 @@
 """Run directory I/O: ``steps.parquet``, ``predictions.parquet``, ``config.yaml``, ``summary.json``.
 
-Every file is written durably and atomically (:func:`mgmpc.files.write_atomic`), ``summary.json``
-last: it lists the SHA-256 and size of every other file of the record and a checksum of its own
-content, so a record is complete only when ``summary.json`` says ``complete: true`` *and*
-:func:`verify_record` finds every file as written. ``summary.json`` is strict JSON: a value
+Every file is written atomically (:func:`mgmpc.files.write_atomic`), ``summary.json`` last and
+durably (``fsync`` of it and of the run directory, whose entries then hold every file's name): it
+lists the SHA-256 and size of every other file of the record and a checksum of its own content,
+so a record is complete only when ``summary.json`` says ``complete: true`` *and*
+:func:`verify_record` finds every file as written. The other files are left to the OS to flush
+(two ``fsync`` calls a run instead of ten): one that a crash of the machine lost or tore fails
+that verification, and the run is done again. ``summary.json`` is strict JSON: a value
 that is not finite is stored as ``null`` and named in ``non_finite``; a run whose closed-loop
 cost is not finite is recorded with ``status: failed`` and its reason. ``config.yaml`` is the
 run's resolved config as plain data (what the report reads; Hydra's ``.hydra/`` may describe
@@ -67,12 +70,13 @@ def write_json(path: Path, data: dict) -> str:
     return write_atomic(Path(path), dumps(data).encode())
 
 
-def write_parquet(path: Path, df: pd.DataFrame, schema=None) -> str:
-    """Write ``df`` as Parquet, durably and atomically; return its SHA-256. ``schema`` (a
-    ``pyarrow.Schema``) fixes column types that inference cannot (a column of empty lists)."""
+def write_parquet(path: Path, df: pd.DataFrame, schema=None, durable: bool = True) -> str:
+    """Write ``df`` as Parquet atomically (durably unless ``durable=False``, see
+    :func:`mgmpc.files.write_atomic`); return its SHA-256. ``schema`` (a ``pyarrow.Schema``)
+    fixes column types that inference cannot (a column of empty lists)."""
     buf = io.BytesIO()
     df.to_parquet(buf, index=False, schema=schema)
-    return write_atomic(Path(path), buf.getvalue())
+    return write_atomic(Path(path), buf.getvalue(), durable)
 
 
 def finite(data):
@@ -292,10 +296,17 @@ def _package_versions(packages: tuple[str, ...]) -> dict:
     return versions
 
 
+@functools.cache
+def _process_git_sha() -> str:
+    """:func:`_git_sha` when this process first asked: the code it runs was imported then (and
+    each run of a sweep's task would otherwise start git twice)."""
+    return _git_sha()
+
+
 def provenance() -> dict:
     """Where and with what a result was obtained."""
     return {
-        "git_sha": _git_sha(),
+        "git_sha": _process_git_sha(),
         "packages": dict(_package_versions(tuple(PACKAGES))),
         "python": platform.python_version(),
         "host": platform.node(),
@@ -334,22 +345,24 @@ def write_run(
     config_text: str,
     steps: pd.DataFrame | None = None,
     predictions: pd.DataFrame | None = None,
-    extra: tuple[str, ...] = (),
+    extra: dict[str, str | None] | None = None,
     complete: bool = True,
 ) -> dict:
     """Write a record: the frames given, ``config.yaml``, the files ``extra`` already written
-    (``run.rrd``), then ``summary.json`` with ``complete`` and every file's checksum.
+    (``run.rrd`` -> its SHA-256, or None to read it), then ``summary.json`` with ``complete``
+    and every file's checksum.
 
     An interrupted run is recorded with ``complete=False`` and the steps so far.
     """
     run_dir = Path(run_dir)
-    files = {CONFIG: write_atomic(run_dir / CONFIG, config_text.encode())}
+    # not flushed one by one: summary.json's fsync (and its checksums) is the commit point
+    files = {CONFIG: write_atomic(run_dir / CONFIG, config_text.encode(), durable=False)}
     if steps is not None:
-        files[STEPS] = write_parquet(run_dir / STEPS, steps)
+        files[STEPS] = write_parquet(run_dir / STEPS, steps, durable=False)
     if predictions is not None:
-        files[PREDICTIONS] = write_parquet(run_dir / PREDICTIONS, predictions)
-    for name in extra:
-        files[name] = sha256_file(run_dir / name)
+        files[PREDICTIONS] = write_parquet(run_dir / PREDICTIONS, predictions, durable=False)
+    for name, sha in (extra or {}).items():
+        files[name] = sha or sha256_file(run_dir / name)
     return write_summary(run_dir, {**summary, "complete": complete}, files)
 
 

@@ -5,6 +5,9 @@ multirun with the basic launcher runs every job in one process, and their record
 Data flows one way: :func:`run_closed_loop` hands every :class:`~mgmpc.loop.StepRecord` to
 :meth:`RunLog.on_step` *after* the timed solve, so logging never counts in solve time.
 
+:meth:`RunLog.on_step` only keeps the step's numbers; :meth:`RunLog.finish` sends every entity's
+steps as columns (``send_columns``), a few calls per run instead of several per step.
+
 The stream is encoded in memory and written by :meth:`RunLog.finish` with
 :func:`mgmpc.files.write_atomic`: ``run.rrd`` appears only once it is whole and on disk, a full
 disk raises instead of leaving a truncated file, and a run that crashes leaves no file at all.
@@ -82,9 +85,9 @@ def enabled(cfg: DictConfig) -> bool:
     return bool(cfg.logging.rerun) and os.environ.get("RERUN", "").strip().lower() not in _OFF
 
 
-def recording_name(cfg: DictConfig) -> str:
+def recording_name(cfg: DictConfig, identity: str) -> str:
     """Name shown in the viewer's recording list: row, initial guess and short config hash."""
-    return f"{cfg.controller.name} [{cfg.guess.strategy}] {config_hash(cfg)[:8]}"
+    return f"{cfg.controller.name} [{cfg.guess.strategy}] {identity[:8]}"
 
 
 def _flat(node, prefix: str = "") -> dict[str, str]:
@@ -180,6 +183,11 @@ class RunLog:
         Where ``run.rrd`` goes.
     plant_dt : float
         Plant step (s), for the ``time`` timeline.
+    identity : str, optional
+        The run's config hash (its identity in ``summary.json``); computed from ``cfg`` if not
+        given.
+    resolved : dict, optional
+        ``cfg`` resolved to plain data, if the caller has it already.
     """
 
     def __init__(
@@ -189,17 +197,23 @@ class RunLog:
         horizon: Horizon,
         run_dir: Path,
         plant_dt: float,
+        identity: str | None = None,
+        resolved: dict | None = None,
     ) -> None:
         self.path = Path(run_dir) / RRD
         self.enabled = enabled(cfg)
         self._scenario, self._horizon, self._dt = scenario, horizon, float(plant_dt)
-        self._path_xy: list[np.ndarray] = []
         self._steps: list[int] = []
+        self._xy: list[np.ndarray] = []  # the robot at every step, and where the last input took it
+        self._inputs: list[np.ndarray] = []
+        self._headings: list[float] = []
+        self._plans: list[list[np.ndarray]] = []  # per step: each segment's predicted positions
         self._series: dict[str, list[float]] = {k: [] for k in _PER_STEP}
         self._shares: list[np.ndarray] = []
         self._last: StepRecord | None = None
         if not self.enabled:
             return
+        identity = identity or config_hash(cfg)
         # default_enabled=True: the RERUN env var was already honoured by `enabled`.
         self.rec = rr.RecordingStream(APP_ID, recording_id=uuid.uuid4())
         self.rec.set_log_time_enabled(False)  # wall-clock stamps would only clutter the timelines
@@ -207,21 +221,21 @@ class RunLog:
         self._finalizer = weakref.finalize(self, _discard, self.rec, self._stream)
         # what rr.save(default_blueprint=...) sends: the layout used until the user changes it
         self.rec.send_blueprint(blueprint(), make_active=False, make_default=True)
-        self.rec.send_recording_name(recording_name(cfg))
-        self._properties(cfg)
+        self.rec.send_recording_name(recording_name(cfg, identity))
+        self._properties(cfg, identity, resolved)
         self._static()
 
     # --- static content ---------------------------------------------------------------------
 
-    def _properties(self, cfg: DictConfig) -> None:
-        data = OmegaConf.to_container(cfg, resolve=True)
+    def _properties(self, cfg: DictConfig, identity: str, resolved: dict | None) -> None:
+        data = dict(resolved) if resolved is not None else OmegaConf.to_container(cfg, resolve=True)
         data.pop("hydra", None)
         self.rec.send_property(
             "run",
             rr.AnyValues(
                 controller=cfg.controller.name,
                 guess=cfg.guess.strategy,
-                config_hash=config_hash(cfg),
+                config_hash=identity,
                 **{k: str(v) for k, v in self._horizon.describe().items()},
             ),
         )
@@ -334,21 +348,10 @@ class RunLog:
         for path, name in SERIES.items():
             rec.log(path, rr.SeriesLines(names=[name]), static=True)
 
-    # --- per step -----------------------------------------------------------------------------
-
-    def _set_step(self, step: int) -> None:
-        self.rec.set_time("step", sequence=step)
-        self.rec.set_time("time", duration=step * self._dt)
-
-    def _robot(self, xy: np.ndarray) -> None:
-        # The whole path each step (quadratic in steps, ~1 300 points for 50): a latest-at query
-        # then shows exactly the path up to the selected step.
-        self._path_xy.append(xy)
-        self.rec.log("world/robot", rr.Points2D([xy]))
-        self.rec.log("world/path", rr.LineStrips2D([np.array(self._path_xy)]))
+    # --- per step: kept here, sent as columns by finish() ----------------------------------
 
     def on_step(self, r: StepRecord) -> None:
-        """Log one closed-loop step; pass as ``run_closed_loop(..., on_step=log.on_step)``.
+        """Keep one closed-loop step; pass as ``run_closed_loop(..., on_step=log.on_step)``.
 
         Parameters
         ----------
@@ -357,31 +360,21 @@ class RunLog:
         """
         if not self.enabled:
             return
-        s, h, rec = self._scenario, self._horizon, self.rec
-        plant = s.plant
-        xy = r.x[list(plant.position)]
-        self._set_step(r.step)
-        self._robot(xy)
-        rec.log("world/input", rr.Arrows2D(origins=[xy], vectors=[INPUT_SCALE * r.u[:2]]))
-        self._moving_obstacles(r.t)
+        s, plant = self._scenario, self._scenario.plant
+        self._steps.append(r.step)
+        self._xy.append(r.x[list(plant.position)])
+        self._inputs.append(INPUT_SCALE * np.asarray(r.u[:2], float))
         if getattr(plant, "heading_index", None) is not None:
-            heading = float(r.x[plant.heading_index])
-            rec.log("world/ego", rr.LineStrips2D([_box(xy, heading)], colors=[(20, 20, 20)],
-                                                 radii=[0.06]))  # fmt: skip
-        ci_xy = []
-        for j, seg in enumerate(h.segments):
-            seg_xy = r.plan.states[j][:, list(seg.model.position)]
-            # Line and sample markers on one entity: the markers show the non-uniform spacing.
-            rec.log(f"world/prediction/segment_{j}", rr.LineStrips2D([seg_xy]), rr.Points2D(seg_xy))
-            if seg.ci:
-                ci_xy.append(seg_xy[-1])
-        if ci_xy:
-            rec.log("world/ci_set", rr.Points2D(ci_xy))
-        # Scalars are buffered and sent as columns by finish(): one call per series, not per step.
+            self._headings.append(float(r.x[plant.heading_index]))
+        self._plans.append(
+            [
+                r.plan.states[j][:, list(seg.model.position)]
+                for j, seg in enumerate(self._horizon.segments)
+            ]
+        )
         X = np.array([r.x, r.x_next])
         stage = float(stage_costs(X, r.u[None, :], plant, s.x_ref, s.u_ref)[0][0])
         res = r.result
-        self._steps.append(r.step)
         self._series["metrics/stage_cost"].append(stage)
         self._series["solver/solve_ms"].append(1e3 * res.solve_time)
         self._series["solver/iterations"].append(float(res.iterations))
@@ -389,22 +382,95 @@ class RunLog:
         self._shares.append(np.asarray(r.cost_terms, float))
         self._last = r
 
-    def _moving_obstacles(self, t: float) -> None:
-        """Every moving obstacle's outline and a car-sized box where it is at time ``t``."""
+    def _index(self, steps) -> list:
+        steps = np.asarray(steps, dtype=np.int64)
+        return [
+            rr.TimeColumn("step", sequence=steps),
+            rr.TimeColumn("time", duration=steps * self._dt),
+        ]
+
+    def _strips(self, path: str, strips: list[np.ndarray], steps, **style) -> None:
+        """One line strip per step on ``path``; ``style`` (colors, radii, labels) on every row."""
+        n = len(strips)
+        fields = {k: [v] * n for k, v in style.items()}
+        cols = rr.LineStrips2D.columns(strips=strips, **fields).partition([1] * n)
+        self.rec.send_columns(path, indexes=self._index(steps), columns=cols)
+
+    def _send_map(self) -> None:
+        """The robot, its path, the applied inputs, the plans, CI points and moving things."""
+        rec, h = self.rec, self._horizon
+        steps, rows = self._steps, [*self._steps, self._steps[-1] + 1]
+        xy = np.array(self._xy)
+        n = len(rows)
+        rec.send_columns(
+            "world/robot",
+            indexes=self._index(rows),
+            columns=rr.Points2D.columns(positions=xy).partition([1] * n),
+        )
+        # The whole path at each step (quadratic in steps, ~1 300 points for 50): a latest-at
+        # query then shows exactly the path up to the selected step.
+        self._strips("world/path", [xy[: k + 1] for k in range(n)], rows)
+        m = len(steps)
+        rec.send_columns(
+            "world/input",
+            indexes=self._index(steps),
+            columns=rr.Arrows2D.columns(origins=xy[:m], vectors=np.array(self._inputs)).partition(
+                [1] * m
+            ),
+        )
+        ci_xy = []
+        for j, seg in enumerate(h.segments):
+            plans = [p[j] for p in self._plans]
+            # Line and sample markers on one entity: the markers show the non-uniform spacing.
+            rec.send_columns(
+                f"world/prediction/segment_{j}",
+                indexes=self._index(steps),
+                columns=[
+                    *rr.LineStrips2D.columns(strips=plans).partition([1] * m),
+                    *rr.Points2D.columns(positions=np.concatenate(plans)).partition(
+                        [len(p) for p in plans]
+                    ),
+                ],
+            )
+            if seg.ci:
+                ci_xy.append(np.array([p[-1] for p in plans]))
+        if ci_xy:
+            pts = np.stack(ci_xy, axis=1)  # step x CI segment x 2
+            rec.send_columns(
+                "world/ci_set",
+                indexes=self._index(steps),
+                columns=rr.Points2D.columns(positions=pts.reshape(-1, 2)).partition(
+                    [pts.shape[1]] * m
+                ),
+            )
+        if self._headings:
+            boxes = [_box(p, hd) for p, hd in zip(xy[:m], self._headings, strict=True)]
+            self._strips("world/ego", boxes, steps, colors=(20, 20, 20), radii=0.06)
+        self._moving_obstacles(rows)
+
+    def _moving_obstacles(self, rows: list[int]) -> None:
+        """Every moving obstacle's outline and a car-sized box where it is at each step."""
         for i, ob in enumerate(self._scenario.obstacles):
             if not ob.moving:
                 continue
             name = ob.name or f"obstacle_{i}"
-            cx, cy = ob.centre(t)
-            self.rec.log(
+            centres = [ob.centre(k * self._dt) for k in rows]
+            self._strips(
                 f"world/obstacles/{name}",
-                rr.LineStrips2D([_ellipse(ob.a, ob.b, cx, cy)], colors=[OBSTACLE_COLOR],
-                                radii=[0.05], labels=[name], show_labels=True),
-            )  # fmt: skip
+                [_ellipse(ob.a, ob.b, cx, cy) for cx, cy in centres],
+                rows,
+                colors=OBSTACLE_COLOR,
+                radii=0.05,
+                labels=name,
+                show_labels=True,
+            )
             heading = float(np.arctan2(ob.vy, ob.vx))
-            self.rec.log(
+            self._strips(
                 f"world/vehicles/{name}",
-                rr.LineStrips2D([_box((cx, cy), heading)], colors=[(120, 30, 30)], radii=[0.06]),
+                [_box(c, heading) for c in centres],
+                rows,
+                colors=(120, 30, 30),
+                radii=0.06,
             )
 
     def _road(self, x_hi: float) -> None:
@@ -426,10 +492,7 @@ class RunLog:
 
     def _send_series(self) -> None:
         steps = np.asarray(self._steps, dtype=np.int64)
-        index = [
-            rr.TimeColumn("step", sequence=steps),
-            rr.TimeColumn("time", duration=steps * self._dt),
-        ]
+        index = self._index(steps)
         series = {k: np.asarray(v, float) for k, v in self._series.items()}
         series["metrics/cost_cumulative"] = np.cumsum(series["metrics/stage_cost"])
         shares = np.array(self._shares).reshape(len(steps), -1)
@@ -449,19 +512,20 @@ class RunLog:
         Returns
         -------
         Path or None
-            The written ``run.rrd``, or None when logging is disabled.
+            The written ``run.rrd`` (its SHA-256 in ``sha256``), or None when logging is
+            disabled.
         """
         if not self.enabled:
             return None
-        if self._last is not None:  # where the last applied input took the robot
-            self._set_step(self._last.step + 1)
-            self._robot(self._last.x_next[list(self._scenario.plant.position)])
-            self._moving_obstacles((self._last.step + 1) * self._dt)
+        if self._last is not None:  # and where the last applied input took the robot
+            self._xy.append(self._last.x_next[list(self._scenario.plant.position)])
+            self._send_map()
             self._send_series()
-            self._road(max(p[0] for p in self._path_xy) + 30.0)
+            self._road(max(p[0] for p in self._xy) + 30.0)
         self.rec.flush()
         data = self._stream.read(flush=True)
         self.rec.disconnect()
         self._finalizer.detach()
-        write_atomic(self.path, data or b"")
+        # left to the OS to flush, like the record's other files: summary.json's checksums
+        self.sha256 = write_atomic(self.path, data or b"", durable=False)
         return self.path

@@ -27,6 +27,7 @@ run for the report to count.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -48,13 +49,21 @@ INDEX = "index.json"
 def code_version() -> str:
     """The code version a record must match to be reused.
 
-    The git commit (``HEAD``) without a dirty flag, so that a sweep resumed in a working tree
+    The git commit (``HEAD``, when this process first asked) without a dirty flag, so that a
+    sweep resumed in a working tree
     with unrelated uncommitted edits still reuses its runs; outside a git checkout, the installed
     ``mgmpc`` version. The ``MGMPC_CODE_VERSION`` environment variable overrides both (e.g. to
     resume a long sweep across a commit known not to change results).
     """
     if os.environ.get(ENV):
         return os.environ[ENV]
+    return _installed_version()
+
+
+@functools.cache
+def _installed_version() -> str:
+    """The commit of the code this process runs, looked up once: the code was imported then,
+    and a sweep's task would otherwise start git for every run."""
     try:
         root = Path(__file__).resolve().parent.parent
         return subprocess.run(

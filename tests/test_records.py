@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -158,10 +159,10 @@ def test_a_full_disk_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch)
 def test_a_run_that_hits_a_full_disk_leaves_no_complete_looking_record(tmp_path, monkeypatch):
     real = files.write_atomic
 
-    def full(path, data):
+    def full(path, data, *args, **kw):
         if path.name == PREDICTIONS:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
-        return real(path, data)
+        return real(path, data, *args, **kw)
 
     monkeypatch.setattr("mgmpc.records.write_atomic", full)
     with pytest.raises(OSError):
@@ -169,6 +170,30 @@ def test_a_run_that_hits_a_full_disk_leaves_no_complete_looking_record(tmp_path,
     assert not (tmp_path / SUMMARY).exists() and not (tmp_path / PREDICTIONS).exists()
     assert verify_record(tmp_path)[0] is None
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_a_record_is_committed_by_flushing_its_summary_and_directory_only(tmp_path, monkeypatch):
+    """The other files are not flushed one by one: summary.json, flushed last, lists their
+    checksums, so one lost or torn by a crash of the machine fails verification."""
+    real, flushed = os.fsync, []
+
+    def fsync(fd):
+        flushed.append(Path(os.readlink(f"/proc/self/fd/{fd}")))
+        real(fd)
+
+    monkeypatch.setattr(files.os, "fsync", fsync)
+    run(make_cfg(*FAST, "logging.rerun=true"), tmp_path)
+    summary = tmp_path / SUMMARY
+    temporaries = [f for f in flushed if f.parent == tmp_path and f.name.startswith(".summary")]
+    assert len(temporaries) == 1 and flushed[-1] == tmp_path  # then renamed to summary.json
+    assert len(flushed) == 2, flushed
+    assert verify_record(tmp_path)[0] is not None and summary.is_file()
+    (tmp_path / RRD).write_bytes(b"")  # as a crash could leave a file the OS had not flushed
+    assert verify_record(tmp_path) == (
+        None,
+        f"{RRD} truncated or changed (0 bytes, written "
+        f"{json.loads(summary.read_text())['files'][RRD]['bytes']})",
+    )
 
 
 def test_record_files_get_the_permissions_of_hydras_own(tmp_path):

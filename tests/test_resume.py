@@ -41,11 +41,15 @@ def test_code_version_outside_a_git_checkout_is_the_package_version(monkeypatch)
         raise subprocess.CalledProcessError(128, cmd)
 
     monkeypatch.setattr(resume.subprocess, "run", no_git)
+    resume._installed_version.cache_clear()  # looked up once per process: look again
     assert code_version() == "mgmpc-0.1.0"
+    assert code_version() == "mgmpc-0.1.0"  # and only once
     ((cmd, cwd, check),) = calls
     assert cmd == ["git", "rev-parse", "HEAD"] and check and (cwd / "mgmpc" / "resume.py").is_file()
     monkeypatch.setattr(resume.subprocess, "run", lambda *a, **kw: (_ for _ in ()).throw(OSError))
+    resume._installed_version.cache_clear()
     assert code_version() == "mgmpc-0.1.0"
+    resume._installed_version.cache_clear()
 
 
 V = "v1"

@@ -262,7 +262,9 @@ def test_provenance_names_the_commit_and_marks_a_dirty_tree(monkeypatch):
         monkeypatch.setattr(records.subprocess, "run", fake_git(fail=error))
         assert records._git_sha() == "unknown"
     monkeypatch.setattr(records, "PACKAGES", ("numpy", "no-such-package-mgmpc"))
+    records._process_git_sha.cache_clear()  # looked up once per process: look again, failing
     p = records.provenance()
+    records._process_git_sha.cache_clear()
     assert p["packages"] == {"numpy": "2.4.6", "no-such-package-mgmpc": None}
     assert p["git_sha"] == "unknown" and p["cpu_count"] == os.cpu_count()
     assert (p["python"], p["host"], p["machine"]) == (
