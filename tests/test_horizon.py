@@ -1,6 +1,11 @@
 import numpy as np
 import pytest
-from conftest import make_problem
+from conftest import make_cfg, make_problem
+from omegaconf import OmegaConf
+
+from mgmpc.config import ConfigError
+from mgmpc.horizon import build_horizon
+from mgmpc.scenario import build_scenario
 
 
 def test_projection_takes_positions_and_velocities():
@@ -149,3 +154,53 @@ def test_segment_flags_follow_the_config():
     np.testing.assert_array_equal(q.segments[0].R, [0.1, 0.1])  # the model's, scale 1
     np.testing.assert_array_equal(q.segments[1].R, [0.5, 0.25])  # explicit, not the coarse 0.01
     np.testing.assert_array_equal(q.segments[1].Q, [1.0, 5.0])
+
+
+def paper_scenario():
+    return build_scenario(make_cfg().scenario)
+
+
+def test_a_plain_mapping_gets_the_controller_defaults_and_checks():
+    scenario = paper_scenario()
+    segments = [
+        {"model": "detailed", "dt": 0.2, "steps": 10, "terminal_set": "ci"},
+        {"model": "coarse", "dt": 0.4, "steps": 3},
+    ]
+    h = build_horizon({"segments": segments}, scenario)
+    np.testing.assert_array_equal(h.start, [0, 10, 13])
+    first, coarse = h.segments
+    # scale_weights defaults to true: the coarse base weights times dt2 / dt1 = 2
+    np.testing.assert_allclose(coarse.Q, [2.0, 10.0])
+    np.testing.assert_allclose(coarse.R, [0.02, 0.02])
+    # terminal_cost defaults to true (the unscaled base weight), terminal_set to "none"
+    np.testing.assert_array_equal(coarse.terminal_weight, [1.0, 5.0])
+    assert first.ci and not coarse.ci and h.boundary_stage_cost
+    np.testing.assert_array_equal(coarse.ref, [20.0, 0.0])
+    off = build_horizon({"segments": segments, "scale_weights": False}, scenario)
+    np.testing.assert_allclose(off.segments[1].Q, [1.0, 5.0])
+    bad = [{"model": "nope", "dt": 0.2, "steps": 10}]
+    with pytest.raises(
+        ConfigError, match=r"^controller\.segments\[0\]\.model: unknown model 'nope'"
+    ):
+        build_horizon({"segments": bad}, scenario)
+    with pytest.raises(ConfigError, match=r"^controller\.segments\[1\]\.dt: must be finite"):
+        build_horizon({"segments": [segments[0], {**segments[1], "dt": -0.4}]}, scenario)
+
+
+def test_explicit_weights_are_float_arrays_from_a_node_without_the_schema():
+    scenario = paper_scenario()
+    node = OmegaConf.create(
+        {
+            "segments": [
+                {"model": "detailed", "dt": 0.2, "steps": 2, "terminal_set": "none",
+                 "terminal_cost": False, "Q": [2, 0, 7, 0], "R": [1, 3]},
+            ],
+            "scale_weights": True,
+            "boundary_stage_cost": True,
+        }
+    )  # fmt: skip
+    (seg,) = build_horizon(node, scenario).segments
+    assert seg.Q.dtype == np.float64 and seg.R.dtype == np.float64
+    np.testing.assert_array_equal(seg.Q, [2.0, 0.0, 7.0, 0.0])
+    np.testing.assert_array_equal(seg.R, [1.0, 3.0])
+    assert seg.terminal_weight is None

@@ -68,22 +68,14 @@ equivalent_intro: >-
   line is still the mutant of that name (stale records are listed as survivors).
 # mutant name -> the mutated line exactly as mutmut writes it, and why the mutant is equivalent
 equivalent:
-  mgmpc.horizon.x_build_horizon__mutmut_26:
-    line: Q = np.asarray(list(seg.Q), None) if seg.Q is not None else model.Q * scale
-    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
-      a float64 array either way'
-  mgmpc.horizon.x_build_horizon__mutmut_28:
-    line: Q = np.asarray(list(seg.Q), ) if seg.Q is not None else model.Q * scale
-    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
-      a float64 array either way'
-  mgmpc.horizon.x_build_horizon__mutmut_36:
-    line: R = np.asarray(list(seg.R), None) if seg.R is not None else model.R * scale
-    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
-      a float64 array either way'
-  mgmpc.horizon.x_build_horizon__mutmut_38:
-    line: R = np.asarray(list(seg.R), ) if seg.R is not None else model.R * scale
-    why: 'the schema types a segment''s Q and R list[float] (SegmentConf), so OmegaConf hands over floats:
-      a float64 array either way'
+  mgmpc.horizon.x_build_horizon__mutmut_10:
+    line: 'OmegaConf.structured(ControllerConf), {"name": "XXcustomXX", **dict(controller_cfg)}'
+    why: 'a plain mapping''s controller only needs some name to complete the schema (name is MISSING there):
+      build_horizon, validate_controller and Horizon read no name'
+  mgmpc.horizon.x_build_horizon__mutmut_11:
+    line: 'OmegaConf.structured(ControllerConf), {"name": "CUSTOM", **dict(controller_cfg)}'
+    why: 'a plain mapping''s controller only needs some name to complete the schema (name is MISSING there):
+      build_horizon, validate_controller and Horizon read no name'
   mgmpc.horizon.xǁHorizonǁdescribe__mutmut_12:
     line: '"n_long": sum(s.steps for s in rest) if (rest) or True else 0,'
     why: without later segments the sum over them is 0 already
