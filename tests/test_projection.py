@@ -182,3 +182,124 @@ def test_assumption3_of_a_linear_projection_by_intervals():
     check_assumption3(LinearProjection(PAPER_P).bind(detailed(), near))
     with pytest.raises(ConfigError):
         check_assumption3(LinearProjection(PAPER_P).bind(detailed(), near), tol=1e-11)
+
+
+def test_assumption3_of_a_linear_projection_fails_on_one_side():
+    # |p_y| <= 5 maps into [-5, 5]: inside the lower bound -5, beyond the upper 4.9
+    with pytest.raises(ConfigError, match=r"z\[1\] in \[-5.0, 5.0\], outside Z_CI of 'coarse' "
+                       r"\[-5.0, 4.9\]$"):  # fmt: skip
+        check_assumption3(LinearProjection(PAPER_P).bind(detailed(), coarse(
+            state_lower=[-INF, -5], state_upper=[INF, 4.9])))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"z\[1\] in \[-5.0, 5.0\], outside Z_CI of 'coarse' "
+                       r"\[-4.9, 5.0\]$"):  # fmt: skip
+        check_assumption3(LinearProjection(PAPER_P).bind(detailed(), coarse(
+            state_lower=[-INF, -4.9], state_upper=[INF, 5])))  # fmt: skip
+
+
+def test_assumption3_of_a_nonlinear_image_on_the_bounds_holds_without_tolerance():
+    # p_y of the vehicle's CI set in [-1, 1], the corners map exactly onto the point's bounds
+    inside = vehicle(state_lower=[-INF, -1, -INF, -INF], state_upper=[INF, 1, INF, INF],
+                     ci_lower=[-INF, -1, -INF, 0], ci_upper=[INF, 1, INF, 0])  # fmt: skip
+    tight = point(state_lower=[-INF, -1], state_upper=[INF, 1])
+    check_assumption3(VehicleToPoint().bind(inside, tight), tol=0.0)  # closed sets: holds
+
+
+def box(nx, nu):
+    """A model whose joint (x, u) ranges over the unit box [0, 1]^(nx + nu)."""
+    return NonlinearModel(
+        ode=lambda x, u: ca.vertcat(u, ca.SX.zeros(nx - nu)),
+        state_names=[f"x{i}" for i in range(nx)], input_names=[f"u{i}" for i in range(nu)],
+        position=[0, 1], Q=[1] * nx, R=[1] * nu, state_lower=[0] * nx, state_upper=[1] * nx,
+        input_lower=[0] * nu, input_upper=[1] * nu, name="box",
+    )  # fmt: skip
+
+
+class Squares(Projection):
+    """z = (sum of the squares of (x, u), x_0), v = (x_1, x_2)."""
+
+    def forward(self, xu):
+        n = self.source.nx + self.source.nu
+        out = [sum(xu[i] ** 2 for i in range(n)), xu[0], xu[1], xu[2]]
+        return ca.vertcat(*out) if isinstance(xu, ca.SX) else np.array(out)
+
+
+def test_assumption3_checks_the_corners_of_ten_entries():
+    # only the corner (1, ..., 1) of [0, 1]^10 reaches a sum of squares above 9.5
+    p = Squares().bind(box(5, 5), point(state_upper=[9.5, INF]))
+    with pytest.raises(ConfigError, match=r"at \(x, u\) = \[1\.0(, 1\.0){9}\] gives z\[0\] = 10,"):
+        check_assumption3(p)
+
+
+def test_assumption3_reports_the_first_seeded_sample_every_time():
+    # eleven entries: no corners, and every sample of the box violates z_0 <= -1; the first of
+    # the generator seeded with 0 is named, the same on every build
+    p = Squares().bind(box(6, 5), point(state_upper=[-1, INF]))
+    first = np.random.default_rng(0).random((SAMPLES, 11))[0]
+    message = (
+        f"Assumption 3 fails: the projection of X_CI of 'box' at (x, u) = "
+        f"{np.round(first, 6).tolist()} gives z[0] = {np.sum(first**2):.6g}, outside Z_CI of "
+        "'point' [-inf, -1.0]"
+    )
+    for _ in range(2):
+        with pytest.raises(ConfigError) as err:
+            check_assumption3(p)
+        assert str(err.value) == message
+
+
+def test_a_forward_that_refuses_symbols_is_quoted_with_the_joint_symbol():
+    class NumbersOnly(Projection):
+        def forward(self, xu):
+            raise TypeError(f"numbers only, got {xu}")
+
+    with pytest.raises(ConfigError, match=r"^cannot be evaluated on 6 entries \(numbers only, "
+                       r"got \[xu_0, xu_1, xu_2, xu_3, xu_4, xu_5\]\)$"):  # fmt: skip
+        NumbersOnly().bind(vehicle(), point())
+
+
+def test_numbers_of_any_real_dtype_are_mapped_in_double_precision():
+    xu = np.array([1.0, -2.0, 0.5, 2.0, 0.0, 0.0])
+    want = [1.0, -2.0, 2 * np.cos(0.5), 2 * np.sin(0.5)]
+    p = VehicleToPoint()
+    for value in (xu.astype(np.float32), xu.astype(np.longdouble)):
+        zv = p(value)
+        assert zv.dtype == np.float64
+        np.testing.assert_allclose(zv, want, rtol=1e-15)  # float32 cos is off by ~1e-8
+        cols = p(np.column_stack([value, value]))
+        assert cols.dtype == np.float64
+        np.testing.assert_allclose(cols, np.column_stack([want, want]), rtol=1e-15)
+    lifted = p.lift(np.array([1.0, -2.0, 3.0, 4.0], np.float32))
+    assert lifted.dtype == np.float64
+    np.testing.assert_allclose(lifted, [1.0, -2.0, np.arctan2(4.0, 3.0), 5.0, 0, 0], rtol=1e-15)
+    # a numeric CasADi value is NumPy to both kinds: a column
+    col = p(ca.DM(xu))
+    assert isinstance(col, np.ndarray) and col.shape == (4, 1)
+    np.testing.assert_allclose(col.ravel(), want, rtol=1e-15)
+    lin = LinearProjection(PAPER_P)
+    col = lin(ca.DM(xu))
+    assert isinstance(col, np.ndarray)
+    np.testing.assert_array_equal(col, [[1.0], [0.5], [-2.0], [2.0]])
+    assert lin(xu.astype(np.longdouble)).dtype == np.float64
+    assert lin([1, 2, 3, 4, 5, 6]).dtype == np.float64
+
+
+def test_vehicle_forward_is_numpy_in_numpy_out_and_takes_columns():
+    xu = np.array([1.0, -2.0, 0.5, 2.0, 0.0, 0.0])
+    p = VehicleToPoint()
+    zv = p.forward(xu)
+    assert isinstance(zv, np.ndarray) and zv.dtype == np.float64
+    assert p.forward(xu.astype(np.float32)).dtype == np.float64
+    cols = np.column_stack([xu, 2 * xu])
+    np.testing.assert_allclose(p.forward(cols), p(cols), rtol=1e-15)
+
+
+def test_a_forward_in_single_precision_still_gives_float64():
+    class Single(Projection):  # e.g. a learned map evaluated in float32
+        def forward(self, xu):
+            return np.asarray(xu[:4], np.float32)
+
+    xu = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    one = Single()(xu)
+    assert one.dtype == np.float64 and one.shape == (4,)
+    cols = Single()(np.column_stack([xu, xu]))
+    assert cols.dtype == np.float64 and cols.shape == (4, 2)
+    np.testing.assert_array_equal(cols[:, 1], [1.0, 2.0, 3.0, 4.0])

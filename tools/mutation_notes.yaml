@@ -393,6 +393,22 @@ equivalent:
   mgmpc.metrics.x_stage_costs__mutmut_44:
     line: "alternative = np.einsum(\"TI,I,TI->T\", e_now, model.Q, e_now) + u_cost"
     why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
+  mgmpc.projection.x__box_samples__mutmut_37:
+    line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, strict=None)])).reshape(n, -1).T
+    why: 'lo and hi have the same length (both nx + nu of the source model: the concatenations in check_assumption3,
+      kept by np.where), so strict only changes what a mismatch would do'
+  mgmpc.projection.x__box_samples__mutmut_40:
+    line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, )])).reshape(n, -1).T
+    why: 'lo and hi have the same length (both nx + nu of the source model: the concatenations in check_assumption3,
+      kept by np.where), so strict only changes what a mismatch would do'
+  mgmpc.projection.x__box_samples__mutmut_41:
+    line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, strict=False)])).reshape(n, -1).T
+    why: 'lo and hi have the same length (both nx + nu of the source model: the concatenations in check_assumption3,
+      kept by np.where), so strict only changes what a mismatch would do'
+  mgmpc.projection.x__box_samples__mutmut_43:
+    line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, strict=True)])).reshape(n, -2).T
+    why: 'NumPy (2.4.6, pinned) infers a reshape dimension given as any negative number, as for -1: the
+      same (n, 2^n) corners'
   mgmpc.records.x_steps_frame__mutmut_24:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
