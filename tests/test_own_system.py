@@ -168,3 +168,63 @@ def test_readme_python_example_runs_verbatim():
     steps = namespace["steps"]
     assert len(steps) == 50 and steps["success"].all()
     assert abs(steps["x_next_p_x"].iloc[-1] - 20.0) < 0.5  # it reached the target
+
+
+def cart_ode(x, u):  # x = (p, v), x'' = u: RK4 integrates it exactly
+    return ca.vertcat(x[1], u[0])
+
+
+def cart(**kw) -> NonlinearModel:
+    args = {
+        "ode": cart_ode, "state_names": ["p", "v"], "input_names": ["a"], "position": [0, 1],
+        "Q": [1, 1], "R": [1],
+    }  # fmt: skip
+    return NonlinearModel(**{**args, **kw})
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"integrator": "rk5"}, "integrator: unknown 'rk5', expected one of ('rk4', 'euler')"),
+        ({"substeps": 0}, "substeps: must be an integer in [1, 1000], got 0"),
+        ({"substeps": 1001}, "substeps: must be an integer in [1, 1000], got 1001"),
+        ({"substeps": 2.0}, "substeps: must be an integer in [1, 1000], got 2.0"),
+        ({"discrete_map": lambda x, u, dt: x}, "ode, discrete_map: give one, not both"),
+        ({"ode": None}, "ode: required (an ode(x, u) callable, a discrete_map, or a subclass)"),
+        ({"ode": lambda x: x}, "ode: cannot be evaluated on 2 states, 1 inputs (TypeError: "
+         "<lambda>() takes 1 positional argument but 2 were given)"),
+        ({"ode": None, "discrete_map": lambda x, u, dt: ca.vertcat(x, u)},
+         "ode: returns shape (3, 1), expected (2, 1)"),
+    ],
+)  # fmt: skip
+def test_nonlinear_model_refuses_a_bad_argument_naming_it(kw, message):
+    with pytest.raises(ConfigError) as err:
+        cart(**kw)
+    assert str(err.value) == message
+
+
+def test_a_failing_ode_is_named_by_the_first_line_of_its_error():
+    with pytest.raises(ConfigError) as err:
+        cart(ode=lambda x, u: ca.vertcat(x[5], u[0]))  # CasADi's error takes two lines
+    assert re.fullmatch(
+        r"ode: cannot be evaluated on 2 states, 1 inputs \(RuntimeError: \S*slice\.cpp:\d+: "
+        r'Assertion "stop<=len" failed:\)',
+        str(err.value),
+    )
+
+
+def test_many_substeps_and_euler_substeps():
+    fine = cart(integrator="euler", substeps=1000)  # the largest number allowed (0.5 s to build)
+    assert (fine.integrator, fine.substeps) == ("euler", 1000)
+    euler = cart(integrator="euler", substeps=2)  # two Euler steps of h = 0.5
+    np.testing.assert_allclose(
+        euler.step(np.array([0.0, 1.0]), np.array([2.0]), 1.0), [0.5 + 0.5 * 2.0, 3.0]
+    )
+
+
+def test_nonlinear_model_keeps_still_within_its_input_bounds():
+    m = unicycle(input_lower=[0.5, -1.0], input_upper=[1.0, -0.2])  # zero is outside both
+    np.testing.assert_array_equal(m.ci_input(np.zeros(4), 0.1), [0.5, -0.2])
+    x = np.array([1.0, 2.0, 0.3, 4.0])
+    np.testing.assert_array_equal(m.at_rest(x), x)  # no velocity state known: unchanged
+    np.testing.assert_array_equal(m.state_on_path(x, [5.0, 6.0], [1.0, 1.0]), [5, 6, 0.3, 4])
