@@ -170,7 +170,7 @@ def test_readme_python_example_runs_verbatim():
     assert abs(steps["x_next_p_x"].iloc[-1] - 20.0) < 0.5  # it reached the target
 
 
-def cart_ode(x, u):  # x = (p, v), x'' = u: RK4 integrates it exactly
+def cart_ode(x, u):  # a cart: x = (p, v), p'' = a
     return ca.vertcat(x[1], u[0])
 
 
