@@ -374,6 +374,8 @@ def test_bicycle_on_a_path_points_along_the_velocity():
     np.testing.assert_allclose(out, [1.5, 2.5, np.arctan2(4.0, 3.0), 5.0], rtol=1e-15)
     still = m.state_on_path(np.array([0.0, 0.0, 0.1, 7.0]), [1.0, 2.0], np.array([0.0, 1e-9]))
     np.testing.assert_array_equal(still, [1.0, 2.0, 0.1, 7.0])  # no heading from a standstill
+    slow = m.state_on_path(np.array([0.0, 0.0, 0.1, 7.0]), [1.0, 2.0], np.array([0.0, 0.5]))
+    np.testing.assert_allclose(slow, [1.0, 2.0, np.pi / 2, 0.5], rtol=1e-15)  # 0.5 m/s north
     rest = m.at_rest([1, 2, 3, 4])
     assert rest.dtype == np.float64
     np.testing.assert_array_equal(rest, [1.0, 2.0, 3.0, 0.0])
