@@ -110,6 +110,12 @@ equivalent:
     line: return np.clip(K @ np.asarray(x, ) + c, self.input_lower, self.input_upper)
     why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
       np.asarray keeps their values'
+  mgmpc.models.xǁLinearModelǁci_input__mutmut_21:
+    line: 'return np.clip(K @ np.asarray(x, None) + c, self.input_lower, self.input_upper)'
+    why: 'K is a float matrix: K @ x is float, with the same values, whatever the numeric dtype of x (np.asarray keeps the values either way)'
+  mgmpc.models.xǁLinearModelǁci_input__mutmut_23:
+    line: 'return np.clip(K @ np.asarray(x, ) + c, self.input_lower, self.input_upper)'
+    why: 'K is a float matrix: K @ x is float, with the same values, whatever the numeric dtype of x (np.asarray keeps the values either way)'
   mgmpc.models.xǁLinearModelǁfunction__mutmut_13:
     line: u = ca.SX.sym("XXuXX", self.nu)
     why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
@@ -182,6 +188,36 @@ equivalent:
     line: return self.A(dt) @ np.asarray(x, float) + self.B(dt) @ np.asarray(u, None)
     why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
       np.asarray keeps their values'
+  mgmpc.models.xǁModelǁat_rest__mutmut_10:
+    line: 'return self.state_on_path(x, np.asarray(x, )[list(self.position)], np.zeros(2))'
+    why: 'the position entries are only written into state_on_path''s float copy of x (np.array(x, float)): taken from x as ints or as floats they give the same state (the classes inheriting this at_rest use Model.state_on_path; KinematicBicycle overrides both)'
+  mgmpc.models.xǁModelǁat_rest__mutmut_8:
+    line: 'return self.state_on_path(x, np.asarray(x, None)[list(self.position)], np.zeros(2))'
+    why: 'the position entries are only written into state_on_path''s float copy of x (np.array(x, float)): taken from x as ints or as floats they give the same state (the classes inheriting this at_rest use Model.state_on_path; KinematicBicycle overrides both)'
+  mgmpc.models.xǁModelǁstep__mutmut_2:
+    line: 'return np.asarray(self.discrete()(x, u, dt), None).ravel()'
+    why: 'a CasADi DM holds doubles only: np.asarray of the map''s DM output is float64 with or without the dtype'
+  mgmpc.models.xǁModelǁstep__mutmut_4:
+    line: 'return np.asarray(self.discrete()(x, u, dt), ).ravel()'
+    why: 'a CasADi DM holds doubles only: np.asarray of the map''s DM output is float64 with or without the dtype'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_12:
+    line: 'x, u, dt = ca.SX.sym("x", self.nx), ca.SX.sym("XXuXX", self.nu), ca.SX.sym("dt")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_13:
+    line: 'x, u, dt = ca.SX.sym("x", self.nx), ca.SX.sym("U", self.nu), ca.SX.sym("dt")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_15:
+    line: 'x, u, dt = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("XXdtXX")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_16:
+    line: 'x, u, dt = ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("DT")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_6:
+    line: 'x, u, dt = ca.SX.sym("XXxXX", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("dt")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
+  mgmpc.models.xǁNonlinearModelǁ_check_dimensions__mutmut_7:
+    line: 'x, u, dt = ca.SX.sym("X", self.nx), ca.SX.sym("u", self.nu), ca.SX.sym("dt")'
+    why: 'these symbols only serve to evaluate discrete_expr once for its shape; the expression is discarded, so their names reach no result, message or function'
   mgmpc.certificate.x__candidate_expr__mutmut_74:
     line: "*zip(ocp.x_index, states, strict=None),"
     why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
