@@ -35,10 +35,13 @@ $(STAMP): pyproject.toml
 ## Run every Table I row (all initial-guess strategies, and the globally optimal MPC) and write
 ## reports/ and the README block (the only targets that write them: python -m mgmpc.report alone
 ## writes next to the sweep). GLOBAL=off leaves out the global rows (gurobipy and its licence).
-## Each sweep in one batch task (hydra/sweeper=batch: the same records, Hydra's set-up once);
-## the global rows run beside the others, on the second core (their log: <sweep>/global.log).
-## Ctrl-C reaches both (mgmpc handles SIGINT itself, also in the background).
+## Batch mode (hydra/sweeper=batch: the same records, Hydra's set-up once per task): the 28 local
+## runs in two tasks of 14 on two joblib workers, the 7 global rows in one task beside them
+## (their log: <sweep>/global.log): three processes of about equal work on the two cores.
+## Ctrl-C reaches all (mgmpc handles SIGINT itself, also in the background).
 GLOBAL ?= on
+LOCAL_TASKS := hydra/sweeper=batch hydra.sweeper.runs_per_task=14 hydra/launcher=joblib \
+	hydra.launcher.n_jobs=2
 ONE_TASK := hydra/sweeper=batch hydra.sweeper.runs_per_task=28
 reproduce: $(STAMP)
 	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; mkdir -p "$$d"; g=0; \
@@ -46,7 +49,7 @@ reproduce: $(STAMP)
 	echo "make reproduce: the globally optimal rows run beside, log in $$d/global.log"; \
 	MGMPC_PROGRESS=off $(PY) -m mgmpc -m experiment=table1_global "hydra.sweep.dir=$$d/global" \
 		$(ONE_TASK) hydra.callbacks.aggregate.enabled=false > "$$d/global.log" 2>&1 & g=$$!;) \
-	$(PY) -m mgmpc -m experiment=table1 "hydra.sweep.dir=$$d/local" $(ONE_TASK) \
+	$(PY) -m mgmpc -m experiment=table1 "hydra.sweep.dir=$$d/local" $(LOCAL_TASKS) \
 		hydra.callbacks.aggregate.enabled=false; l=$$?; s=0; \
 	if [ $$g -ne 0 ]; then wait $$g; s=$$?; \
 		if [ $$s -ne 0 ]; then echo "make reproduce: the global rows failed ($$d/global.log):" >&2; \

@@ -488,3 +488,22 @@ def test_a_run_is_its_config_whatever_the_order_or_the_subdir(tmp_path):
     assert "**4 used** of the 4 runs the sweep defines, **0 excluded**" in (
         (root / "report" / "sweep.md").read_text()
     )
+
+
+def test_a_directory_of_sweeps_is_contended_if_one_of_its_sweeps_is(tmp_path):
+    """make reproduce's local/ (two joblib workers) and global/ (basic) under one report."""
+    from mgmpc.report.aggregate import sweep_meta
+
+    def multirun(name, launcher):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "multirun.yaml").write_text(f"hydra:\n  launcher:\n{launcher}")
+
+    multirun("global", "    _target_: hydra._internal.core_plugins.basic_launcher.BasicLauncher\n")
+    assert sweep_meta(tmp_path)["contended"] is False
+    multirun(
+        "local",
+        "    _target_: hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher\n"
+        "    n_jobs: 2\n",
+    )
+    assert sweep_meta(tmp_path / "local")["contended"] is True
+    assert sweep_meta(tmp_path)["contended"] is True

@@ -210,9 +210,11 @@ def build_report(scan: Scan, out: Path, paper_path: Path, guess: str) -> dict:
     )
     guess_paths(runs, obstacles, target, y_bound, out / "guesses.png")
     verdict = render_verdict(t1, *_preset_results(ROOT / "reports"))
-    title, rest = render_readme(t1, gt, pm, runs, guess, scan.sweep_dir, verdict, bench).split(
-        "\n", 1
-    )
+    from mgmpc.report.aggregate import sweep_meta
+
+    contended = sweep_meta(scan.sweep_dir)["contended"]
+    text = render_readme(t1, gt, pm, runs, guess, scan.sweep_dir, verdict, bench, contended)
+    title, rest = text.split("\n", 1)
     (out / "README.md").write_text(f"{title}\n\n{scan.header()}\n{rest}")
     return {"table1": t1, "guesses": gt, "patterns": pm, "runs": runs, "bench": bench}
 

@@ -298,10 +298,16 @@ def arrow_schema(df: pd.DataFrame) -> pa.Schema:
 
 
 def sweep_meta(sweep_dir: Path) -> dict:
-    """Launcher, parallelism and experiment of the sweep, from its ``multirun.yaml``."""
+    """Launcher, parallelism and experiment of the sweep, from its ``multirun.yaml``.
+
+    A directory of sweeps without one of its own (``make reproduce``: ``local/`` and
+    ``global/``) is contended if any of its sweeps is.
+    """
     meta = {"launcher": "unknown", "n_jobs": None, "experiment": None, "contended": False}
     hydra = sweep_meta_data(sweep_dir)
     if not hydra:
+        subs = [sweep_meta(p.parent) for p in sorted(Path(sweep_dir).glob("*/multirun.yaml"))]
+        meta["contended"] = any(m["contended"] for m in subs)
         return meta
     launcher = hydra.get("launcher", {}) or {}
     target = str(launcher.get("_target_", ""))
@@ -599,8 +605,8 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     if meta["contended"]:
         lines += [
             "**These solve times were measured by jobs running in parallel on shared cores "
-            "(contended): compare them within this sweep only. `make reproduce` times with "
-            "one job.**",
+            "(contended): compare them within this sweep only. `make bench` times one closed "
+            "loop at a time.**",
             "",
         ]
     if len(table) >= 2:

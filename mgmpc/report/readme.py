@@ -19,13 +19,18 @@ from mgmpc.report.tables import (
 SUMMARY_COLUMNS = [
     c for c in TABLE1_COLUMNS if c not in {"reached", "min_clearance", "time_inside_s"}
 ]
-TIMING_NOTE = (
-    "Timing: this sweep's own solve times (`solve_ms_mean/median/p95`, and `effort_pct` made "
-    "from them) are in [table1.csv](table1.csv) and [runs.csv](runs.csv) only, and the x axis "
-    "of [pareto.png](pareto.png) is one: one closed loop per row, so they move by tens of "
-    "percent between identical runs. Everything else here is the same, bit for bit, on every "
-    "run of the same commit on this machine."
-)
+
+
+def timing_note(contended: bool) -> str:
+    """Where this sweep's own solve times are, and why they are no result."""
+    how = " measured while other runs shared the cores," if contended else ""
+    return (
+        "Timing: this sweep's own solve times (`solve_ms_mean/median/p95`, and `effort_pct` "
+        "made from them) are in [table1.csv](table1.csv) and [runs.csv](runs.csv) only, and the "
+        f"x axis of [pareto.png](pareto.png) is one: one closed loop per row,{how} so they move "
+        "by tens of percent between identical runs. Everything else here is the same, bit for "
+        "bit, on every run of the same commit on this machine."
+    )
 
 
 def bench_note(bench: dict | None, reports: str = "") -> str:
@@ -111,8 +116,10 @@ def render_readme(
     sweep_dir: Path,
     verdict: str = "",
     bench: dict | None = None,
+    contended: bool = False,
 ) -> str:
-    """The Markdown text of ``reports/README.md``.
+    """The Markdown text of ``reports/README.md`` (``contended``: the sweep's jobs shared the
+    cores, :func:`mgmpc.report.aggregate.sweep_meta`).
 
     Only reproducible figures and the saved bench run's effort appear in it, so it changes only
     when a result does (the sweep's path and times are in report.json).
@@ -146,7 +153,7 @@ def render_readme(
         "[table1.md](table1.md), [table1.csv](table1.csv), [table1.tex](table1.tex) (the "
         "paper's columns beside ours, for LaTeX with booktabs).",
         "",
-        TIMING_NOTE,
+        timing_note(contended),
         "",
         "![closed-loop paths](trajectories.png)",
         "",
