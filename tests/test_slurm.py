@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -183,6 +184,43 @@ def test_table1_through_slurm_equals_the_basic_launcher(slurm_env, tmp_path):
     )  # fmt: skip
     assert again.returncode == 0, again.stderr
     pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "again" / "results.parquet"), report)
+
+
+@pytest.mark.slow
+def test_batch_mode_through_slurm_writes_the_records_of_an_ordinary_sweep(slurm_env, tmp_path):
+    """8 runs in array tasks of 3 (the last one of 2): each run its own verified record, equal
+    to the basic launcher's; a cancelled task's runs are what the same command runs again."""
+    common = [*EIGHT, "closed_loop.steps=10"]
+    basic = subprocess.run(
+        [sys.executable, "-m", "mgmpc", "-m", *common, f"hydra.sweep.dir={tmp_path / 'basic'}",
+         "hydra.callbacks.aggregate.enabled=false"],
+        cwd=ROOT, env=slurm_env, capture_output=True, text=True, timeout=400,
+    )  # fmt: skip
+    assert basic.returncode == 0, basic.stderr
+    root = tmp_path / "batch"
+    batch = [*common, "hydra/sweeper=batch", "hydra.sweeper.runs_per_task=3"]
+    out = finish(start_sweep(slurm_env, root, *batch), root)
+    assert "submitted 3 batch tasks as SLURM job array" in out, out
+    assert "Traceback" not in out, out
+    ours, ref = complete(root), complete(tmp_path / "basic")
+    assert len(ref) == 8 and sorted(ours) == sorted(ref)
+    for name, s in ref.items():
+        assert ours[name]["config_hash"] == s["config_hash"]
+        assert (ours[name]["side"], ours[name]["failures"]) == (s["side"], s["failures"]), name
+        assert ours[name]["cost"] == pytest.approx(s["cost"], rel=0, abs=1e-9), name
+        a = pd.read_parquet(root / name / "steps.parquet")
+        b = pd.read_parquet(tmp_path / "basic" / name / "steps.parquet")
+        states = [c for c in b.columns if c.startswith(("x_", "u_"))]
+        np.testing.assert_allclose(a[states].to_numpy(), b[states].to_numpy(), rtol=0, atol=1e-9)
+    assert len(list((root / ".mgmpc" / "tasks").glob("*.json"))) == 3
+    # two runs removed: the same command runs exactly those again, the others' records kept
+    for name in sorted(ours)[-2:]:
+        shutil.rmtree(root / name)
+    kept = {n: (root / n / "summary.json").read_bytes() for n in sorted(ours)[:-2]}
+    rerun(slurm_env, root, *batch)
+    again = (root.parent / "again.log").read_text()
+    assert "submitted 3 batch tasks" in again and len(complete(root)) == 8, again
+    assert {n: (root / n / "summary.json").read_bytes() for n in kept} == kept  # reused as is
 
 
 @pytest.mark.slow

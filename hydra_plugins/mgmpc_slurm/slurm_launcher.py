@@ -53,12 +53,17 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
             [f"job_id_for_{n}" for n in nums],
             [state] * len(nums),
         )
-        log.info("submitted %d runs as SLURM job array %s", len(jobs), jobs[0].job_id.split("_")[0])
+        from mgmpc.batch import SWEEPER_TARGET
+
+        # a job of the batch sweeper is a task of several runs (mgmpc.batch)
+        what = "batch tasks" if self.config.hydra.sweeper._target_ == SWEEPER_TARGET else "runs"
+        array = jobs[0].job_id.split("_")[0]
+        log.info("submitted %d %s as SLURM job array %s", len(jobs), what, array)
         missing = wait_for_tasks(jobs)
         if missing:
             ids = ", ".join(j.job_id for j in missing[:8]) + (", ..." if len(missing) > 8 else "")
             raise IncompleteSweep(
-                f"sweep incomplete: {len(missing)} of {len(jobs)} runs ended without a result "
+                f"sweep incomplete: {len(missing)} of {len(jobs)} {what} ended without a result "
                 f"(SLURM tasks {ids}: cancelled, killed, failed or out of time; logs in "
                 f"{sweep_dir}/.submitit/); re-run with hydra.sweep.dir={sweep_dir} to finish them"
             )
