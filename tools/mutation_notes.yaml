@@ -86,84 +86,12 @@ equivalent:
   mgmpc.horizon.xǁHorizonǁsegment_of_node__mutmut_13:
     line: return 0 if k == 0 else int(np.searchsorted(self.start, k, )) - 1
     why: side='left' is np.searchsorted's default
-  mgmpc.models.x_model_from_config__mutmut_11:
-    line: return np.asarray(list(v), )
-    why: 'the schema types these lists list[float] (ModelConf), so OmegaConf hands over floats: a float64
-      array either way'
-  mgmpc.models.x_model_from_config__mutmut_9:
-    line: return np.asarray(list(v), dtype=None)
-    why: 'the schema types these lists list[float] (ModelConf), so OmegaConf hands over floats: a float64
-      array either way'
-  mgmpc.models.xǁLinearModelǁbrake__mutmut_11:
-    line: return np.clip(K @ np.asarray(x, None) + c, self.input_lower, self.input_upper)
-    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
-      np.asarray keeps their values'
-  mgmpc.models.xǁLinearModelǁbrake__mutmut_13:
-    line: return np.clip(K @ np.asarray(x, ) + c, self.input_lower, self.input_upper)
-    why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
-      np.asarray keeps their values'
   mgmpc.models.xǁLinearModelǁci_input__mutmut_21:
     line: 'return np.clip(K @ np.asarray(x, None) + c, self.input_lower, self.input_upper)'
     why: 'K is a float matrix: K @ x is float, with the same values, whatever the numeric dtype of x (np.asarray keeps the values either way)'
   mgmpc.models.xǁLinearModelǁci_input__mutmut_23:
     line: 'return np.clip(K @ np.asarray(x, ) + c, self.input_lower, self.input_upper)'
     why: 'K is a float matrix: K @ x is float, with the same values, whatever the numeric dtype of x (np.asarray keeps the values either way)'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_13:
-    line: u = ca.SX.sym("XXuXX", self.nu)
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_14:
-    line: u = ca.SX.sym("U", self.nu)
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_17:
-    line: dt = ca.SX.sym("XXdtXX")
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_18:
-    line: dt = ca.SX.sym("DT")
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_37:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["XXxXX", "u", "dt"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_38:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["X", "u", "dt"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_39:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "XXuXX", "dt"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_40:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "U", "dt"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_41:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "XXdtXX"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_42:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "DT"], ["x_next"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_43:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "dt"], ["XXx_nextXX"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_44:
-    line: return ca.Function(f"f_{self.name}", [x, u, dt], [xn], ["x", "u", "dt"], ["X_NEXT"])
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_6:
-    line: x = ca.SX.sym("XXxXX", self.nx)
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
-  mgmpc.models.xǁLinearModelǁfunction__mutmut_7:
-    line: x = ca.SX.sym("X", self.nx)
-    why: 'names of CasADi symbols and of the function''s inputs and output only label them: every caller
-      (build_ocp, the do-mpc peer) passes x, u, dt by position and takes the one output'
   mgmpc.models.xǁLinearModelǁstep__mutmut_11:
     line: return self.A(dt) @ np.asarray(x, float) + self.B(dt) @ np.asarray(u, )
     why: 'K, A(dt) and B(dt) are float matrices: the product is float whatever the dtype of x or u, and
