@@ -243,8 +243,8 @@ def run(modules: list[str], label: str, children: int, again: bool = False) -> N
                 for m in old["not_killed"]
                 if equivalent.get(m["name"], {}).get("line") != m["mutated"]
             ]
-            if not targets:
-                continue
+            if not targets:  # still run mutmut: its mutants of functions changed since
+                targets = [m["name"] for m in old["not_killed"]] or [mutant_glob(module)]
         log.write_text("")
         t0 = time.perf_counter()
         text = _mutmut(module, targets, children, log)
