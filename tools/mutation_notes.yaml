@@ -348,6 +348,10 @@ equivalent:
   mgmpc.metrics.x_penetration__mutmut_54:
     line: "t = times if o.moving else 1.0"
     why: "a fixed obstacle's centre x + 0 * t does not depend on t"
+  mgmpc.metrics.x_penetration__mutmut_96:
+    line: "out = r * (1.0 / np.sqrt(np.where(centre, 2.0, lv)) - 1.0)"
+    why: "the level put in at the centre only keeps 1/sqrt finite there; the outer np.where
+      replaces those samples' depth by the smaller semi-axis, so any positive value gives the same"
   mgmpc.metrics.x_stage_costs__mutmut_20:
     line: "u_cost = np.einsum(\"TI,I,TI->T\", du, model.R, du)"
     why: "einsum subscripts only have to be consistent letters: TI,I,TI->T is ti,i,ti->t"
