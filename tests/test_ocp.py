@@ -228,6 +228,9 @@ def test_unpack_projects_the_boundary_node_into_the_coarse_space():
     np.testing.assert_array_equal(plan.inputs[1], [xs[10][[1, 3]], *us[11:]])
     np.testing.assert_array_equal(plan.times[1], h.times[10:])
     np.testing.assert_array_equal(ocp.pack(xs, us), w)
+    ints = ocp.unpack(list(range(ocp.n_vars)))  # a list of integers: the same plan, in floats
+    assert ints.w.dtype == float and ints.states[0].dtype == float
+    np.testing.assert_array_equal(ints.states[0], plan.states[0])
 
 
 def test_solve_reports_what_the_solver_returned():
@@ -384,7 +387,7 @@ def test_scenario_as_parameters_splits_p_and_solves_another_scenario():
         b = reference.solve(sc.x0, hold(reference, sc.x0))
         assert a.success and b.success
         np.testing.assert_allclose(a.w, b.w, atol=1e-6)
-    with pytest.raises(ValueError, match="built with the scenario as constants"):
+    with pytest.raises(ValueError, match=r"^the OCP was built with the scenario as constants$"):
         const.set_scenario(moved)
 
 
@@ -409,3 +412,184 @@ def test_single_shooting_solve_returns_the_multiple_shooting_layout():
     np.testing.assert_allclose(res.g, g, atol=1e-12)
     assert res.objective == pytest.approx(ref.objective, rel=1e-6)
     np.testing.assert_allclose(res.w, ref.w, atol=1e-4)
+
+
+class StubSolver:
+    """build_solver's place in mgmpc.ocp: records what the OCP would be solved with."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, name, nlp, options, structure):
+        self.calls.append((name, nlp, options, structure))
+        return "solver"
+
+
+def test_build_defaults_and_the_transcription_checks(monkeypatch):
+    import mgmpc.ocp
+    from mgmpc.config import ConfigError
+    from mgmpc.ocp import build_ocp
+    from mgmpc.solvers import SolverBuildError
+
+    stub = StubSolver()
+    monkeypatch.setattr(mgmpc.ocp, "build_solver", stub)
+    _, scenario, h, _ = make_problem("controller=standard_n10")
+    ocp = build_ocp(h, scenario, {"name": "ipopt"})  # the scenario as constants, both layouts
+    assert not ocp.layout.scenario and ocp.layout.size == 5 and ocp.transcription is None
+    assert ocp.solver == "solver" and ocp.scenario_values.shape == (0,)
+    name, nlp, options, structure = stub.calls[-1]
+    assert (name, options) == ("ipopt", {}) and nlp is ocp.nlp
+    assert nlp["x"].numel() == ocp.n_w == 64 and nlp["p"].numel() == 5
+    assert structure.equality == ocp.equality and structure.labels == ocp.g_labels
+    with pytest.raises(ConfigError, match=r"^transcription: unknown 'direct', expected one of \("):
+        build_ocp(h, scenario, {"name": "ipopt"}, transcription="direct")
+    stages = r"^solver {}: needs the stage-wise multiple-shooting layout"
+    for cfg in ({"name": "fatrop"}, {"name": "codegen", "options": None}):
+        with pytest.raises(SolverBuildError, match=stages.format(cfg["name"])):
+            build_ocp(h, scenario, cfg, transcription="single_shooting")
+    # codegen takes single shooting with a backend that does not need the stages (its options)
+    cfg = {"name": "codegen", "options": {"backend": "ipopt"}}
+    ss = build_ocp(h, scenario, cfg, transcription="single_shooting")
+    name, nlp, options, structure = stub.calls[-1]
+    assert (name, options) == ("codegen", {"backend": "ipopt"}) and nlp is ss.transcription.nlp
+    assert nlp["x"].numel() == ss.n_vars == 20 and ss.n_w == 64
+    assert structure.labels == ss.transcription.labels
+    with pytest.raises(SolverBuildError, match=stages.format("codegen")):
+        build_ocp(h, scenario, {**cfg, "options": {"backend": "fatrop"}}, False, "single_shooting")
+
+
+def test_single_shooting_of_a_two_step_problem_by_hand():
+    """x = (p, v), x_{k+1} = (p + v, v + u): the gaps and x_0 = p go, path constraints stay, the
+    finite state bounds of nodes 1 and 2 (one-sided and equal ones too) become rows."""
+    import casadi as ca
+
+    from mgmpc.ocp import single_shooting
+
+    xs = [ca.SX.sym(f"x{k}", 2) for k in range(3)]
+    us = [ca.SX.sym(f"u{k}") for k in range(2)]
+    p = ca.SX.sym("p", 2)
+    nxt = [ca.vertcat(x[0] + x[1], x[1] + u) for x, u in zip(xs, us, strict=False)]
+    g = ca.vertcat(xs[1] - nxt[0], xs[0] - p, xs[1][0] ** 2, xs[2] - nxt[1], xs[2][0] ** 2)
+    labels = ["gap[k=0][0]", "gap[k=0][1]", "init[0]", "init[1]", "path[k=1]",
+              "gap[k=1][0]", "gap[k=1][1]", "path[k=2]"]  # fmt: skip
+    nlp = {"x": ca.vertcat(xs[0], us[0], xs[1], us[1], xs[2]), "p": p,
+           "f": ca.dot(xs[2], xs[2]) + us[0] ** 2, "g": g}  # fmt: skip
+    inf = np.inf
+    lbx = np.array([-5, -5, -2, -inf, -1, -2, 0, 0], float)  # node 0's bounds are no rows
+    ubx = np.array([5, 5, 2, inf, 1, 2, inf, 0], float)
+    lbg = np.array([0, 0, 0, 0, 1, 0, 0, 4], float)
+    ubg = np.array([0, 0, 0, 0, inf, 0, 0, 9], float)
+    x_index = [np.array([0, 1]), np.array([3, 4]), np.array([6, 7])]
+    u_index = [np.array([2]), np.array([5])]
+    ss = single_shooting(nlp, xs, us, nxt, (lbx, ubx, lbg, ubg), labels, x_index, u_index, p)
+    assert ss.labels == ["path[k=1]", "path[k=2]", "state_bound[k=1][1]",
+                         "state_bound[k=2][0]", "state_bound[k=2][1]"]  # fmt: skip
+    np.testing.assert_array_equal(ss.lbg, [1, 4, -1, 0, 0])
+    np.testing.assert_array_equal(ss.ubg, [inf, 9, 1, inf, 0])
+    assert ss.equality == [False, False, False, False, True]
+    np.testing.assert_array_equal(ss.kept, [2, 5])
+    np.testing.assert_array_equal(ss.lbx, [-2, -2])
+    np.testing.assert_array_equal(ss.ubx, [2, 2])
+    # from x_0 = (1, 2) with u = (0.5, -1): x_1 = (3, 2.5), x_2 = (5.5, 1.5)
+    u, x0 = [0.5, -1.0], [1.0, 2.0]
+    gf = ca.Function("gf", [ss.nlp["x"], ss.nlp["p"]], [ss.nlp["g"], ss.nlp["f"]])
+    g_val, f_val = (np.asarray(v).ravel() for v in gf(u, x0))
+    np.testing.assert_allclose(g_val, [9.0, 30.25, 2.5, 5.5, 1.5], rtol=1e-15)
+    assert float(f_val[0]) == pytest.approx(5.5**2 + 1.5**2 + 0.25, rel=1e-15)
+    w = np.asarray(ss.lift(u, x0)).ravel()
+    np.testing.assert_allclose(w, [1, 2, 0.5, 3, 2.5, -1, 5.5, 1.5], rtol=1e-15)
+    restricted = ss.restrict(np.arange(8))  # an integer vector too gives the float inputs
+    assert restricted.dtype == float and restricted.tolist() == [2.0, 5.0]
+
+
+def test_single_shooting_layout_of_standard_n10():
+    """The inputs are the variables; g is the obstacles of nodes 1..10, then v_x, p_y, v_y of
+    nodes 1..10 (p_x is unbounded), the velocities of node 10 fixed by X_CI (equalities)."""
+    *_, ocp = make_problem("controller=standard_n10", "controller.transcription=single_shooting")
+    ss = ocp.transcription
+    assert (ocp.n_vars, ocp.n_constraints, ocp.n_w) == (20, 50, 64)
+    assert ss.labels[:2] == ["obstacle0[k=1]", "obstacle1[k=1]"]
+    assert ss.labels[19:23] == ["obstacle1[k=10]", "state_bound[k=1][1]",
+                                "state_bound[k=1][2]", "state_bound[k=1][3]"]  # fmt: skip
+    assert ss.labels[-3:] == [f"state_bound[k=10][{i}]" for i in (1, 2, 3)]
+    np.testing.assert_array_equal(ss.lbg[:20], 1.0)
+    np.testing.assert_array_equal(ss.ubg[:20], np.inf)
+    np.testing.assert_array_equal(ss.lbg[20:23], [-3, -5, -3])
+    np.testing.assert_array_equal(ss.ubg[47:], [0, 5, 0])
+    assert [i for i, eq in enumerate(ss.equality) if eq] == [47, 49]
+    np.testing.assert_array_equal(ss.kept, np.concatenate(ocp.u_index))
+    np.testing.assert_array_equal(ss.lbx, np.tile([-3, -0.5], 10))
+
+
+def test_scenario_parameters_project_the_references_and_move_the_obstacles():
+    """Three segments (detailed, coarse, coarse), a reference with every entry set and a moving
+    obstacle: the parameter build has the costs and constraints of the constants build, zero cost
+    on the reference, and a moving obstacle where it is at t + t_k."""
+    overrides = (
+        "controller=proposed",
+        "controller.segments=[{model: detailed, dt: 0.2, steps: 2},"
+        "{model: coarse, dt: 0.4, steps: 2}, {model: coarse, dt: 0.8, steps: 2}]",
+        "scenario.x_ref=[20.0,0.5,1.0,-0.5]",
+        "scenario.u_ref=[0.3,-0.2]",
+        "scenario.obstacles.1.vx=-0.5",
+        "scenario.obstacles.1.vy=0.25",
+    )
+    _, _, h, const = make_problem(*overrides)
+    *_, par = make_problem(*overrides, "controller.scenario_parameters=true")
+    # at the references (x_ref, u_ref detailed; z_ref = (20, 1), v_ref = (0.5, -0.5) coarse)
+    states, inputs = [], []
+    for k in range(h.n_nodes):
+        detailed = h.segments[h.segment_of_node(k)].model.name == "detailed"
+        states.append(np.array([20.0, 0.5, 1.0, -0.5]) if detailed else np.array([20.0, 1.0]))
+        if k < h.n_nodes - 1:
+            inputs.append(np.array([0.3, -0.2]) if detailed else np.array([0.5, -0.5]))
+    w_ref, x = par.pack(states, inputs), np.zeros(4)
+    np.testing.assert_array_equal(par.segment_costs(w_ref, x), [0.0, 0.0, 0.0])
+    rng = np.random.default_rng(3)
+    w = rng.normal(size=par.n_w)
+    np.testing.assert_allclose(par.segment_costs(w, x), const.segment_costs(w, x), rtol=1e-12)
+    g_par = np.asarray(par.constraints(w, par.parameter(x, 0.7))).ravel()
+    g_const = np.asarray(const.constraints(w, const.parameter(x, 0.7))).ravel()
+    np.testing.assert_allclose(g_par, g_const, rtol=1e-12)
+    # obstacle 1 at node 3 (t = 0.7 + 0.8): centre (15.2 - 0.75, 1.3 + 0.375), semi-axes 5, 1.4
+    z3 = w[par.x_index[3]]
+    level = ((z3[0] - 14.45) / 5.0) ** 2 + ((z3[1] - 1.675) / 1.4) ** 2
+    row = par.g_labels.index("obstacle1[k=3]")
+    assert g_par[row] == pytest.approx(level, rel=1e-12)
+    assert g_const[row] == pytest.approx(level, rel=1e-12)
+
+
+class FakeOCP:
+    """What shared_ocp touches of an OCP: its horizon, layout.scenario and set_scenario."""
+
+    def __init__(self, scenario_parameters):
+        self.horizon, self.seen = None, []
+        self.layout = type("Layout", (), {"scenario": scenario_parameters})()
+
+    def set_scenario(self, scenario):
+        self.seen.append(scenario)
+
+
+def test_shared_ocp_builds_once_per_key_and_keeps_the_latest_few(monkeypatch):
+    import mgmpc.ocp
+    from mgmpc.ocp import shared_ocp
+
+    monkeypatch.setattr(mgmpc.ocp, "_SHARED", {})
+    monkeypatch.setattr(mgmpc.ocp, "SHARED_SIZE", 2)
+    built = []
+
+    def build(params=False):
+        built.append(FakeOCP(params))
+        return built[-1]
+
+    a = shared_ocp("a", "h1", "s1", lambda: build(True))
+    assert a.horizon is None and a.seen == []  # a fresh build is used as it is
+    again = shared_ocp("a", "h2", "s2", build)
+    assert again is a and a.horizon == "h2" and a.seen == ["s2"] and len(built) == 1
+    b = shared_ocp("b", "h3", "s3", build)
+    assert shared_ocp("b", "h4", "s4", build) is b and b.horizon == "h4" and b.seen == []
+    shared_ocp("a", "h5", "s5", build)  # a used last: b goes when c comes
+    c = shared_ocp("c", "h6", "s6", build)
+    assert list(mgmpc.ocp._SHARED) == ["a", "c"] and mgmpc.ocp._SHARED["c"] is c
+    assert shared_ocp("b", "h7", "s7", build) is not b and len(built) == 4
+    assert list(mgmpc.ocp._SHARED) == ["c", "b"]
