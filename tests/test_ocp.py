@@ -91,6 +91,8 @@ def quad(e, Q):
 
 
 def test_objective_is_the_printed_one():
+    import casadi as ca
+
     _, scenario, _h, ocp = make_problem("controller=proposed")
     rng = np.random.default_rng(0)
     w = rng.normal(size=ocp.n_vars)
@@ -105,6 +107,9 @@ def test_objective_is_the_printed_one():
     J += quad(xs[13] - z_ref, [1, 5])  # V_f(z_kf), unscaled
     terms = ocp.segment_costs(w, xs[0])
     assert terms.sum() == pytest.approx(J, rel=1e-12)
+    # the solver's objective is the sum of the segments' shares
+    f = ca.Function("f", [ocp.nlp["x"], ocp.nlp["p"]], [ocp.nlp["f"]])
+    assert float(f(w, ocp.parameter(xs[0]))) == pytest.approx(J, rel=1e-12)
 
 
 def test_solution_respects_every_constraint_and_obstacle():
@@ -149,6 +154,19 @@ def test_projected_bounds_at_k_s_where_the_coarse_model_is_tighter():
         "projected_bound[k=10,row=3]": (-2.0, 2.0),
     }
     # with X_CI at k_s (velocities 0, |p_y| <= 4 there) every projected bound is implied
+    # a one-sided target bound is a row too; the standstill reading fixes v_ks only when k_s is
+    # the coarse segment's last input (here it has three)
+    one_sided = [o for o in TIGHT_COARSE if "coarse.state_upper" not in o and "ci_upper" not in o]
+    *_, still = make_problem("controller=proposed", "controller.segments.0.terminal_set=none",
+                             *one_sided, "scenario.models.detailed.ci_upper=[50,0,4,0]",
+                             "scenario.models.coarse.state_upper=[100,4]",
+                             "scenario.models.coarse.ci_input_zero=true")  # fmt: skip
+    assert bounds_of(still, "projected_bound") == {
+        "projected_bound[k=10,row=0]": (-np.inf, 100.0),
+        "projected_bound[k=10,row=1]": (-4.0, 4.0),
+        "projected_bound[k=10,row=2]": (-2.0, 2.0),
+        "projected_bound[k=10,row=3]": (-2.0, 2.0),
+    }
     *_, ocp = make_problem("controller=proposed", *TIGHT_COARSE)
     assert bounds_of(ocp, "projected_bound") == {}
     from mgmpc.certificate import check
@@ -192,6 +210,7 @@ def test_variable_bounds_node_by_node():
     assert ocp.equality == [bool(lo == hi) for lo, hi in zip(ocp.lbg, ocp.ubg, strict=True)]
     kinds = {lab.split("[")[0]: eq for lab, eq in zip(ocp.g_labels, ocp.equality, strict=True)}
     assert kinds == {"gap": True, "init": True, "obstacle0": False, "obstacle1": False}
+    assert set(bounds_of(ocp, "obstacle").values()) == {(1.0, np.inf)}  # outside: level >= 1
     # gaps (10 detailed, 3 coarse), x_0 = p, two obstacles at nodes 1 .. 13
     assert ocp.n_constraints == len(ocp.g_labels) == 10 * 4 + 3 * 2 + 4 + 2 * 13
 
@@ -441,6 +460,9 @@ def test_build_defaults_and_the_transcription_checks(monkeypatch):
     assert (name, options) == ("ipopt", {}) and nlp is ocp.nlp
     assert nlp["x"].numel() == ocp.n_w == 64 and nlp["p"].numel() == 5
     assert structure.equality == ocp.equality and structure.labels == ocp.g_labels
+    # the stages: 11 nodes of 4 states, 10 inputs of 2; gap + init at k = 0, obstacles after
+    assert (structure.nx, structure.nu) == ([4] * 11, [2] * 10 + [0])
+    assert structure.ng == [4] + [2] * 10
     with pytest.raises(ConfigError, match=r"^transcription: unknown 'direct', expected one of \("):
         build_ocp(h, scenario, {"name": "ipopt"}, transcription="direct")
     stages = r"^solver {}: needs the stage-wise multiple-shooting layout"
@@ -453,7 +475,8 @@ def test_build_defaults_and_the_transcription_checks(monkeypatch):
     name, nlp, options, structure = stub.calls[-1]
     assert (name, options) == ("codegen", {"backend": "ipopt"}) and nlp is ss.transcription.nlp
     assert nlp["x"].numel() == ss.n_vars == 20 and ss.n_w == 64
-    assert structure.labels == ss.transcription.labels
+    assert structure.labels == ss.transcription.labels and structure.nx == []
+    assert structure.equality == ss.transcription.equality and sum(structure.equality) == 2
     with pytest.raises(SolverBuildError, match=stages.format("codegen")):
         build_ocp(h, scenario, {**cfg, "options": {"backend": "fatrop"}}, False, "single_shooting")
 

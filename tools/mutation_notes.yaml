@@ -596,30 +596,6 @@ equivalent:
   mgmpc.ocp.x_build_ocp__mutmut_38:
     line: "p = ca.SX.sym(\"P\", layout.size)"
     why: "the name of a CasADi symbol or function only labels it: it is called by position"
-  mgmpc.ocp.x_single_shooting__mutmut_102:
-    line: "lift=ca.Function(\"XXliftXX\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
-    why: "the name of a CasADi symbol or function only labels it: it is called by position"
-  mgmpc.ocp.x_single_shooting__mutmut_103:
-    line: "lift=ca.Function(\"LIFT\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
-    why: "the name of a CasADi symbol or function only labels it: it is called by position"
-  mgmpc.ocp.x_build_ocp__mutmut_113:
-    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=None))"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
-  mgmpc.ocp.x_build_ocp__mutmut_116:
-    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, ))"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
-  mgmpc.ocp.x_build_ocp__mutmut_117:
-    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=False))"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
-  mgmpc.ocp.x_single_shooting__mutmut_91:
-    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=None)],"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
-  mgmpc.ocp.x_single_shooting__mutmut_94:
-    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, )],"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
-  mgmpc.ocp.x_single_shooting__mutmut_95:
-    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=False)],"
-    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
   mgmpc.ocp.x_build_ocp__mutmut_70:
     line: "lbx.append(np.asarray(lo, None))"
     why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
@@ -638,39 +614,78 @@ equivalent:
   mgmpc.ocp.x_build_ocp__mutmut_94:
     line: "lo, hi = np.broadcast_to(lo, size).astype(float), np.broadcast_to(hi, size).astype(None)"
     why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
+  mgmpc.ocp.x_build_ocp__mutmut_113:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=None))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_116:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, ))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_117:
+    line: "equality.extend(bool(a == b) for a, b in zip(lo, hi, strict=False))"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_210:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, strict=None)):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_213:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, )):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_214:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, strict=False)):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_build_ocp__mutmut_233:
+    line: "level = ob.level(px, py, t_k) if (ob.moving) or True else ob.level(px, py)"
+    why: "a static obstacle has vx = vy = 0 and CasADi simplifies x + 0 * t to x, so ob.level(px, py, t_k) is the expression ob.level(px, py) (ca.is_equal)"
+  mgmpc.ocp.x_build_ocp__mutmut_360:
+    line: "seg_cost[j_out] = quadratic_cost(z, v, seg_out.Q, seg_out.R, *refs[j_out])"
+    why: "seg_cost[j_out] is still 0 at its segment's boundary node (its stages and terminal cost come after), so = and += give the same expression"
+  mgmpc.ocp.x_build_ocp__mutmut_521:
+    line: "cost_terms=ca.Function(\"XXcost_termsXX\", [w_all, p], [ca.vertcat(*seg_cost)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_build_ocp__mutmut_522:
+    line: "cost_terms=ca.Function(\"COST_TERMS\", [w_all, p], [ca.vertcat(*seg_cost)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_build_ocp__mutmut_529:
+    line: "constraints=ca.Function(\"XXconstraintsXX\", [w_all, p], [g_all]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_build_ocp__mutmut_530:
+    line: "constraints=ca.Function(\"CONSTRAINTS\", [w_all, p], [g_all]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_single_shooting__mutmut_91:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=None)],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_94:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, )],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_95:
+    line: "equality=[bool(a == b) for a, b in zip(lbg_ss, ubg_ss, strict=False)],"
+    why: "the zipped sequences have one length by construction (bounds of one block; lbg and ubg of one NLP), so strict only changes what a mismatch would do"
+  mgmpc.ocp.x_single_shooting__mutmut_102:
+    line: "lift=ca.Function(\"XXliftXX\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.x_single_shooting__mutmut_103:
+    line: "lift=ca.Function(\"LIFT\", [u_all, p], [ca.substitute(nlp[\"x\"], x_sym, x_sim)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.ocp.xǁOCPǁpack__mutmut_4:
+    line: "w = np.zeros((self.n_w, *np.shape(states[1])[1:]))"
+    why: "every node's state has the same trailing column axis, so states[1] gives the shape states[0] does"
   mgmpc.ocp.xǁOCPǁparameter__mutmut_4:
     line: "return np.concatenate([np.asarray(x, None), [float(t)], self.scenario_values])"
     why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
   mgmpc.ocp.xǁOCPǁparameter__mutmut_6:
     line: "return np.concatenate([np.asarray(x, ), [float(t)], self.scenario_values])"
     why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
-  mgmpc.ocp.xǁOCPǁunpack__mutmut_4:
-    line: "w = np.asarray(w, None)"
-    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
-  mgmpc.ocp.xǁOCPǁunpack__mutmut_6:
-    line: "w = np.asarray(w, )"
-    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
-  mgmpc.ocp.xǁSingleShootingǁrestrict__mutmut_2:
-    line: "return np.asarray(w, None)[self.kept]"
-    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
-  mgmpc.ocp.xǁSingleShootingǁrestrict__mutmut_4:
-    line: "return np.asarray(w, )[self.kept]"
-    why: "the values are float arrays already (bounds from the models, states and solution vectors), so the conversion without a dtype keeps them float"
-  mgmpc.ocp.xǁOCPǁsolve__mutmut_73:
-    line: "success=bool(stats.get(\"success\", None)),"
-    why: "bool(None) is False, the default the line gives"
-  mgmpc.ocp.xǁOCPǁsolve__mutmut_75:
-    line: "success=bool(stats.get(\"success\", )),"
-    why: "bool(None) is False, the default the line gives"
-  mgmpc.ocp.xǁOCPǁpack__mutmut_4:
-    line: "w = np.zeros((self.n_w, *np.shape(states[1])[1:]))"
-    why: "every node's state has the same trailing column axis, so states[1] gives the shape states[0] does"
   mgmpc.ocp.xǁOCPǁsegment_costs__mutmut_1:
     line: "def segment_costs(self, w: np.ndarray, x_current: np.ndarray, t: float = 1.0) -> np.ndarray:"
     why: "the objective does not depend on the time (only the obstacles' places do, in the constraints)"
   mgmpc.ocp.xǁOCPǁsegment_costs__mutmut_10:
     line: "return np.asarray(self.cost_terms(w, self.parameter(x_current, ))).ravel()"
     why: "the objective does not depend on the time (only the obstacles' places do, in the constraints)"
+  mgmpc.ocp.xǁOCPǁsolve__mutmut_73:
+    line: "success=bool(stats.get(\"success\", None)),"
+    why: "bool(None) is False, the default the line gives"
+  mgmpc.ocp.xǁOCPǁsolve__mutmut_75:
+    line: "success=bool(stats.get(\"success\", )),"
+    why: "bool(None) is False, the default the line gives"
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
