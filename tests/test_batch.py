@@ -4,6 +4,7 @@ with the run directory and the record it has in an ordinary sweep."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import pandas as pd
@@ -90,11 +91,34 @@ def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
     assert summary["config_hash"] == records(batch)[lost.name]["config_hash"]
 
 
-def test_runs_per_task_must_be_a_positive_integer():
-    proc = run_python("-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], "hydra.sweeper.runs_per_task=0")
+@pytest.mark.parametrize("value", ["0", "true", "many"])
+def test_runs_per_task_must_be_a_positive_integer_or_auto(value):
+    proc = run_python(
+        "-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], f"hydra.sweeper.runs_per_task={value}"
+    )
     assert proc.returncode == 2
-    assert "hydra.sweeper.runs_per_task: must be an integer >= 1, got 0" in proc.stderr
+    assert "hydra.sweeper.runs_per_task: must be an integer >= 1 or 'auto', got" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_auto_runs_per_task_makes_four_tasks_per_worker_and_one_for_the_basic_launcher(tmp_path):
+    from omegaconf import OmegaConf
+
+    from hydra_plugins.mgmpc_batch.batch_sweeper import launcher_workers
+
+    def workers(**node):
+        return launcher_workers(OmegaConf.create(node))
+
+    cores = os.cpu_count()
+    assert workers(_target_="x.JoblibLauncher", n_jobs=3) == 3
+    assert workers(_target_="x.JoblibLauncher", n_jobs=-1) == cores  # joblib: every core
+    assert workers(_target_="x.JoblibLauncher", n_jobs=-cores - 5) == 1
+    assert workers(_target_="x.SlurmLauncher", array_parallelism=64) == 64
+    assert workers(_target_="x.submitit_launcher.LocalLauncher") == cores
+    assert workers(_target_="x.BasicLauncher") == 1
+    proc = sweep(tmp_path / "basic", "hydra/sweeper=batch")
+    assert "batch sweep: 6 runs in 1 task of up to 6" in proc.stderr + proc.stdout
+    assert "runs_per_task=auto: 1 task for 1 worker)" in proc.stderr + proc.stdout
 
 
 @pytest.mark.slow

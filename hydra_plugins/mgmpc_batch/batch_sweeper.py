@@ -9,6 +9,8 @@ or key stops the sweep before its first run.
 from __future__ import annotations
 
 import logging
+import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -20,14 +22,38 @@ from mgmpc.batch import TASKS, shape, write_tasks
 
 log = logging.getLogger("mgmpc")
 
+TASKS_PER_WORKER = 4  # runs_per_task=auto: tasks of unequal length still end about together
+
+
+def _n(count: int, noun: str) -> str:
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
+def launcher_workers(launcher) -> int:
+    """How many tasks the launcher runs at once: joblib's ``n_jobs`` (negative: counted from
+    the machine's cores, as joblib does), SLURM's ``array_parallelism``, the machine's cores for
+    submitit_local (which starts every task at once), else 1 (the basic launcher)."""
+    cores = os.cpu_count() or 1
+    target = str(launcher.get("_target_", ""))
+    if launcher.get("n_jobs") is not None:
+        n = int(launcher.n_jobs)
+        return max(1, n if n > 0 else cores + 1 + n)
+    if launcher.get("array_parallelism") is not None:
+        return max(1, int(launcher.array_parallelism))
+    return cores if target.endswith("LocalLauncher") else 1
+
 
 class BatchSweeper(BasicSweeper):
     """Hydra's basic sweeper, launching ``runs_per_task`` closed loops per job.
 
     Parameters
     ----------
-    runs_per_task : int
-        Closed loops per Hydra task (a joblib job, a submitit or SLURM task).
+    runs_per_task : int or "auto"
+        Closed loops per Hydra task (a joblib job, a submitit or SLURM task). ``auto``: as
+        many as make :data:`TASKS_PER_WORKER` tasks for each of the launcher's workers
+        (:func:`launcher_workers`; one task for the basic launcher): few enough that Hydra's cost
+        per task (composing, logging set-up, ``.hydra/``: about a second) is spread over many
+        runs, enough that the workers finish together.
     params : dict, optional
         The sweep's parameters, as for the basic sweeper (``hydra.sweeper.params``).
     max_batch_size : int, optional
@@ -36,16 +62,20 @@ class BatchSweeper(BasicSweeper):
 
     def __init__(
         self,
-        runs_per_task: int = 25,
+        runs_per_task: int | str = "auto",
         params: dict | None = None,
         max_batch_size: int | None = None,
     ) -> None:
         super().__init__(max_batch_size=None, params=params)
-        if not isinstance(runs_per_task, int) or runs_per_task < 1:
+        if runs_per_task != "auto" and (
+            not isinstance(runs_per_task, int) or isinstance(runs_per_task, bool)
+            or runs_per_task < 1
+        ):  # fmt: skip
             from mgmpc.config import ConfigError
 
             raise ConfigError(
-                f"hydra.sweeper.runs_per_task: must be an integer >= 1, got {runs_per_task!r}"
+                "hydra.sweeper.runs_per_task: must be an integer >= 1 or 'auto', got "
+                f"{runs_per_task!r}"
             )
         self.runs_per_task = runs_per_task
 
@@ -64,16 +94,23 @@ class BatchSweeper(BasicSweeper):
             first.setdefault(shape(parser.parse_overrides(job), choices), job)
         self.validate_batch_is_legal(list(first.values()))
         subdir = OmegaConf.to_container(self.config.hydra.sweep, resolve=False)["subdir"]
-        n_tasks = write_tasks(sweep_dir, jobs, self.runs_per_task, str(subdir))
+        size, why = self.runs_per_task, ""
+        if size == "auto":
+            workers = launcher_workers(self.config.hydra.launcher)
+            tasks = TASKS_PER_WORKER * workers if workers > 1 else 1
+            size = max(1, math.ceil(len(jobs) / tasks))
+            why = f", runs_per_task=auto: {_n(tasks, 'task')} for {_n(workers, 'worker')}"
+        n_tasks = write_tasks(sweep_dir, jobs, size, str(subdir))
         log.info(
-            "batch sweep: %d runs in %d tasks of up to %d (%d configs composed per task at most)",
-            len(jobs),
-            n_tasks,
-            self.runs_per_task,
+            "batch sweep: %s in %s of up to %d (%d configs composed per task at most%s)",
+            _n(len(jobs), "run"),
+            _n(n_tasks, "task"),
+            size,
             len(first),
+            why,
         )
         tasks = [
-            [*jobs[t * self.runs_per_task], f"hydra.sweep.subdir={TASKS}/${{hydra.job.num}}"]
+            [*jobs[t * size], f"hydra.sweep.subdir={TASKS}/${{hydra.job.num}}"]
             for t in range(n_tasks)
         ]
         results = self.launcher.launch(tasks, initial_job_idx=0)
