@@ -46,22 +46,24 @@ score_intro: >-
   module's test files copied in, each module against the files that held its tests then
   (certificate: test_certificate.py; loop: test_loop.py; metrics: test_loop.py and
   test_certificate.py; records: test_sweeps.py, test_rerun.py and test_loop.py; resume:
-  test_sweeps.py; report/tables: test_loop.py). Its code differs (no projection.py, no
-  parameter layout), so its mutants are not the same ones, and none is set aside as equivalent
-  there: compare its score with the after rows' "killed %". "not run": mutants mutmut never
-  ran because the run was stopped; the score counts only the mutants run.
+  test_sweeps.py; report/tables: test_loop.py; models: test_models.py, whose models.py held the
+  linear models only; horizon: test_horizon.py; ocp: test_ocp.py). Its code differs (no
+  projection.py, so no before-figure of projection, no parameter layout, no nonlinear models),
+  so its mutants are not the same ones, and none is set aside as equivalent there: compare its
+  score with the after rows' "killed %". "not run": mutants mutmut never ran because the run
+  was stopped; the score counts only the mutants run.
 
-  Not finished in this pass (2026-12-15, ~2 hours of a shared machine): horizon, models and
-  projection were run once at the end, without the kills and arguments of the other modules
-  (their survivors are listed below as they are; models is tested by test_models.py and
-  test_own_system.py); ocp's full run was stopped twice to give the other modules the machine,
-  so part of its mutants are "not run" and its survivors have neither a test nor an argument
-  yet; before-figures exist for certificate, loop, guess, metrics, records, resume and
-  report/tables only. Two bugs were found on the way and fixed: verify_record's message of a
-  truncated file lost its second half (an f-string on a line of its own after the return), and
-  Table I in LaTeX printed "nan" for the paper columns of a row of one's own. A third is left:
-  metrics.penetration gives depth 0 to a sample exactly at an obstacle's centre (radius 0 times
-  1/sqrt(level) with the level floored at 1e-300), where the depth is the semi-axis.
+  Every one of the eleven modules now has every surviving mutant killed by a test or argued
+  equivalent below. The last four (ocp, horizon, projection, models) were finished on
+  2026-12-15 in a second pass, by three runs sharing the machine (load 2-9). Why models had
+  survived so often: a scenario's models are built once per process and cached, and mutmut
+  forks every mutant from a warm process, so tests that go through a scenario never ran the
+  constructors' checks; its new tests build every model by hand. Three bugs were found on the
+  way and fixed: verify_record's message of a truncated file lost its second half (an f-string
+  on a line of its own after the return), Table I in LaTeX printed "nan" for the paper columns
+  of a row of one's own, and metrics.penetration gave depth 0 to a sample exactly at an
+  obstacle's centre (radius 0 times 1/sqrt(level) with the level floored at 1e-300), where it
+  is now the smaller semi-axis.
 equivalent_intro: >-
   A mutant is equivalent when no input reachable through the module's callers behaves
   differently. Each line gives the reason; tools/mutation.py checks that the recorded mutated
