@@ -62,6 +62,32 @@ def test_signal_leaves_a_record_marked_incomplete(tmp_path, sig):
     assert f"excluded {tmp_path}: incomplete (interrupted)" in rep.stderr
 
 
+def test_ctrl_c_during_a_global_solve_ends_the_run_instead_of_failing_the_solve(tmp_path):
+    """Gurobi takes SIGINT for itself while it optimises and returns INTERRUPTED: that is the
+    user's Ctrl-C, and the run is recorded as interrupted, not finished with a failed solve."""
+    pytest.importorskip("gurobipy")
+    err_file = tmp_path.parent / f"{tmp_path.name}.err"
+    with open(err_file, "w") as err:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "mgmpc", "controller=proposed_kf16", "solver=global",
+             "closed_loop.steps=2000", "logging.rerun=false", f"hydra.run.dir={tmp_path}"],
+            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err, text=True,
+            env={**os.environ, "MGMPC_PROGRESS": "on"},
+        )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while max(map(int, re.findall(r"(\d+)/2000", err_file.read_text())), default=0) < 3:
+        assert proc.poll() is None and time.monotonic() < deadline, err_file.read_text()
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)  # most of a global step is spent inside Gurobi
+    proc.wait(timeout=60)
+    err = err_file.read_text()
+    assert proc.returncode == 130, err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["complete"] is False and summary["status"] == "interrupted", err
+    steps = pd.read_parquet(tmp_path / "steps.parquet")
+    assert len(steps) == summary["n_steps"] and steps["success"].all()  # no solve failed by it
+
+
 def test_same_config_twice_gives_the_same_closed_loop(tmp_path):
     frames, costs = [], []
     for i in range(2):

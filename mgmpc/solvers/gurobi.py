@@ -251,6 +251,14 @@ class PersistentModel:
         )
         model.optimize()
         code = int(model.Status)
+        if code == gp.GRB.INTERRUPTED:
+            # Gurobi takes SIGINT for itself while it optimises ("Interrupt request received")
+            # and returns: the user's Ctrl-C, which must end the run, not fail one solve
+            import signal
+
+            from mgmpc.interrupt import handle
+
+            handle(signal.SIGINT, None)
         name, unified = STATUS.get(code, (f"STATUS_{code}", "SOLVER_RET_UNKNOWN"))
         found = model.SolCount > 0
         if model.IsMIP:  # non-convex or with a disjunction: branch and bound
