@@ -52,7 +52,8 @@ reproduce: $(STAMP)
 	$(PY) -m mgmpc -m experiment=table1 "hydra.sweep.dir=$$d/local" $(LOCAL_TASKS) \
 		hydra.callbacks.aggregate.enabled=false; l=$$?; s=0; \
 	if [ $$g -ne 0 ]; then wait $$g; s=$$?; \
-		if [ $$s -ne 0 ]; then echo "make reproduce: the global rows failed ($$d/global.log):" >&2; \
+		if [ $$s -ne 0 ]; then w=failed; [ $$s -eq 130 ] && w="were interrupted"; \
+			echo "make reproduce: the global rows $$w ($$d/global.log):" >&2; \
 			tail -n 5 "$$d/global.log" >&2; fi; fi; \
 	test $$l -eq 0 -a $$s -eq 0 || exit 1; \
 	$(PY) -m mgmpc.report "$$d" --reference reports --readme README.md
