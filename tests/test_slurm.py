@@ -141,18 +141,39 @@ def wait_for(predicate, what: str, timeout: float = 240):
         time.sleep(0.2)
 
 
+def basic_sweep(env, root: Path, *overrides: str) -> None:
+    """The same sweep with the basic launcher, the reference of the SLURM ones."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "mgmpc", "-m", *overrides, f"hydra.sweep.dir={root}",
+         "hydra.callbacks.aggregate.enabled=false"],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=400,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+
+
+def assert_same_records(root: Path, ref_root: Path, n: int) -> dict[str, dict]:
+    """``n`` complete records in both, equal run by run (identity, side, failed solves, V*,
+    states and inputs); returns ``root``'s."""
+    ours, ref = complete(root), complete(ref_root)
+    assert len(ref) == n and sorted(ours) == sorted(ref)
+    for name, s in ref.items():
+        assert ours[name]["config_hash"] == s["config_hash"]
+        assert (ours[name]["side"], ours[name]["failures"]) == (s["side"], s["failures"]), name
+        assert ours[name]["cost"] == pytest.approx(s["cost"], rel=0, abs=1e-9), name
+        a = pd.read_parquet(root / name / "steps.parquet")
+        b = pd.read_parquet(ref_root / name / "steps.parquet")
+        states = [c for c in b.columns if c.startswith(("x_", "u_"))]  # states, next, inputs
+        np.testing.assert_allclose(a[states].to_numpy(), b[states].to_numpy(), rtol=0, atol=1e-9)
+    return ours
+
+
 @pytest.mark.slow
 def test_table1_through_slurm_equals_the_basic_launcher(slurm_env, tmp_path):
     """28 runs as one job array, from an empty working directory: the records equal the basic
     launcher's, only the sweep directory is written, each task pinned to one core and thread,
     and the submitting side aggregates once (and `python -m mgmpc.report` again, alone)."""
     common = ["experiment=table1", "closed_loop.steps=10"]
-    basic = subprocess.run(
-        [sys.executable, "-m", "mgmpc", "-m", *common, f"hydra.sweep.dir={tmp_path / 'basic'}",
-         "hydra.callbacks.aggregate.enabled=false"],
-        cwd=ROOT, env=slurm_env, capture_output=True, text=True, timeout=400,
-    )  # fmt: skip
-    assert basic.returncode == 0, basic.stderr
+    basic_sweep(slurm_env, tmp_path / "basic", *common)
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     root = tmp_path / "slurm"
@@ -161,16 +182,7 @@ def test_table1_through_slurm_equals_the_basic_launcher(slurm_env, tmp_path):
     assert "Traceback" not in out and "sacct" not in out, out
     assert list(cwd.iterdir()) == []  # records only in the sweep directory
 
-    ours, ref = complete(root), complete(tmp_path / "basic")
-    assert len(ref) == 28 and sorted(ours) == sorted(ref)
-    for name, s in ref.items():
-        assert ours[name]["config_hash"] == s["config_hash"]
-        assert ours[name]["side"] == s["side"], name
-        assert ours[name]["cost"] == pytest.approx(s["cost"], rel=0, abs=1e-9), name
-        a = pd.read_parquet(root / name / "steps.parquet")
-        b = pd.read_parquet(tmp_path / "basic" / name / "steps.parquet")
-        states = [c for c in b.columns if c.startswith(("x_", "u_"))]  # states, next, inputs
-        np.testing.assert_allclose(a[states].to_numpy(), b[states].to_numpy(), rtol=0, atol=1e-9)
+    assert_same_records(root, tmp_path / "basic", 28)
 
     script = next((root / ".submitit").glob("*/*_submission.sh")).read_text()
     assert "--cpus-per-task=1" in script and "--mem=1GB" in script
@@ -189,29 +201,15 @@ def test_table1_through_slurm_equals_the_basic_launcher(slurm_env, tmp_path):
 @pytest.mark.slow
 def test_batch_mode_through_slurm_writes_the_records_of_an_ordinary_sweep(slurm_env, tmp_path):
     """8 runs in array tasks of 3 (the last one of 2): each run its own verified record, equal
-    to the basic launcher's; a cancelled task's runs are what the same command runs again."""
+    to the basic launcher's; the runs removed afterwards are what the same command runs again."""
     common = [*EIGHT, "closed_loop.steps=10"]
-    basic = subprocess.run(
-        [sys.executable, "-m", "mgmpc", "-m", *common, f"hydra.sweep.dir={tmp_path / 'basic'}",
-         "hydra.callbacks.aggregate.enabled=false"],
-        cwd=ROOT, env=slurm_env, capture_output=True, text=True, timeout=400,
-    )  # fmt: skip
-    assert basic.returncode == 0, basic.stderr
+    basic_sweep(slurm_env, tmp_path / "basic", *common)
     root = tmp_path / "batch"
     batch = [*common, "hydra/sweeper=batch", "hydra.sweeper.runs_per_task=3"]
     out = finish(start_sweep(slurm_env, root, *batch), root)
     assert "submitted 3 batch tasks as SLURM job array" in out, out
     assert "Traceback" not in out, out
-    ours, ref = complete(root), complete(tmp_path / "basic")
-    assert len(ref) == 8 and sorted(ours) == sorted(ref)
-    for name, s in ref.items():
-        assert ours[name]["config_hash"] == s["config_hash"]
-        assert (ours[name]["side"], ours[name]["failures"]) == (s["side"], s["failures"]), name
-        assert ours[name]["cost"] == pytest.approx(s["cost"], rel=0, abs=1e-9), name
-        a = pd.read_parquet(root / name / "steps.parquet")
-        b = pd.read_parquet(tmp_path / "basic" / name / "steps.parquet")
-        states = [c for c in b.columns if c.startswith(("x_", "u_"))]
-        np.testing.assert_allclose(a[states].to_numpy(), b[states].to_numpy(), rtol=0, atol=1e-9)
+    ours = assert_same_records(root, tmp_path / "basic", 8)
     assert len(list((root / ".mgmpc" / "tasks").glob("*.json"))) == 3
     # two runs removed: the same command runs exactly those again, the others' records kept
     for name in sorted(ours)[-2:]:
