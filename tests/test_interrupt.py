@@ -123,8 +123,9 @@ def _group_alive(pgid: int) -> list[str]:
 
 
 def _parallel_sweep(root: Path, log: Path):
-    # three 5-step runs, then three of 600 steps (seconds each)
-    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,600",
+    # three 5-step runs, then three of 6000 steps (600 took 1.6 s on an idle machine, and one
+    # could end before the signal; 6000 take over 10 s)
+    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,6000",
            "guess.strategy=shifted,hold,previous", "logging.rerun=false",
            "hydra/launcher=joblib", f"hydra.sweep.dir={root}",
            "hydra.callbacks.aggregate.enabled=false"]  # fmt: skip
@@ -165,7 +166,7 @@ def test_an_interrupted_parallel_sweep_ends_every_worker_and_keeps_resumable_rec
     assert "Traceback" not in text and "leaked" not in text, text
     stopped = [json.loads(p.read_text()) for p in root.glob("*/summary.json")]
     assert any(s["complete"] is False and s["status"] == "interrupted" for s in stopped), text
-    assert all(s["complete"] is False or s["n_steps"] in (5, 600) for s in stopped)
+    assert all(s["complete"] is False or s["n_steps"] in (5, 6000) for s in stopped)
     if how != "sigkill":
         assert proc.returncode == 130
         last = text.strip().splitlines()[-1]
