@@ -9,8 +9,9 @@ Data flows one way: :func:`run_closed_loop` hands every :class:`~mgmpc.loop.Step
 steps as columns (``send_columns``), a few calls per run instead of several per step.
 
 The stream is encoded in memory and written by :meth:`RunLog.finish` with
-:func:`mgmpc.files.write_atomic`: ``run.rrd`` appears only once it is whole and on disk, a full
-disk raises instead of leaving a truncated file, and a run that crashes leaves no file at all.
+:func:`mgmpc.files.write_atomic`: ``run.rrd`` appears only once it is whole (flushed by the OS:
+the record's ``summary.json`` holds its checksum), a full disk raises instead of leaving a
+truncated file, and a run that crashes leaves no file at all.
 
 Entity layout (what the tests and the blueprint rely on):
 
