@@ -50,10 +50,10 @@ def code_version() -> str:
     """The code version a record must match to be reused.
 
     The git commit (``HEAD``, when this process first asked) without a dirty flag, so that a
-    sweep resumed in a working tree
-    with unrelated uncommitted edits still reuses its runs; outside a git checkout, the installed
-    ``mgmpc`` version. The ``MGMPC_CODE_VERSION`` environment variable overrides both (e.g. to
-    resume a long sweep across a commit known not to change results).
+    sweep resumed in a working tree with unrelated uncommitted edits still reuses its runs;
+    outside a git checkout, the installed ``mgmpc`` version. The ``MGMPC_CODE_VERSION``
+    environment variable overrides both (e.g. to resume a long sweep across a commit known not
+    to change results).
     """
     if os.environ.get(ENV):
         return os.environ[ENV]

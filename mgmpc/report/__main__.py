@@ -186,8 +186,11 @@ def _preset_results(out: Path) -> tuple:
     return gt, shares, sources, by_guess
 
 
-def build_report(scan: Scan, out: Path, paper_path: Path, guess: str) -> dict:
-    """Write the Table I report files of the sweep's verified records into ``out``."""
+def build_report(
+    scan: Scan, out: Path, paper_path: Path, guess: str, contended: bool = False
+) -> dict:
+    """Write the Table I report files of the sweep's verified records into ``out``
+    (``contended``: its jobs shared the cores, from the aggregation's sweep metadata)."""
     paper = load_paper(paper_path)
     runs = collect(scan.records)
     # the effort of the saved bench run for the local rows' solver (the global rows time Gurobi)
@@ -210,9 +213,6 @@ def build_report(scan: Scan, out: Path, paper_path: Path, guess: str) -> dict:
     )
     guess_paths(runs, obstacles, target, y_bound, out / "guesses.png")
     verdict = render_verdict(t1, *_preset_results(ROOT / "reports"))
-    from mgmpc.report.aggregate import sweep_meta
-
-    contended = sweep_meta(scan.sweep_dir)["contended"]
     text = render_readme(t1, gt, pm, runs, guess, scan.sweep_dir, verdict, bench, contended)
     title, rest = text.split("\n", 1)
     (out / "README.md").write_text(f"{title}\n\n{scan.header()}\n{rest}")
@@ -270,7 +270,8 @@ def report_sweep(
     def build(stage: Path) -> dict:
         result.update(aggregate(scan, stage, paper))
         if table1_shaped(result["runs"], paper, guess):
-            result.update(build_report(scan, stage, paper_path, guess))
+            contended = result["meta"]["contended"]
+            result.update(build_report(scan, stage, paper_path, guess, contended))
         else:
             log.info("not a Table I sweep (swept: %s): aggregation only", result["keys"])
         return {**scan.as_json(), "guess": guess, "n_runs": len(result["runs"])}
