@@ -260,7 +260,8 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
     above = y > top
     # named in the title, not over the markers it would hide
     above_note = (
-        f"\n▲ on the top edge: {above.sum()} groups above the plot (V* up to {y.max():.0f})"
+        f"\n▲ on the top edge: {above.sum()} group{'s' if above.sum() != 1 else ''} above the "
+        f"plot (V* up to {y.max():.0f})"
     )
     if above.any():  # outliers would squeeze the rest into a line: drawn on the top edge
         pad = 0.04 * (top - y.min())
@@ -409,8 +410,8 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
         for ax, (c, (a, b)), grid in zip(axes.ravel(), panels, grids, strict=False):
             data = grid.to_numpy(float)
             ax.imshow(data, cmap=cmap, norm=norm, aspect="auto")
-            ax.set_xticks(range(grid.shape[1]), [str(v) for v in grid.columns], fontsize=7)
-            ax.set_yticks(range(grid.shape[0]), [str(v) for v in grid.index], fontsize=7)
+            ax.set_xticks(range(grid.shape[1]), [_cell(v) for v in grid.columns], fontsize=7)
+            ax.set_yticks(range(grid.shape[0]), [_cell(v) for v in grid.index], fontsize=7)
             ax.set_xlabel(labels[b], fontsize=8)
             ax.set_ylabel(labels[a], fontsize=8)
             for (r, q), v in np.ndenumerate(data):

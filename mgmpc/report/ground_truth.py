@@ -119,15 +119,18 @@ def plot_margins(runs: pd.DataFrame, path: Path, reading: str = DEFAULT_READING)
             ax.axvline(decide, color="k", ls=":", lw=1)
         ax.set_yscale("symlog", linthresh=0.1)
         ax.set_title(
-            f"{run['controller']}: local loop {run['side']} (V* {run['cost']:.0f}), "
+            f"{run['controller']}: local loop {run['side']} (V* {run['cost']:.0f}),\n"
             f"global loop {run['gt_loop_side']} (V* {run['gt_loop_cost']:.0f})",
             fontsize=9,
         )
         ax.set_ylabel("margin J_above - J_below\n(% of J*; > 0: below cheaper)", fontsize=7)
-        ax.set_xlabel("closed-loop step")
+        ax.margins(y=0.08)  # the last finite margin stays inside the frame
         ax.tick_params(labelsize=7)
-    for ax in axes.ravel()[n:]:
-        ax.axis("off")
+    for i, ax in enumerate(axes.ravel()):
+        if i >= n:
+            ax.axis("off")
+        elif i + ncols >= n:  # no panel below it: the shared step axis is labelled here
+            ax.set_xlabel("closed-loop step")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     for ax in axes.ravel()[1:n]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
