@@ -131,6 +131,11 @@ def _run_locked(
     def on_step(rec):
         rlog.on_step(rec)
         steps_bar.update()
+        if rec.step == 0:  # the log says once the closed loop is under way: supervisors wait for it
+            log.info(
+                "%s [%s]: closed loop under way, step 1 of %d done (OCP built in %.2f s) -> %s",
+                cfg.controller.name, cfg.guess.strategy, cfg.closed_loop.steps, build_s, run_dir,
+            )  # fmt: skip
 
     try:
         cl = run_closed_loop(

@@ -69,6 +69,27 @@ def run_python(*args: str, env: dict | None = None, timeout: float = 300):
     )
 
 
+# What the pipeline logs once a run's first closed-loop step is done (mgmpc.__main__): the marker
+# that signal tests wait for, instead of a sleep that a loaded machine can outlast
+UNDER_WAY = "closed loop under way"
+
+
+def wait_under_way(where: Path, proc, runs: int = 1, timeout: float = 300) -> None:
+    """Wait until ``runs`` runs have logged :data:`UNDER_WAY` in ``where`` (a log file, or every
+    ``*.log`` below a directory), while ``proc`` is alive."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        files = [where] if where.is_file() else list(where.rglob("*.log")) if where.is_dir() else []
+        text = "".join(f.read_text(errors="replace") for f in files)
+        if text.count(UNDER_WAY) >= runs:
+            return
+        assert proc.poll() is None, f"exit {proc.returncode} before {runs} runs got under way"
+        assert time.monotonic() < deadline, f"not {runs} runs under way in {timeout} s: {where}"
+        time.sleep(0.1)
+
+
 def local_slurm_env() -> dict:
     """Environment variables that point SLURM's commands at ``scripts/slurm-local``'s cluster;
     skips the test when that cluster is not up (``make slurm-up``: root, apt)."""

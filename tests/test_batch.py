@@ -160,24 +160,19 @@ def test_an_interrupted_batch_sweep_records_its_run_and_resumes(tmp_path):
     import signal
     import subprocess
     import sys
-    import time
 
-    from conftest import ROOT
+    from conftest import ROOT, wait_under_way
 
     root, log = tmp_path / "sweep", tmp_path / "sweep.log"
-    # three 5-step runs, then three of 1000 steps (seconds each): the interrupt lands in one
-    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,1000",
+    # three 5-step runs, then three of 6000 steps: the interrupt lands in one under way
+    cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,6000",
            "guess.strategy=shifted,hold,previous", "logging.rerun=false",
            "hydra/launcher=joblib", *BATCH[:1], "hydra.sweeper.runs_per_task=2",
            f"hydra.sweep.dir={root}", "hydra.callbacks.aggregate.enabled=false"]  # fmt: skip
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT,
                                 start_new_session=True)  # fmt: skip
-    deadline = time.monotonic() + 180
-    while len(list(root.glob("*/summary.json"))) < 3:
-        assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-        time.sleep(0.1)
-    time.sleep(2.0)
+    wait_under_way(root, proc, runs=4)  # the three short runs, and one long
     os.killpg(proc.pid, signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     text = log.read_text()

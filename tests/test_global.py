@@ -16,7 +16,26 @@ from conftest import make_problem, run_python
 from mgmpc.config import ConfigError
 from mgmpc.guess import hold, homotopy
 from mgmpc.solvers import SolverBuildError
+from mgmpc.solvers.gurobi import DEFAULT_PARAMS
 from mgmpc.solvers.qcqp import QCQP
+
+# Gurobi's bound and IPOPT's polished objective are computed in different orders: a polished point
+# may lie a few 1e-9 (relative) below the bound
+ROUNDING = 1e-8
+
+
+def certified_gap_allowed(objective, polished):
+    """How far above Gurobi's proven lower bound (``ObjBound``) an OPTIMAL solve may lie.
+
+    Gurobi reports OPTIMAL when the relative gap is at most ``MIPGap`` *or* the absolute gap at
+    most ``MIPGapAbs`` (so a reported relative gap may exceed ``MIPGap``, by a margin that
+    depends on the CPU's path through the tree); a polished point is accepted up to
+    ``MIPGap * |f| + MIPGapAbs`` above Gurobi's incumbent (mgmpc.solvers.gurobi.GlobalEvaluator).
+    """
+    rel, absolute = DEFAULT_PARAMS["MIPGap"], DEFAULT_PARAMS["MIPGapAbs"]
+    promised = np.maximum(rel * np.abs(objective), absolute)
+    return promised + (rel * np.abs(objective) + absolute) * np.asarray(polished, float)
+
 
 # states of the Table I loops where the local solver's choice of side is made (p_x, v_x, p_y, v_y)
 STATES = [np.zeros(4), np.array([3.1, 3.0, 0.0, 0.0]), np.array([6.1, 3.0, 0.21, 0.6])]
@@ -86,7 +105,10 @@ def test_global_objective_is_no_worse_than_any_local_optimum(problems, row, stat
     x = STATES[state]
     best = glob.solve(x, np.zeros(glob.n_vars))
     assert best.success and best.status == "OPTIMAL", best.status
-    assert best.info["mip_gap"] <= 1e-6 and best.max_violation <= 1e-6
+    gap = best.objective - best.info["objective_bound"]
+    assert -ROUNDING * abs(best.objective) <= gap, "the bound is a lower bound"
+    assert gap <= certified_gap_allowed(best.objective, best.info["polished"]) * (1 + ROUNDING)
+    assert best.max_violation <= DEFAULT_PARAMS["FeasibilityTol"]
     guesses = [hold(local, x)] + [
         homotopy(local, scenario, x, sides, 2.0)
         for sides in itertools.product((1.0, -1.0), repeat=len(scenario.obstacles))
@@ -156,7 +178,10 @@ def test_global_closed_loop_is_an_ordinary_run(tmp_path):
     assert (steps["status"] == "OPTIMAL").all()
     # each certified solution refined locally: feasible to IPOPT's accuracy, gap still certified
     assert steps["solver_polished"].all() and (steps["max_violation"] < 1e-7).all()
-    assert (steps["solver_mip_gap"] <= 2e-6).all()
+    gap = steps["objective"] - steps["solver_objective_bound"]
+    allowed = certified_gap_allowed(steps["objective"], steps["solver_polished"])
+    assert (gap >= -ROUNDING * steps["objective"].abs()).all(), gap.min()
+    assert (gap <= allowed * (1 + ROUNDING)).all(), gap.max()
     # the ground truth of a global loop is the loop itself
     np.testing.assert_allclose(steps["gt_objective"], steps["objective"], rtol=1e-6)
     assert (steps["gt_suboptimality_pct"].abs() < 1e-4).all()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import ROOT, run_python
+from conftest import ROOT, run_python, wait_under_way
 
 LONG_RUN = ["controller=proposed", "guess.strategy=multistart", "closed_loop.steps=2000"]
 
@@ -123,8 +123,7 @@ def _group_alive(pgid: int) -> list[str]:
 
 
 def _parallel_sweep(root: Path, log: Path):
-    # three 5-step runs, then three of 6000 steps (600 took 1.6 s on an idle machine, and one
-    # could end before the signal; 6000 take over 10 s)
+    # three 5-step runs, then three of 6000 steps (over 10 s each: under way when signalled)
     cmd = [sys.executable, "-m", "mgmpc", "-m", "closed_loop.steps=5,6000",
            "guess.strategy=shifted,hold,previous", "logging.rerun=false",
            "hydra/launcher=joblib", f"hydra.sweep.dir={root}",
@@ -132,13 +131,7 @@ def _parallel_sweep(root: Path, log: Path):
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT,
                                 start_new_session=True)  # fmt: skip
-    # Once the short runs are complete, both workers have imported and built everything once:
-    # the long runs they started next are in their closed loops a moment later.
-    deadline = time.monotonic() + 180
-    while len(list(root.glob("*/summary.json"))) < 3 or len(list(root.glob("*/.hydra"))) < 5:
-        assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-        time.sleep(0.1)
-    time.sleep(1.5)
+    wait_under_way(root, proc, runs=5)  # the short runs, and a long one in each worker
     return proc
 
 

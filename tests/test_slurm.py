@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT, local_slurm_env
+from conftest import ROOT, local_slurm_env, wait_under_way
 
 # 4 rows x 2 guesses of 50 steps: a few seconds each, two at a time
 EIGHT = ["controller=standard_n10,gran,proposed,nush", "guess.strategy=shifted,hold"]
@@ -49,20 +49,20 @@ finally:
 
 @pytest.mark.parametrize("sig", [signal.SIGUSR2, signal.SIGTERM], ids=["SIGUSR2", "SIGTERM"])
 def test_submitit_task_ends_its_run_on_the_time_limit_signal_and_sigterm(tmp_path, sig):
-    run_dir = tmp_path / "run"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", SUBMITIT_LIKE_TASK, *LONG_RUN, f"hydra.run.dir={run_dir}"],
-        cwd=ROOT,
-        # HYDRA_MAIN_MODULE: find conf/ from mgmpc/__main__.py as `python -m mgmpc` does
-        env={**os.environ, "SUBMITIT_EXECUTOR": "slurm", "RERUN": "off",
-             "HYDRA_MAIN_MODULE": "__main__"},
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    wait_for(lambda: (run_dir / ".hydra" / "config.yaml").exists(), "the run to start", 60)
-    time.sleep(3.0)  # into the closed loop (2000 steps take minutes)
+    run_dir, out_file = tmp_path / "run", tmp_path / "task.out"
+    with open(out_file, "w") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", SUBMITIT_LIKE_TASK, *LONG_RUN, f"hydra.run.dir={run_dir}"],
+            cwd=ROOT,
+            # HYDRA_MAIN_MODULE: find conf/ from mgmpc/__main__.py as `python -m mgmpc` does
+            env={**os.environ, "SUBMITIT_EXECUTOR": "slurm", "RERUN": "off",
+                 "HYDRA_MAIN_MODULE": "__main__"},
+            stdout=out, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+    wait_under_way(out_file, proc)  # mgmpc's log lines go to stdout; 2000 steps take minutes
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=60)
-    err += out  # mgmpc's log lines go to stdout
+    proc.wait(timeout=60)
+    err = out_file.read_text()
     assert proc.returncode == 130, err
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["complete"] is False and summary["status"] == "interrupted"
