@@ -76,7 +76,7 @@ slurm-down:
 	scripts/slurm-local down
 
 test-slurm: $(STAMP)
-	SLURM_CONF=$(LOCAL_SLURM_CONF) $(PY) -m pytest -v -m slow -p no:cacheprovider tests/test_slurm.py \
+	SLURM_CONF=$(LOCAL_SLURM_CONF) $(PY) -m pytest -v -m slow -p no:cacheprovider tests/jobs/test_slurm.py \
 		'tests/test_sweeps.py::test_sweep_in_a_terminal_through_every_launcher[submitit_slurm]'
 
 ## One closed loop: make run CONTROLLER=gran
@@ -120,23 +120,23 @@ BENCH_OPTS := -v -p no:cacheprovider -o addopts=--strict-markers --benchmark-onl
 bench: $(STAMP)
 	$(BENCH_ENV) $(PY) -m pytest $(BENCH_FILES) $(BENCH_OPTS) --benchmark-autosave \
 		--benchmark-json=$(BENCH_DIR)/latest.json
-	$(PY) -m mgmpc.report.bench $(BENCH_DIR)/latest.json
+	$(PY) -m mgmpc.report.bench.core $(BENCH_DIR)/latest.json
 
 ## The regression gate: single solves and closed loops (every row x backend) against the last
 ## saved run (reports/bench/latest.json, from `make bench`); fails on a median regression over
 ## 10 %, raw and in units of a calibration workload timed around every round
-## (mgmpc/report/regression.py), that a re-run of the flagged benchmarks confirms.
+## (mgmpc/report/bench/regression.py), that a re-run of the flagged benchmarks confirms.
 GATE_THRESHOLD ?= 10
 GATE_ARGS  := --baseline $(BENCH_DIR)/latest.json --threshold $(GATE_THRESHOLD)
 bench-compare: $(STAMP)
 	$(BENCH_ENV) $(PY) -m pytest $(BENCH_GATE) $(BENCH_OPTS) --benchmark-json=$(BENCH_DIR)/compare.json
-	@$(PY) -m mgmpc.report.regression $(BENCH_DIR)/compare.json $(GATE_ARGS) \
+	@$(PY) -m mgmpc.report.bench.regression $(BENCH_DIR)/compare.json $(GATE_ARGS) \
 		--flagged $(BENCH_DIR)/flagged.txt; rc=$$?; \
 	if [ $$rc -eq 1 ]; then \
 		echo "bench-compare: re-running the flagged benchmarks once to confirm"; \
 		$(BENCH_ENV) $(PY) -m pytest $$(cat $(BENCH_DIR)/flagged.txt) $(BENCH_OPTS) \
 			--benchmark-json=$(BENCH_DIR)/confirm.json && \
-		$(PY) -m mgmpc.report.regression $(BENCH_DIR)/confirm.json $(GATE_ARGS); \
+		$(PY) -m mgmpc.report.bench.regression $(BENCH_DIR)/confirm.json $(GATE_ARGS); \
 	else exit $$rc; fi
 
 ## A picture of the Rerun view of the latest Table I sweep (or SWEEP=<dir>): Rerun's web viewer
@@ -145,7 +145,7 @@ SWEEP ?=
 export SWEEP
 screenshot: $(STAMP)
 	@d="$${SWEEP:-$(LATEST_SH)}"; test -n "$$d" || { echo "make: no sweep under $(SWEEP_ROOT)/" >&2; exit 1; }; \
-	$(PY) -m mgmpc.screenshot "$${d%/}"
+	$(PY) -m mgmpc.report.screenshot "$${d%/}"
 
 ## A preset of conf/experiment/ and its report:
 ##   make sweep EXP=montecarlo [JOBS=2] [SWEEP_DIR=runs/montecarlo/<stamp>] [ARGS='k=v ...']
@@ -178,9 +178,11 @@ MODULE ?=
 mutation: $(STAMP)
 	$(PY) tools/mutation.py run $(MODULE)
 
+## ruff, and the one-way imports of the package (import-linter's contracts in pyproject.toml)
 lint: $(STAMP)
 	$(PY) -m ruff check mgmpc hydra_plugins tests benchmarks tools
 	$(PY) -m ruff format --check mgmpc hydra_plugins tests benchmarks tools
+	$(VENV)/bin/lint-imports --no-logo
 
 clean:
 	rm -rf runs outputs multirun mutants .pytest_cache .ruff_cache .hypothesis .benchmarks

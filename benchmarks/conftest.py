@@ -4,11 +4,11 @@ Every problem is built once per session and per backend (as in a run: never per 
 single-solve benchmarks replay the OCPs of a reference closed loop (IPOPT, default initial guess):
 the plant state *and* the initial guess of each recorded solve, so every backend solves the
 identical problems. Per-round measurements go into ``benchmark.extra_info`` for the report
-(``python -m mgmpc.report.bench``).
+(``python -m mgmpc.report.bench.core``).
 
 Every benchmark runs through :func:`calibrated`: a fixed workload is timed right before and after
 each round, so that ``make bench-compare`` can compare runs also in units of the machine's speed at
-the time (``python -m mgmpc.report.regression``). On the shared 2-core machine this suite was
+the time (``python -m mgmpc.report.bench.regression``). On the shared 2-core machine this suite was
 developed on, the speed moves by up to 40 % within seconds (a fixed pure-Python workload: 2-second
 medians from 8.4 to 13.9 ms); the time of a closed loop divided by the calibration just before it
 moved by 3 %.
@@ -23,13 +23,14 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-from mgmpc.config import register_configs, validate
-from mgmpc.horizon import build_horizon
-from mgmpc.loop import run_closed_loop
-from mgmpc.metrics import side_passed, stage_costs
-from mgmpc.ocp import build_ocp
-from mgmpc.report.tables import TABLE1_ROWS
-from mgmpc.scenario import build_scenario
+from mgmpc.closed_loop.loop import run_closed_loop
+from mgmpc.closed_loop.metrics import side_passed, stage_costs
+from mgmpc.config import register_configs
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.mpc.ocp import build_ocp
+from mgmpc.pipeline import validate
+from mgmpc.problem.scenario import build_scenario
+from mgmpc.report.sweep.tables import TABLE1_ROWS
 from mgmpc.solvers import SOLVERS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -76,7 +77,7 @@ KNOWN_LOOP_FAILURES = {
     **{("proposed", be): 1 for be in ("ipopt", "fatrop", "codegen", "fatrop_c")},
     ("proposed", "sqp"): 3,
 }
-# Closed loops that end in another local solution than IPOPT's (tests/test_solvers.py too).
+# Closed loops that end in another local solution than IPOPT's (tests/solvers/test_solvers.py too).
 OTHER_LOCAL_SOLUTION = {("proposed", "sqp_hpipm")}
 AGREE_REL = 5e-3  # "agrees": V* within 0.5 % of IPOPT's, and the same side
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from conftest import DT, STEPS, calibrated, problem
 
-from mgmpc.metrics import side_passed, stage_costs
+from mgmpc.closed_loop.metrics import side_passed, stage_costs
 
 ROUNDS = 5
 

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import logging
-import math
 import os
 import re
 import sys
-import time
 from pathlib import Path
 
 import hydra
@@ -15,196 +13,22 @@ import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.types import RunMode
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
-from mgmpc import batch, interrupt
 from mgmpc.callbacks import EMPTY_SWEEPS, FAILED_REPORTS, SWEEP
 from mgmpc.config import (
     ConfigError,
     check_targets,
-    config_hash,
-    ocp_key,
     register_configs,
-    validate,
 )
-from mgmpc.files import DirLock, os_error_line, yaml_error_line
-from mgmpc.progress import bar, quiet_console_in_sweep_job
-from mgmpc.slurm import IncompleteSweep, task_signals
-
-# The modules of a run (CasADi, pandas, Rerun: two seconds of imports) are imported by the
-# functions that run it, so that a bad input is refused in a fraction of that.
+from mgmpc.files import os_error_line, yaml_error_line
+from mgmpc.jobs import batch, interrupt
+from mgmpc.jobs.progress import quiet_console_in_sweep_job
+from mgmpc.jobs.slurm import IncompleteSweep, task_signals
 
 log = logging.getLogger("mgmpc")
 register_configs()
-SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-
-
-def run(
-    cfg: DictConfig,
-    run_dir: Path,
-    progress: bool = False,
-    overrides: list[str] | None = None,
-    sweep_dir: Path | None = None,
-) -> dict:
-    """Validate ``cfg``, run its closed loop, write the record to ``run_dir``; return the summary.
-
-    ``run_dir`` is locked for the whole call (:class:`mgmpc.files.DirLock`): another process
-    using it is refused, a job of the same sweep ``sweep_dir`` waits its turn. A verified record
-    of the same config hash and code version is returned as it is (``skipped: true``), also
-    when found elsewhere in ``sweep_dir`` (:mod:`mgmpc.resume`). With
-    ``scenario.perturbation.enabled``, a draw that fails validation is recorded as
-    ``status: rejected`` with its reason instead of raising; a closed loop whose cost is not
-    finite as ``status: failed``. ``progress`` draws a bar over the closed-loop steps.
-
-    Raises
-    ------
-    ConfigError
-        Before any work, if a value is invalid.
-    OSError
-        The run directory cannot be locked or written (e.g. in use, read-only, disk full); a
-        record is never left looking complete.
-    Interrupted
-        On SIGINT/SIGTERM, after writing the steps so far with ``summary.json`` marked incomplete.
-    """
-    scenario = validate(cfg)
-    from mgmpc.resume import code_version, completed
-
-    resolved = OmegaConf.to_container(cfg, resolve=True)  # once: hash, config.yaml, Rerun
-    identity = {
-        "controller": cfg.controller.name,
-        "guess": cfg.guess.strategy,
-        "config_hash": config_hash(resolved),
-        "code_version": code_version(),
-        "overrides": list(overrides or []),
-    }
-    with DirLock(run_dir, "run", wait=sweep_dir is not None):
-        done = completed(run_dir, identity["config_hash"], identity["code_version"], sweep_dir)
-        if done is not None:
-            return {**done, "skipped": True}
-        if interrupt.requested():  # a worker interrupted in an earlier job takes no new one
-            raise KeyboardInterrupt
-        with interrupt.running():
-            return _run_locked(cfg, resolved, scenario, run_dir, progress, identity)
-
-
-def _run_locked(
-    cfg: DictConfig, resolved: dict, scenario, run_dir: Path, progress: bool, identity: dict
-) -> dict:
-    import pandas as pd
-
-    from mgmpc import ground_truth
-    from mgmpc.certificate import certify_closed_loop
-    from mgmpc.horizon import build_horizon
-    from mgmpc.loop import Interrupted, run_closed_loop
-    from mgmpc.ocp import build_ocp, shared_ocp
-    from mgmpc.perturb import perturb
-    from mgmpc.records import RRD, predictions_frame, provenance, steps_frame, summarize, write_run
-    from mgmpc.rerun_log import RunLog
-
-    # libyaml's emitter (as yaml.safe_dump's, byte for byte) when PyYAML has it: ~10x faster
-    config_text = yaml.dump(resolved, Dumper=SAFE_DUMPER, sort_keys=False)
-    cfg, drawn = perturb(cfg)
-    if drawn is not None:
-        identity["perturbation"] = drawn
-        try:
-            scenario = validate(cfg)
-        except ConfigError as exc:  # e.g. the target drawn inside an obstacle: counted, not run
-            rejected = {**identity, "status": "rejected", "reason": str(exc), "n_steps": 0}
-            write_run(run_dir, {**rejected, "provenance": provenance()}, config_text)
-            return rejected
-    data = resolved if drawn is None else OmegaConf.to_container(cfg, resolve=True)
-    wall0 = time.perf_counter()
-    horizon = build_horizon(cfg.controller, scenario)
-    ocp = shared_ocp(ocp_key(data), horizon, scenario, lambda: build_ocp(
-        horizon, scenario, cfg.solver, cfg.controller.scenario_parameters,
-        cfg.controller.transcription,
-    ))  # fmt: skip
-    build_s = time.perf_counter() - wall0
-    rlog = RunLog(  # no-op if disabled; a Monte-Carlo draw's own config in its properties
-        cfg, scenario, horizon, run_dir, cfg.closed_loop.dt, identity["config_hash"], data
-    )
-    steps_bar = bar(
-        cfg.closed_loop.steps, cfg.controller.name, enabled=None if progress else False, unit="step"
-    )
-
-    def on_step(rec):
-        rlog.on_step(rec)
-        steps_bar.update()
-        if rec.step == 0:  # the log says once the closed loop is under way: supervisors wait for it
-            log.info(
-                "%s [%s]: closed loop under way, step 1 of %d done (OCP built in %.2f s) -> %s",
-                cfg.controller.name, cfg.guess.strategy, cfg.closed_loop.steps, build_s, run_dir,
-            )  # fmt: skip
-
-    try:
-        cl = run_closed_loop(
-            ocp,
-            scenario,
-            steps=cfg.closed_loop.steps,
-            dt=cfg.closed_loop.dt,
-            guess=cfg.guess.strategy,
-            fallback=cfg.closed_loop.fallback,
-            guess_speed=cfg.guess.speed,
-            first_guess=cfg.guess.first,
-            hold_mode=cfg.guess.hold,
-            jitter=cfg.guess.jitter,
-            jitter_seed=cfg.guess.jitter_seed,
-            on_step=on_step,
-        )
-    except Interrupted as exc:
-        steps_bar.close()
-        rlog.discard()
-        certify_closed_loop(ocp, exc.partial, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
-        steps = steps_frame(exc.partial, scenario) if exc.partial.records else None
-        info = {**identity, "status": "interrupted", "n_steps": len(exc.partial.records)}
-        write_run(run_dir, {**info, "provenance": provenance()}, config_text, steps, complete=False)
-        raise
-    steps_bar.close()
-    certify_closed_loop(ocp, cl, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
-    steps = steps_frame(cl, scenario)
-    analysis = {}
-    if cfg.analysis.global_reference:
-        t0 = time.perf_counter()
-        gt, analysis = ground_truth.analyse(
-            ocp, horizon, scenario, cl, cfg.analysis.solver, cfg.closed_loop.dt,
-            fallback=cfg.closed_loop.fallback,
-        )  # fmt: skip
-        steps = pd.concat([steps, gt], axis=1)
-        analysis["analysis_s"] = time.perf_counter() - t0
-    written = rlog.finish()  # run.rrd before summary.json, which marks the record complete
-    figures = summarize(cl, scenario, horizon, cfg.closed_loop.dt)
-    bad = [k for k in ("cost", "cost_alt") if not math.isfinite(figures[k])]
-    verdict = {"status": "ok"}
-    if bad:  # a record of a meaningless result, named as such, instead of non-strict JSON
-        verdict = {
-            "status": "failed",
-            "reason": f"closed-loop {' and '.join(bad)} not finite ({figures[bad[0]]})",
-        }
-    summary = {
-        **identity,
-        **verdict,
-        "label": cfg.controller.label,
-        "scenario": cfg.scenario.name,
-        "solver": cfg.solver.name,
-        "transcription": cfg.controller.transcription,
-        "n_vars": ocp.n_vars,
-        "n_constraints": ocp.n_constraints,
-        "plant_dt": cfg.closed_loop.dt,
-        **figures,
-        **analysis,
-        "build_s": build_s,
-        "wall_s": time.perf_counter() - wall0,
-        "provenance": provenance(),
-    }
-    return write_run(
-        run_dir,
-        summary,
-        config_text,
-        steps,
-        predictions_frame(cl, horizon),
-        extra={RRD: rlog.sha256} if written else None,
-    )
 
 
 def _sweep_dir(hc, run_dir: Path) -> Path:
@@ -220,6 +44,10 @@ def _sweep_dir(hc, run_dir: Path) -> Path:
 
 @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    # the pipeline's modules (CasADi, SciPy: seconds of imports) after Hydra has composed, so
+    # that a bad override or config group is refused in a fraction of that
+    from mgmpc.pipeline import run
+
     hc = HydraConfig.get()
     run_dir = Path(hc.runtime.output_dir)
     quiet_console_in_sweep_job()
@@ -242,10 +70,10 @@ def main(cfg: DictConfig) -> None:
     except KeyboardInterrupt as exc:
         if not interrupt.in_worker():
             raise
-        if str(exc):  # mgmpc.loop.Interrupted: "interrupted after k steps"
+        if str(exc):  # mgmpc.closed_loop.loop.Interrupted: "interrupted after k steps"
             print(f"mgmpc: {run_dir}: {exc}; its record is marked incomplete", file=sys.stderr)
         interrupt.exit_now(130)  # a worker: take no further job
-    from mgmpc.records import summary_line
+    from mgmpc.store.records import summary_line
 
     log.info("%s", summary_line(s, run_dir))
 
@@ -308,7 +136,7 @@ def _interrupted_line(exc: BaseException) -> str:
 
 
 def _kept_line() -> str:
-    from mgmpc.resume import kept
+    from mgmpc.store.resume import kept
 
     (done, stopped), total = kept(SWEEP["dir"]), SWEEP.get("total")
     of = f" of {total}" if total else ""

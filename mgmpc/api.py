@@ -11,15 +11,13 @@ from pathlib import Path
 
 import pandas as pd
 
-CONF = Path(__file__).resolve().parent.parent / "conf"
+from mgmpc.config import CONF, register_configs
 
 
 def compose(*overrides: str, config: str = "config", config_dir: str | Path | None = None):
     """The composed config of ``config`` (``conf/`` or ``config_dir``) with ``overrides``."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
-
-    from mgmpc.config import register_configs
 
     register_configs()
     with initialize_config_dir(config_dir=str(Path(config_dir or CONF).resolve()),
@@ -56,8 +54,8 @@ def run(
     mgmpc.config.ConfigError
         One line naming a bad value, before any work.
     """
-    from mgmpc.__main__ import run as run_config
-    from mgmpc.records import STEPS
+    from mgmpc.pipeline import run as run_config
+    from mgmpc.store.records import STEPS
 
     cfg = compose(*overrides, config=config, config_dir=config_dir)
     with tempfile.TemporaryDirectory(prefix="mgmpc-") as tmp:

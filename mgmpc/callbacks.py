@@ -1,5 +1,6 @@
 """Hydra callbacks registered in ``conf/config.yaml`` (the only ``_target_`` a config may name
-besides the launchers: :data:`CALLBACKS`, checked by :func:`mgmpc.config.check_targets`)."""
+besides the launchers: :data:`mgmpc.config.CALLBACK_NAMES`, checked by
+:func:`mgmpc.config.check_targets`)."""
 
 from __future__ import annotations
 
@@ -13,8 +14,11 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from mgmpc.config import register_resolvers
+from mgmpc.config import count_jobs, register_resolvers
 from mgmpc.files import DirLock, os_error_line
+from mgmpc.jobs.batch import TASKS
+from mgmpc.jobs.interrupt import SWEEP_PID_ENV, token
+from mgmpc.jobs.progress import SWEEP_BAR_ENV, bar, wanted
 
 # Unpickling the callbacks is the first mgmpc import of a joblib/submitit worker (see
 # register_resolvers): the controller configs' resolver and the launcher-name warning filter.
@@ -28,7 +32,6 @@ EMPTY_SWEEPS: list[str] = []
 FAILED_REPORTS: list[str] = []
 # The sweep this process launches (dir, total), for mgmpc.__main__.cli's interrupt message.
 SWEEP: dict[str, Any] = {}
-CALLBACKS = ("DirectoryLock", "SweepCheck", "SweepProgress", "Aggregate")
 
 
 class DirectoryLock(Callback):
@@ -77,8 +80,7 @@ class DirectoryLock(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         import sys
 
-        from mgmpc.interrupt import SWEEP_PID_ENV, token
-        from mgmpc.resume import build_index
+        from mgmpc.store.resume import build_index
 
         sweep_dir = self._acquire(str(config.hydra.sweep.dir), "sweep")
         try:
@@ -90,7 +92,6 @@ class DirectoryLock(Callback):
         os.environ[SWEEP_PID_ENV] = token()  # inherited by the workers started later
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from mgmpc.interrupt import SWEEP_PID_ENV
 
         os.environ.pop(SWEEP_PID_ENV, None)
         SWEEP.clear()
@@ -102,7 +103,6 @@ class SweepCheck(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
-        from mgmpc.batch import TASKS
 
         if not any(sweep_dir.glob("*/.hydra")) and not any(sweep_dir.glob(f"{TASKS}/*/.hydra")):
             overrides = " ".join(config.hydra.overrides.task) or "(none)"
@@ -116,23 +116,6 @@ def sweep_size(config: DictConfig) -> int | None:
     return count_jobs(params, OmegaConf.to_container(config.hydra.overrides.task, resolve=False))
 
 
-def count_jobs(params: dict, task: list) -> int | None:
-    """Number of jobs of the basic sweeper's ``params`` and ``task`` overrides, or ``None``.
-
-    Plain data in, so that a report counts a sweep's jobs from its ``multirun.yaml`` without
-    resolving anything in it.
-    """
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    args = [f"{k}={v}" for k, v in (params or {}).items()] + [str(t) for t in task or []]
-    try:
-        overrides = OverridesParser.create().parse_overrides(args)
-        return len(BasicSweeper.split_arguments(overrides, None)[0])
-    except Exception:  # glob() needs the config loader, another sweeper other grammar: no bar
-        return None
-
-
 class SweepProgress(Callback):
     """A progress bar with ETA over the runs of a sweep, and one result line per finished run.
 
@@ -140,7 +123,7 @@ class SweepProgress(Callback):
     directory, so it works for every launcher (jobs in this process, in joblib workers, or in
     submitit/SLURM jobs writing to a shared file system), and prints each new run's result line
     above the bar; the jobs keep their own console lines to warnings meanwhile
-    (:data:`mgmpc.progress.SWEEP_BAR_ENV`). Quiet when stderr is no terminal or ``CI`` is set.
+    (:data:`mgmpc.jobs.progress.SWEEP_BAR_ENV`). Quiet when stderr is no terminal or ``CI`` is set.
 
     Launchers serialise the callbacks to send them to their workers: only ``interval`` travels,
     never the thread, its stop event or the bar (:meth:`__getstate__`).
@@ -158,7 +141,6 @@ class SweepProgress(Callback):
         self.__init__(**state)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        from mgmpc.progress import SWEEP_BAR_ENV, bar, wanted
 
         total = sweep_size(config)
         sweep_dir = Path(config.hydra.sweep.dir)
@@ -197,7 +179,6 @@ class SweepProgress(Callback):
         self._thread.start()
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from mgmpc.progress import SWEEP_BAR_ENV
 
         os.environ.pop(SWEEP_BAR_ENV, None)
         if self._thread is not None:
@@ -208,7 +189,7 @@ class SweepProgress(Callback):
 
 def _complete_summaries(sweep_dir: Path) -> list[Path]:
     """The ``summary.json`` files of the sweep's runs that are marked complete."""
-    from mgmpc.records import SUMMARY
+    from mgmpc.store.records import SUMMARY
 
     out = []
     for path in sweep_dir.glob(f"*/{SUMMARY}"):
@@ -221,7 +202,7 @@ def _complete_summaries(sweep_dir: Path) -> list[Path]:
 
 
 def _result_line(path: Path) -> str:
-    from mgmpc.records import summary_line
+    from mgmpc.store.records import summary_line
 
     try:
         return summary_line(json.loads(path.read_text()), path.parent)
@@ -262,7 +243,7 @@ class Aggregate(Callback):
         try:
             report_sweep(sweep_dir, out, guess=guess, reference=reference)
         except Exception as exc:
-            from mgmpc.report.tables import ReportError
+            from mgmpc.report.sweep.tables import ReportError
 
             if not isinstance(exc, ReportError | OSError):
                 log.exception("aggregating %s failed", sweep_dir)

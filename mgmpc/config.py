@@ -15,6 +15,7 @@ import json
 import math
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -26,7 +27,34 @@ FIRST_GUESSES = ("hold", "multistart")
 HOLD_MODES = ("state", "rest")
 TERMINAL_SETS = ("none", "ci")
 FALLBACKS = ("previous_plan", "solver_output")
-TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.ocp.single_shooting
+TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.mpc.ocp.single_shooting
+# The backends of solver.name (mgmpc.solvers.SOLVERS builds them; a test holds the two equal)
+SOLVER_NAMES = (
+    "ipopt",
+    "fatrop",
+    "sqp",
+    "codegen",
+    "fatrop_c",
+    "sqp_hpipm",
+    "global",
+    "fmincon_like",
+    "slsqp",
+)
+# The Hydra callbacks of conf/config.yaml (classes of mgmpc.callbacks; a test holds them equal)
+CALLBACK_NAMES = ("DirectoryLock", "SweepCheck", "SweepProgress", "Aggregate")
+# The scenario of the paper's simulation study: the only one a report compares with the paper
+PAPER_SCENARIO = "paper"
+# mgmpc's model and projection classes, which configs name by their public names
+# (``_target_: mgmpc.DoubleIntegrator``; a test holds these equal to the API's classes)
+MODEL_CLASSES = (
+    "Model",
+    "LinearModel",
+    "DoubleIntegrator",
+    "SingleIntegrator",
+    "NonlinearModel",
+    "KinematicBicycle",
+)
+PROJECTION_CLASSES = ("Projection", "LinearProjection", "VehicleToPoint")
 
 # Upper bounds on sizes far beyond any use (the paper: 50 closed-loop steps, 10 + 3 horizon
 # steps; the scaling benchmark: 160): a typo such as steps=5000000 would otherwise build an
@@ -34,6 +62,12 @@ TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.ocp.single_sh
 MAX_LOOP_STEPS = 10_000
 MAX_SEGMENT_STEPS = 1_000
 MAX_HORIZON_STEPS = 1_500
+
+
+# The checkout mgmpc runs from: conf/, reports/ and runs/ lie beside the package
+REPO = Path(__file__).resolve().parent.parent
+CONF = REPO / "conf"
+PAPER_TABLE = CONF / "paper" / "table1.yaml"  # the paper's values: reference columns only
 
 
 class ConfigError(ValueError):
@@ -62,7 +96,7 @@ class PerturbationConf:
     ``obstacle_dx``/``obstacle_dy`` (m), scales its semi-axes by one factor uniform in
     [1 - ``radius_rel``, 1 + ``radius_rel``], and shifts the start position by at most
     ``start_dx``/``start_dy`` (m), and shifts every obstacle's velocity v_x by at most
-    ``obstacle_dvx`` (m/s). See :mod:`mgmpc.perturb`.
+    ``obstacle_dvx`` (m/s). See :mod:`mgmpc.problem.perturb`.
     """
 
     enabled: bool = False
@@ -78,12 +112,12 @@ class PerturbationConf:
 
 @dataclass
 class ScenarioConf:
-    """The task (mgmpc.scenario.build_scenario checks it).
+    """The task (mgmpc.problem.scenario.build_scenario checks it).
 
-    ``models``: name -> a ``_target_`` subclass of mgmpc.models.Model and its arguments;
+    ``models``: name -> a ``_target_`` subclass of mgmpc.Model and its arguments;
     ``projections``: ``{source, target, matrix}`` or ``{source, target, _target_, ...}`` (a
-    subclass of mgmpc.projection.Projection); ``plant_model``: the model that is simulated, with
-    ``plant_overrides`` of its arguments (plant-model mismatch in one line, e.g.
+    subclass of mgmpc.Projection); ``plant_model``: the model that is
+    simulated, with ``plant_overrides`` of its arguments (plant-model mismatch in one line, e.g.
     ``+scenario.plant_overrides.mass=0.6``); ``goal``: the state indices compared with ``x_ref``
     for ``reached`` (default: the position).
     """
@@ -126,7 +160,7 @@ class ControllerConf:
     # Count l_{j+1}(Proj(x_ks, u_ks)) at a segment boundary besides V_j(x_ks) (printed objective).
     boundary_stage_cost: bool = True
     # Obstacles and reference as parameters of the OCP instead of constants: one built (and
-    # compiled) solver serves every scenario of a sweep with the same shape (mgmpc.ocp); the
+    # compiled) solver serves every scenario of a sweep with the same shape (mgmpc.mpc.ocp); the
     # derivatives are then evaluated in another order, which moves rounding-sensitive solves.
     scenario_parameters: bool = False
     # The NLP the solver sees: states and inputs as variables (multiple_shooting), or the inputs
@@ -167,7 +201,7 @@ class ClosedLoopConf:
 
 @dataclass
 class AnalysisConf:
-    """Ground truth along the closed loop (:mod:`mgmpc.ground_truth`); off by default.
+    """Ground truth along the closed loop (:mod:`mgmpc.closed_loop.ground_truth`); off by default.
 
     With ``global_reference`` every OCP that the loop solved (same state) is solved again to its
     certified global optimum by ``solver`` (the ``global`` backend, conf/solver/global.yaml), and
@@ -181,7 +215,9 @@ class AnalysisConf:
 
 @dataclass
 class LoggingConf:
-    rerun: bool = True  # write run.rrd (mgmpc.rerun_log); the RERUN=off env var also disables
+    rerun: bool = (
+        True  # write run.rrd (mgmpc.closed_loop.rerun_log); the RERUN=off env var also disables
+    )
 
 
 @dataclass
@@ -293,7 +329,8 @@ def _length(key: str, values: Any, n: int) -> None:
         raise ConfigError(f"{key}: expected {n} entries, got {len(values)}")
 
 
-def _weights(key: str, diag: Any, n: int) -> None:
+def check_weights(key: str, diag: Any, n: int) -> None:
+    """``diag``, the diagonal of a weight matrix, has ``n`` finite entries, none negative."""
     _length(key, diag, n)
     arr = _finite(key, diag)
     if (arr < 0).any():
@@ -323,84 +360,20 @@ def validate_perturbation(p: Any) -> None:
     _number("scenario.perturbation.index", p.index, 0)
 
 
-def validate_controller(c: Any, s: Any) -> None:
-    """The segments of ``c`` against the built scenario ``s`` (mgmpc.scenario.Scenario)."""
-    if not c.segments:
-        raise ConfigError("controller.segments: at least one segment is required")
-    for j, seg in enumerate(c.segments):
-        key = f"controller.segments[{j}]"
-        if seg.model not in s.models:
-            raise ConfigError(f"{key}.model: unknown model '{seg.model}', have {list(s.models)}")
-        if not (math.isfinite(seg.dt) and seg.dt > 0):
-            raise ConfigError(f"{key}.dt: must be finite and > 0, got {seg.dt}")
-        if not 1 <= seg.steps <= MAX_SEGMENT_STEPS:
-            raise ConfigError(
-                f"{key}.steps: must be >= 1 and <= {MAX_SEGMENT_STEPS}, got {seg.steps}"
-            )
-        if seg.terminal_set not in TERMINAL_SETS:
-            raise ConfigError(
-                f"{key}.terminal_set: unknown '{seg.terminal_set}', expected one of {TERMINAL_SETS}"
-            )
-        m = s.models[seg.model]
-        if seg.Q is not None:
-            _weights(f"{key}.Q", seg.Q, m.nx)
-        if seg.R is not None:
-            _weights(f"{key}.R", seg.R, m.nu)
-        if j > 0:
-            prev = c.segments[j - 1].model
-            if prev != seg.model and (prev, seg.model) not in s.projections:
-                raise ConfigError(
-                    f"{key}.model: no projection from '{prev}' to '{seg.model}' "
-                    "in scenario.projections"
-                )
-    if c.transcription not in TRANSCRIPTIONS:
-        raise ConfigError(
-            f"controller.transcription: unknown '{c.transcription}', expected one of "
-            f"{TRANSCRIPTIONS}"
-        )
-    total = sum(seg.steps for seg in c.segments)
-    if total > MAX_HORIZON_STEPS:
-        raise ConfigError(
-            f"controller.segments: {total} horizon steps in all, at most {MAX_HORIZON_STEPS}"
-        )
-    first = s.models[c.segments[0].model]
-    if (first.state_names, first.input_names) != (s.plant.state_names, s.plant.input_names):
-        raise ConfigError(
-            f"controller.segments[0].model: the first segment must use the plant's states and "
-            f"inputs (the plant model '{s.plant.name}'), got '{c.segments[0].model}'"
-        )
-
-
-def validate(cfg: DictConfig):
-    """Check every value that a type alone cannot; raise :class:`ConfigError` on the first bad one.
-
-    Parameters
-    ----------
-    cfg : DictConfig
-        The composed configuration (schema :class:`Config`).
-
-    Returns
-    -------
-    Scenario
-        The scenario of ``cfg``, built to check it (:func:`mgmpc.scenario.build_scenario`).
+def check_settings(cfg: DictConfig) -> None:
+    """The checks of ``cfg`` beyond the schema that need no built object: the backend's name, the
+    initial guess, the ground truth's backend and the closed loop.
 
     Raises
     ------
     ConfigError
         One line naming the offending key and what was expected.
     """
-    from mgmpc.scenario import build_scenario  # models and projections check themselves
-    from mgmpc.solvers import SOLVERS, check_transcription  # the registry lives with the backends
-
-    check_keys(cfg)
-    validate_perturbation(cfg.scenario.perturbation)
-    scenario = build_scenario(cfg.scenario)
-    validate_controller(cfg.controller, scenario)
-    if cfg.solver.name not in SOLVERS:
+    if cfg.solver.name not in SOLVER_NAMES:
         raise ConfigError(
-            f"solver.name: unknown solver '{cfg.solver.name}', expected one of {sorted(SOLVERS)}"
+            f"solver.name: unknown solver '{cfg.solver.name}', expected one of "
+            f"{sorted(SOLVER_NAMES)}"
         )
-    check_transcription(cfg.solver.name, cfg.solver.options, cfg.controller.transcription)
     if cfg.guess.strategy not in GUESS_STRATEGIES:
         raise ConfigError(
             f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
@@ -432,7 +405,6 @@ def validate(cfg: DictConfig):
         raise ConfigError(
             f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}"
         )
-    return scenario
 
 
 def config_hash(cfg: DictConfig | dict) -> str:
@@ -454,8 +426,27 @@ def config_hash(cfg: DictConfig | dict) -> str:
         data["controller"].pop("transcription")
     if not data.get("analysis", {}).get("global_reference", False):
         data.pop("analysis", None)
-    blob = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    blob = json.dumps(_hashed_targets(data), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def _hashed_targets(node: Any) -> Any:
+    """``node`` with every ``_target_`` of an mgmpc model or projection class spelt as the first
+    records spelt it (``mgmpc.models.X``, ``mgmpc.projection.X``), whatever path or public name
+    the config gives: a record's identity is the class, not the module it lives in."""
+    if isinstance(node, list):
+        return [_hashed_targets(v) for v in node]
+    if not isinstance(node, dict):
+        return node
+    out = {k: _hashed_targets(v) for k, v in node.items()}
+    target = out.get("_target_")
+    if isinstance(target, str) and target.startswith("mgmpc."):
+        name = target.rsplit(".", 1)[-1]
+        if name in MODEL_CLASSES:
+            out["_target_"] = f"mgmpc.models.{name}"
+        elif name in PROJECTION_CLASSES:
+            out["_target_"] = f"mgmpc.projection.{name}"
+    return out
 
 
 # Scenario keys that no OCP depends on: the start (the measured state is a parameter), the draw
@@ -486,7 +477,7 @@ def ocp_key(cfg: DictConfig | dict) -> str:
 
 
 # What a config may name for Hydra to instantiate (``_target_``): mgmpc's callbacks
-# (mgmpc.callbacks.CALLBACKS) and the sweeper and launchers mgmpc ships configs for.
+# (CALLBACK_NAMES) and the sweeper and launchers mgmpc ships configs for.
 PLUGIN_TARGETS = (
     "hydra._internal.core_plugins.basic_sweeper.BasicSweeper",
     "hydra._internal.core_plugins.basic_launcher.BasicLauncher",
@@ -496,15 +487,16 @@ PLUGIN_TARGETS = (
     "hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher",
     "hydra_plugins.mgmpc_batch.batch_sweeper.BatchSweeper",
 )
-# Subtrees whose ``_target_`` mgmpc.scenario instantiates itself, restricted to subclasses of
-# mgmpc.models.Model and mgmpc.projection.Projection (a user's own model is one of those)
+# Subtrees whose ``_target_`` mgmpc.problem.scenario instantiates itself, restricted to
+# subclasses of mgmpc.Model and mgmpc.Projection (a user's own
+# model is one of those)
 OWN_TARGETS = ("scenario.models.", "scenario.projections[")
 # Logging handler classes of hydra/job_logging and hydra/hydra_logging
 LOGGING_CLASSES = (
     "logging.StreamHandler",
     "logging.FileHandler",
     "logging.NullHandler",
-    "mgmpc.progress.TqdmHandler",
+    "mgmpc.jobs.progress.TqdmHandler",
 )
 
 
@@ -519,9 +511,7 @@ def check_targets(cfg: DictConfig) -> None:
     ConfigError
         Naming the key and what is allowed.
     """
-    from mgmpc.callbacks import CALLBACKS
-
-    allowed = {*PLUGIN_TARGETS, *(f"mgmpc.callbacks.{name}" for name in CALLBACKS)}
+    allowed = {*PLUGIN_TARGETS, *(f"mgmpc.callbacks.{name}" for name in CALLBACK_NAMES)}
     data = OmegaConf.to_container(cfg, resolve=False)
 
     def walk(node: Any, key: str, in_logging: bool) -> None:
@@ -546,3 +536,20 @@ def check_targets(cfg: DictConfig) -> None:
                 walk(v, f"{key}[{i}]", in_logging)
 
     walk(data, "", False)
+
+
+def count_jobs(params: dict, task: list) -> int | None:
+    """Number of jobs of the basic sweeper's ``params`` and ``task`` overrides, or ``None``.
+
+    Plain data in, so that a report counts a sweep's jobs from its ``multirun.yaml`` without
+    resolving anything in it.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    args = [f"{k}={v}" for k, v in (params or {}).items()] + [str(t) for t in task or []]
+    try:
+        overrides = OverridesParser.create().parse_overrides(args)
+        return len(BasicSweeper.split_arguments(overrides, None)[0])
+    except Exception:  # glob() needs the config loader, another sweeper other grammar: no bar
+        return None

@@ -56,8 +56,8 @@ def write_atomic(path: Path, data: bytes, durable: bool = True) -> str:
 
     ``durable=False`` leaves the flush to the OS: for the files of a record, whose
     ``summary.json`` (written durably, last) lists every file's size and SHA-256, so that a file
-    a machine crash lost or tore is found by :func:`mgmpc.records.verify_record` and the run is
-    done again. A process that dies loses nothing either way (the page cache outlives it).
+    a machine crash lost or tore is found by :func:`mgmpc.store.records.verify_record` and the
+    run is done again. A process that dies loses nothing either way (the page cache outlives it).
 
     Raises
     ------

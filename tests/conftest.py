@@ -14,11 +14,12 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hypothesis import HealthCheck, settings
 
-from mgmpc.config import register_configs, validate
-from mgmpc.horizon import build_horizon
-from mgmpc.ocp import SolveResult, build_ocp
-from mgmpc.report.tables import TABLE1_ROWS
-from mgmpc.scenario import build_scenario
+from mgmpc.config import register_configs
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.mpc.ocp import SolveResult, build_ocp
+from mgmpc.pipeline import validate
+from mgmpc.problem.scenario import build_scenario
+from mgmpc.report.sweep.tables import TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
@@ -138,7 +139,7 @@ def resign(run_dir: Path, edit=None) -> None:
     import json
 
     from mgmpc.files import sha256_file
-    from mgmpc.records import write_summary
+    from mgmpc.store.records import write_summary
 
     data = json.loads((run_dir / "summary.json").read_text())
     listed = list(data["files"])

@@ -77,13 +77,13 @@ RUN_CASES = [
     ),
     (
         "model-target-unknown",
-        ["scenario.models.coarse._target_=mgmpc.models.Nope"],
-        "scenario.models.coarse._target_: cannot import 'mgmpc.models.Nope'",
+        ["scenario.models.coarse._target_=mgmpc.problem.models.Nope"],
+        "scenario.models.coarse._target_: cannot import 'mgmpc.problem.models.Nope'",
     ),
     (
         "model-target-not-a-model",
         ["scenario.models.coarse._target_=os.system"],
-        "'os.system' is not a subclass of mgmpc.models.Model",
+        "'os.system' is not a subclass of mgmpc.Model",
     ),
     (
         "model-unknown-argument",
@@ -204,8 +204,11 @@ RUN_CASES = [
     # only what mgmpc ships is instantiated or run
     (
         "callback-target",
-        ["+hydra.callbacks.evil._target_=mgmpc.records.write_json", "+hydra.callbacks.evil.path=x"],
-        "hydra.callbacks.evil._target_: 'mgmpc.records.write_json' is not instantiated by mgmpc",
+        [
+            "+hydra.callbacks.evil._target_=mgmpc.store.records.write_json",
+            "+hydra.callbacks.evil.path=x",
+        ],
+        "hydra.callbacks.evil._target_: 'mgmpc.store.records.write_json' is not instantiated",
     ),
     (
         "callback-target-interpolated",
@@ -537,7 +540,7 @@ def test_bad_report_environment(small_sweep, tmp_path, cid):
 @pytest.mark.parametrize("damage", DAMAGE, ids=DAMAGE_IDS)
 def test_damaged_run_is_excluded_naming_why(small_sweep, tmp_path, damage, caplog):
     from mgmpc.report.__main__ import reference_refusal
-    from mgmpc.report.scan import scan_sweep
+    from mgmpc.report.sweep.scan import scan_sweep
 
     sweep = tmp_path / "sweep"
     shutil.copytree(small_sweep, sweep)

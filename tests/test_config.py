@@ -4,7 +4,8 @@ import pytest
 from conftest import ROWS, make_cfg
 from hydra.errors import ConfigCompositionException
 
-from mgmpc.config import ConfigError, config_hash, validate
+from mgmpc.config import ConfigError, config_hash
+from mgmpc.pipeline import validate
 
 
 @pytest.mark.parametrize("row", ROWS)
@@ -70,8 +71,8 @@ BAD = [
     ),
     ("scenario.plant_model=coarse", "scenario.x0: expected 2 entries, got 4"),
     (
-        "scenario.models.coarse._target_=mgmpc.models.Spline",
-        "scenario.models.coarse._target_: cannot import 'mgmpc.models.Spline'",
+        "scenario.models.coarse._target_=mgmpc.problem.models.Spline",
+        "scenario.models.coarse._target_: cannot import 'mgmpc.problem.models.Spline'",
     ),
 ]
 

@@ -11,13 +11,14 @@ import pytest
 from conftest import ROOT, make_cfg, make_problem
 
 import mgmpc
-from mgmpc.config import ConfigError, validate
-from mgmpc.guess import hold
-from mgmpc.horizon import build_horizon
-from mgmpc.models import DoubleIntegrator, NonlinearModel, SingleIntegrator
-from mgmpc.ocp import build_ocp
-from mgmpc.projection import LinearProjection, check_assumption3
-from mgmpc.scenario import Obstacle, Scenario, build_scenario
+from mgmpc.config import ConfigError
+from mgmpc.mpc.guess import hold
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.mpc.ocp import build_ocp
+from mgmpc.pipeline import validate
+from mgmpc.problem.models import DoubleIntegrator, NonlinearModel, SingleIntegrator
+from mgmpc.problem.projection import LinearProjection, check_assumption3
+from mgmpc.problem.scenario import Obstacle, Scenario, build_scenario
 
 INF = float("inf")
 PAPER_P = [[1, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0]]
@@ -131,7 +132,7 @@ def test_plant_model_mismatch_is_one_config_line():
 
 
 def test_obstacle_metrics_follow_a_moving_obstacle():
-    from mgmpc.metrics import min_clearance, side_passed
+    from mgmpc.closed_loop.metrics import min_clearance, side_passed
 
     ob = Obstacle(a=1.0, b=1.0, x=5.0, y=0.0, vx=1.0)  # at x = 5 + t
     times = np.arange(0, 6.0, 1.0)

@@ -20,15 +20,16 @@ from conftest import CONF, ROOT, local_slurm_env, make_cfg, run_python
 from hydra import compose, initialize_config_dir
 
 from mgmpc.callbacks import SweepProgress, sweep_size
-from mgmpc.config import ConfigError, validate
+from mgmpc.config import ConfigError
 from mgmpc.files import DirLock
-from mgmpc.horizon import build_horizon
-from mgmpc.perturb import perturb
-from mgmpc.progress import SWEEP_BAR_ENV, bar
-from mgmpc.records import verify_record
-from mgmpc.report.aggregate import montecarlo
+from mgmpc.jobs.progress import SWEEP_BAR_ENV, bar
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.pipeline import validate
+from mgmpc.problem.perturb import perturb
+from mgmpc.problem.scenario import build_scenario
 from mgmpc.report.stats import bootstrap_ci, pareto_front, ratio_of_means
-from mgmpc.scenario import build_scenario
+from mgmpc.report.sweep.aggregate import montecarlo
+from mgmpc.store.records import verify_record
 
 # Our launcher files share the plugins' names (see mgmpc.config.register_resolvers).
 LAUNCHER_NAME = "ignore:\\s*'hydra/launcher/\\w+' is validated against ConfigStore schema"
@@ -133,7 +134,7 @@ def test_perturbation_is_deterministic_per_index_and_off_by_default():
 
 
 def test_rejected_draw_is_recorded_not_raised(tmp_path):
-    from mgmpc.__main__ import run
+    from mgmpc.pipeline import run
 
     # draw 11 of the default stream puts the target inside the perturbed ellipse
     cfg = make_cfg("scenario.perturbation.enabled=true", "scenario.perturbation.index=11")
@@ -146,7 +147,7 @@ def test_rejected_draw_is_recorded_not_raised(tmp_path):
 
 
 def test_run_skips_a_complete_record_and_reruns_anything_else(tmp_path):
-    from mgmpc.__main__ import run
+    from mgmpc.pipeline import run
 
     cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false")
     first = run(cfg, tmp_path)
@@ -167,7 +168,7 @@ def test_run_skips_a_complete_record_and_reruns_anything_else(tmp_path):
 
 
 def test_progress_bar_is_quiet_under_ci(monkeypatch):
-    from mgmpc.progress import wanted
+    from mgmpc.jobs.progress import wanted
 
     tty = io.StringIO()
     tty.isatty = lambda: True
@@ -223,7 +224,7 @@ def test_sweep_in_a_terminal_through_every_launcher(tmp_path, launcher):
         f"hydra.sweep.dir={root}", "hydra.callbacks.aggregate.enabled=false",
     ]  # fmt: skip
     env = {k: v for k, v in os.environ.items() if k not in ("CI", "MGMPC_PROGRESS")}
-    if launcher == "submitit_slurm":  # tests/test_slurm.py: the local cluster, or skipped
+    if launcher == "submitit_slurm":  # tests/jobs/test_slurm.py: the local cluster, or skipped
         env.update(local_slurm_env())
     proc = subprocess.run(
         ["script", "-qefc", shlex.join(cmd), str(tmp_path / "typescript")],
@@ -492,7 +493,7 @@ def test_a_run_is_its_config_whatever_the_order_or_the_subdir(tmp_path):
 
 def test_a_directory_of_sweeps_is_contended_if_one_of_its_sweeps_is(tmp_path):
     """make reproduce's local/ (two joblib workers) and global/ (basic) under one report."""
-    from mgmpc.report.aggregate import sweep_meta
+    from mgmpc.report.sweep.aggregate import sweep_meta
 
     def multirun(name, launcher):
         (tmp_path / name).mkdir()

@@ -13,10 +13,10 @@ import yaml
 from conftest import ROOT, resign, run_python
 
 from mgmpc import files
-from mgmpc.records import CONFIG
-from mgmpc.report.scan import run_config
+from mgmpc.report.sweep.scan import run_config
 from mgmpc.solvers.codegen import compile_library
 from mgmpc.solvers.common import SolverBuildError
+from mgmpc.store.records import CONFIG
 
 
 @pytest.fixture(scope="module")

@@ -40,17 +40,17 @@ NOTES = ROOT / "tools" / "mutation_notes.yaml"
 # most tests (every test builds an OCP); running all of those for every mutant that survives took
 # ~2 min a mutant on the shared 2-core machine.
 MODULE_TESTS = {
-    "models": ("test_models.py", "test_own_system.py"),  # the model classes: own systems
-    "projection": ("test_projection.py", "test_own_system.py"),
-    "horizon": ("test_horizon.py",),
-    "ocp": ("test_ocp.py",),
-    "guess": ("test_guess.py",),
-    "loop": ("test_loop.py",),
-    "certificate": ("test_certificate.py",),
-    "metrics": ("test_metrics.py", "test_summary.py"),
-    "records": ("test_summary.py", "test_records.py"),
-    "resume": ("test_records.py", "test_resume.py"),
-    "report/tables": ("test_tables.py",),
+    "problem/models": ("test_models.py", "test_own_system.py"),  # the model classes: own systems
+    "problem/projection": ("test_projection.py", "test_own_system.py"),
+    "mpc/horizon": ("test_horizon.py",),
+    "mpc/ocp": ("test_ocp.py",),
+    "mpc/guess": ("test_guess.py",),
+    "closed_loop/loop": ("test_loop.py",),
+    "closed_loop/certificate": ("test_certificate.py",),
+    "closed_loop/metrics": ("test_metrics.py", "test_summary.py"),
+    "store/records": ("test_summary.py", "test_records.py"),
+    "store/resume": ("test_records.py", "test_resume.py"),
+    "report/sweep/tables": ("test_tables.py",),
 }
 MODULES = tuple(MODULE_TESTS)
 STATUS = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests", None: "not run"}

@@ -1,5 +1,5 @@
 # @package _global_
-# Monte-Carlo: seeded random scenarios (scenario.perturbation, mgmpc/perturb.py): every obstacle
+# Monte-Carlo: seeded random scenarios (scenario.perturbation, mgmpc/problem/perturb.py): every obstacle
 # centre shifted by up to +-1 m in x and +-0.5 m in y (the circle's y* in [-0.6, 0.4]), its
 # radii scaled by 0.8 ... 1.2, the start shifted by up to +-1 m in x and +-2 m in y. A draw with
 # the start or the target inside an obstacle is rejected before solving and counted.

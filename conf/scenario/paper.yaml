@@ -5,7 +5,7 @@ x0: [0.0, 0.0, 0.0, 0.0]
 x_ref: [20.0, 0.0, 0.0, 0.0]   # the coarse reference z_ref follows through the projection
 models:
   detailed:                     # eq. sim_model_det, constraints eq. constraints_det
-    _target_: mgmpc.models.DoubleIntegrator
+    _target_: mgmpc.DoubleIntegrator
     mass: 0.5
     state_names: [p_x, v_x, p_y, v_y]
     input_names: [F_x, F_y]
@@ -19,7 +19,7 @@ models:
     ci_lower: [-.inf, 0.0, -5.0, 0.0]   # X_CI: v_x = v_y = 0, |p_y| <= 5 (eq. CIconstraint)
     ci_upper: [.inf, 0.0, 5.0, 0.0]
   coarse:                       # eq. sim_model_cor, constraints eq. constraints_cor
-    _target_: mgmpc.models.SingleIntegrator
+    _target_: mgmpc.SingleIntegrator
     state_names: [p_x, p_y]
     input_names: [v_x, v_y]
     position: [0, 1]

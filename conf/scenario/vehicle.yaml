@@ -15,7 +15,7 @@ reach_tol: 0.5
 lanes: [1.75, 5.25, 8.75]
 models:
   detailed:
-    _target_: mgmpc.models.KinematicBicycle
+    _target_: mgmpc.KinematicBicycle
     wheelbase: 2.7
     integrator: rk4
     state_names: [p_x, p_y, psi, v]
@@ -33,7 +33,7 @@ models:
     ci_lower: [-.inf, 0.9, 0.0, 0.0]
     ci_upper: [.inf, 9.6, 0.0, 33.0]
   coarse:                         # a point mass moving with its velocity input
-    _target_: mgmpc.models.SingleIntegrator
+    _target_: mgmpc.SingleIntegrator
     state_names: [p_x, p_y]
     input_names: [v_x, v_y]
     position: [0, 1]
@@ -50,7 +50,7 @@ models:
 projections:
   - source: detailed              # z = (p_x, p_y), v = speed (cos psi, sin psi)
     target: coarse
-    _target_: mgmpc.projection.VehicleToPoint
+    _target_: mgmpc.VehicleToPoint
 obstacles:                        # safety ellipses: a car's length/width plus the ego's, + margin
   - {name: A, a: 5.5, b: 2.1, x: 30.0, y: 1.75, vx: 18.0}
   - {name: B, a: 5.5, b: 2.1, x: 75.0, y: 5.25, vx: 10.0}

@@ -1,1 +1,1 @@
-"""mgmpc's batch sweeper (``hydra/sweeper=batch``); see :mod:`mgmpc.batch`."""
+"""mgmpc's batch sweeper (``hydra/sweeper=batch``); see :mod:`mgmpc.jobs.batch`."""

@@ -1,6 +1,6 @@
 """The batch sweeper (``hydra/sweeper=batch``): the basic sweeper's runs, many per Hydra task.
 
-See :mod:`mgmpc.batch`. The sweep's runs, their order and job numbers are the basic sweeper's
+See :mod:`mgmpc.jobs.batch`. The sweep's runs, their order and job numbers are the basic sweeper's
 (:meth:`BasicSweeper.split_arguments`); the first run of every distinct shape is composed here
 before anything is launched, as the basic sweeper composes every job, so that a bad config group
 or key stops the sweep before its first run.
@@ -18,7 +18,7 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from mgmpc.batch import TASKS, shape, write_tasks
+from mgmpc.jobs.batch import TASKS, shape, write_tasks
 
 log = logging.getLogger("mgmpc")
 

@@ -1,5 +1,5 @@
 """mgmpc's SLURM launcher (``hydra/launcher=submitit_slurm``), in the package Hydra takes
-launchers from. What it changes and why: :mod:`mgmpc.slurm`."""
+launchers from. What it changes and why: :mod:`mgmpc.jobs.slurm`."""
 
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ from hydra_plugins.hydra_submitit_launcher import submitit_launcher
 from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
 from omegaconf import OmegaConf
 
-from mgmpc.slurm import IncompleteSweep, wait_for_tasks
+from mgmpc.jobs.slurm import IncompleteSweep, wait_for_tasks
 
 log = logging.getLogger("mgmpc")
 
 
 class SlurmLauncher(submitit_launcher.SlurmLauncher):
-    """One SLURM job array per sweep; waits for every task (see :mod:`mgmpc.slurm`).
+    """One SLURM job array per sweep; waits for every task (see :mod:`mgmpc.jobs.slurm`).
 
     Its parameters are those of ``conf/hydra/launcher/submitit_slurm.yaml`` (checked against the
     plugin's schema).
@@ -53,9 +53,9 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
             [f"job_id_for_{n}" for n in nums],
             [state] * len(nums),
         )
-        from mgmpc.batch import SWEEPER_TARGET
+        from mgmpc.jobs.batch import SWEEPER_TARGET
 
-        # a job of the batch sweeper is a task of several runs (mgmpc.batch)
+        # a job of the batch sweeper is a task of several runs (mgmpc.jobs.batch)
         what = "batch tasks" if self.config.hydra.sweeper._target_ == SWEEPER_TARGET else "runs"
         array = jobs[0].job_id.split("_")[0]
         log.info("submitted %d %s as SLURM job array %s", len(jobs), what, array)

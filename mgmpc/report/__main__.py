@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mgmpc.config import CONF, PAPER_SCENARIO, PAPER_TABLE, REPO, register_configs
 from mgmpc.files import (
     DirLock,
     os_error_line,
@@ -27,12 +28,11 @@ from mgmpc.files import (
     temporary_path,
     write_atomic,
 )
-from mgmpc.records import dumps, loads
-from mgmpc.report.bench import DEFAULT_JSON, table1_effort
-from mgmpc.report.figures import guess_paths, trajectories
-from mgmpc.report.readme import bench_note, render_readme
-from mgmpc.report.scan import Scan, run_config, scan_sweep
-from mgmpc.report.tables import (
+from mgmpc.report.bench.core import DEFAULT_JSON, table1_effort
+from mgmpc.report.sweep.figures import guess_paths, trajectories
+from mgmpc.report.sweep.readme import bench_note, render_readme
+from mgmpc.report.sweep.scan import Scan, run_config, scan_sweep
+from mgmpc.report.sweep.tables import (
     ReportError,
     collect,
     commit_note,
@@ -46,10 +46,9 @@ from mgmpc.report.tables import (
     to_markdown,
     with_bench_effort,
 )
-from mgmpc.report.verdict import render as render_verdict
-from mgmpc.scenario import PAPER
+from mgmpc.report.sweep.verdict import render as render_verdict
+from mgmpc.store.records import dumps, loads
 
-ROOT = Path(__file__).resolve().parents[2]
 log = logging.getLogger("mgmpc.report")
 
 
@@ -57,10 +56,8 @@ def default_guess() -> str:
     """The initial-guess strategy of ``conf/config.yaml`` (Table I's main rows)."""
     from hydra import compose, initialize_config_dir
 
-    from mgmpc.config import register_configs
-
     register_configs()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return str(compose("config").guess.strategy)
 
 
@@ -212,7 +209,7 @@ def build_report(
         t1, sel, obstacles, target, y_bound, out / "trajectories.png", f"initial guess '{guess}'"
     )
     guess_paths(runs, obstacles, target, y_bound, out / "guesses.png")
-    verdict = render_verdict(t1, *_preset_results(ROOT / "reports"))
+    verdict = render_verdict(t1, *_preset_results(REPO / "reports"))
     text = render_readme(t1, gt, pm, runs, guess, scan.sweep_dir, verdict, bench, contended)
     title, rest = text.split("\n", 1)
     (out / "README.md").write_text(f"{title}\n\n{scan.header()}\n{rest}")
@@ -223,11 +220,11 @@ def table1_shaped(runs, paper: dict, guess: str) -> bool:
     """Whether a sweep is (part of) Table I: rows of the paper, swept over nothing but the row,
     the initial guess and the preset (table1 beside table1_global), with runs of ``guess``.
     Other sweeps get only the aggregation."""
-    from mgmpc.report.aggregate import swept_keys
+    from mgmpc.report.sweep.aggregate import swept_keys
 
     ok = runs[runs["status"] == "ok"]
     return (
-        set(ok["scenario"]) == {PAPER}  # another scenario is never compared with the paper
+        set(ok["scenario"]) == {PAPER_SCENARIO}  # another scenario is never compared with the paper
         and set(swept_keys(runs)) <= {"controller", "guess.strategy", "experiment"}
         and set(ok["controller"]) <= set(paper)
         and (ok["guess"] == guess).any()
@@ -243,16 +240,16 @@ def report_sweep(
     readme: Path | None = None,
     strict: bool = False,
 ) -> dict:
-    """The report of any sweep: the aggregation (mgmpc.report.aggregate) always, Table I, the
+    """The report of any sweep: the aggregation (mgmpc.report.sweep.aggregate) always, Table I, the
     guesses and Fig. 2 (:func:`build_report`) when the sweep is Table I-shaped.
 
     Written to ``reference`` instead of ``out`` when the sweep may replace it
     (:func:`reference_refusal`; then ``readme``'s Table I block is updated too); otherwise a
     :class:`ReportError` with ``strict``, else a warning and the report goes to ``out``.
     """
-    from mgmpc.report.aggregate import aggregate
+    from mgmpc.report.sweep.aggregate import aggregate
 
-    paper_path = paper_path or ROOT / "conf" / "paper" / "table1.yaml"
+    paper_path = paper_path or PAPER_TABLE
     paper = load_paper(paper_path)
     scan = scan_sweep(sweep_dir)
     target = out
@@ -298,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--readme", type=Path, help="with --reference: update this README's Table I block"
     )
-    parser.add_argument("--paper", type=Path, default=ROOT / "conf" / "paper" / "table1.yaml")
+    parser.add_argument("--paper", type=Path, default=PAPER_TABLE)
     parser.add_argument(
         "--guess",
         default=None,

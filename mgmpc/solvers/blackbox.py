@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from mgmpc.solvers.common import Evaluator
+from mgmpc.solvers.common import Evaluator, SolverBuildError
 
 # fmincon's default forward-difference step (FiniteDifferenceStepSize = sqrt(eps))
 FD_STEP = float(np.sqrt(np.finfo(float).eps))
@@ -221,8 +221,6 @@ def fmincon_options(backend: str, options: dict, extra: tuple[str, ...] = ()) ->
     """``options`` over :data:`FMINCON_DEFAULTS`; an unknown name (beyond ``extra``, which are
     passed through unchecked) or a value that is not positive is a one-line
     :class:`~mgmpc.solvers.common.SolverBuildError`."""
-    from mgmpc.solvers.common import SolverBuildError
-
     unknown = sorted(set(options) - set(FMINCON_DEFAULTS) - set(extra))
     if unknown:
         raise SolverBuildError(

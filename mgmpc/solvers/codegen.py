@@ -28,6 +28,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from mgmpc.config import REPO
 from mgmpc.files import DirLock, sha256_file, write_atomic
 from mgmpc.solvers import fatrop, ipopt, sqp
 from mgmpc.solvers.common import SolverBuildError, Structure, condense, nlpsol
@@ -72,7 +73,7 @@ def cache_root() -> Path:
     """``$MGMPC_CACHE_DIR/codegen``, else ``.cache/mgmpc/codegen`` in the repository (or cwd)."""
     if os.environ.get("MGMPC_CACHE_DIR"):
         return Path(os.environ["MGMPC_CACHE_DIR"]) / "codegen"
-    repo = Path(__file__).resolve().parents[2]
+    repo = REPO
     base = repo if (repo / "pyproject.toml").exists() else Path.cwd()
     return base / ".cache" / "mgmpc" / "codegen"
 

@@ -57,7 +57,7 @@ def stage_sizes(w, g, x_index, u_index) -> dict[str, list[int]]:
 
     A row of g belongs to the stage of the first node it depends on. Raises ``ValueError``
     unless the rows come stage by stage, each stage's dynamics gap first, depending on x_{k+1}
-    through a diagonal only (the layout of :func:`mgmpc.ocp.build_ocp`).
+    through a diagonal only (the layout of :func:`mgmpc.mpc.ocp.build_ocp`).
     """
     n_nodes = len(x_index)
     node = np.empty(w.numel(), dtype=int)

@@ -1,7 +1,7 @@
 """fatrop through CasADi: a structure-exploiting interior-point method for optimal control.
 
 With ``structure_detection: auto`` CasADi finds the stages from the stage-wise order of w and g
-that :func:`mgmpc.ocp.build_ocp` uses (also across the 4 -> 2 state change at a segment
+that :func:`mgmpc.mpc.ocp.build_ocp` uses (also across the 4 -> 2 state change at a segment
 boundary); it needs to know which constraints are equalities, passed as ``equality``.
 """
 

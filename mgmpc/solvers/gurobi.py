@@ -1,7 +1,7 @@
 """``solver=global``: the OCP solved to certified global optimality by Gurobi's spatial
 branch-and-bound (non-convex QCQP, ``NonConvex=2``).
 
-The NLP that :func:`mgmpc.ocp.build_ocp` builds is transcribed into a QCQP from its CasADi
+The NLP that :func:`mgmpc.mpc.ocp.build_ocp` builds is transcribed into a QCQP from its CasADi
 expressions (:class:`mgmpc.solvers.qcqp.QCQP`), so the problem is exactly the one the local
 backends solve: same variables, bounds, constraints and objective. Every solve builds a fresh
 Gurobi model from the coefficients at the current parameter value (a few milliseconds for these
@@ -20,13 +20,16 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import signal
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
+from mgmpc.solvers import ipopt
 from mgmpc.solvers.common import Evaluator, SolverBuildError, Structure
+from mgmpc.solvers.qcqp import QCQP
 
 BACKEND = "global"
 # Gurobi parameters; conf/solver/global.yaml repeats them for the reader and overrides any.
@@ -125,8 +128,6 @@ class GlobalQCQP:
         use_start: bool = False,
         polish: bool = True,
     ):
-        from mgmpc.solvers.qcqp import QCQP
-
         self.gp = gurobipy()
         self.use_start = use_start
         self.polisher = _polisher(nlp) if polish else None
@@ -253,12 +254,9 @@ class PersistentModel:
         code = int(model.Status)
         if code == gp.GRB.INTERRUPTED:
             # Gurobi takes SIGINT for itself while it optimises ("Interrupt request received")
-            # and returns: the user's Ctrl-C, which must end the run, not fail one solve
-            import signal
-
-            from mgmpc.interrupt import handle
-
-            handle(signal.SIGINT, None)
+            # and returns: the user's Ctrl-C, handed back to this process's own handler (a
+            # KeyboardInterrupt, or mgmpc's in a run) to end the run instead of failing a solve
+            signal.raise_signal(signal.SIGINT)
         name, unified = STATUS.get(code, (f"STATUS_{code}", "SOLVER_RET_UNKNOWN"))
         found = model.SolCount > 0
         if model.IsMIP:  # non-convex or with a disjunction: branch and bound
@@ -345,8 +343,6 @@ class GlobalEvaluator(Evaluator):
 
 def _polisher(nlp: dict) -> ca.Function:
     """IPOPT on the same NLP, silent, for refining certified solutions."""
-    from mgmpc.solvers import ipopt
-
     opts = ipopt.nlpsol_options({"tol": 1e-8, "max_iter": 200})
     return ca.nlpsol("polish", "ipopt", nlp, opts)
 

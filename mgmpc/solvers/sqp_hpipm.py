@@ -5,7 +5,7 @@ linear in the horizon (qrqp, the ``sqp`` backend's default, works on the whole s
 and grows much faster). CasADi's hpipm interface takes the stages as options ``N``, ``nx``,
 ``nu``, ``ng`` (per node: states, inputs, constraints besides the dynamics) with w ordered
 x_0, u_0, x_1, ... and g stage by stage, each stage's dynamics gap first: the layout of
-:func:`mgmpc.ocp.build_ocp`, sizes from :func:`mgmpc.solvers.common.stage_sizes`. The state
+:func:`mgmpc.mpc.ocp.build_ocp`, sizes from :func:`mgmpc.solvers.common.stage_sizes`. The state
 dimension may change between stages (4 -> 2 at the segment boundary).
 
 hpipm needs a convex QP: the obstacles make the Lagrangian's Hessian indefinite, so

@@ -1,12 +1,12 @@
 # Hydra's default logging of its own (launcher) lines, written above any progress bar
-# (mgmpc.progress.TqdmHandler) instead of into it.
+# (mgmpc.jobs.progress.TqdmHandler) instead of into it.
 version: 1
 formatters:
   simple:
     format: '[%(asctime)s][HYDRA] %(message)s'
 handlers:
   console:
-    class: mgmpc.progress.TqdmHandler
+    class: mgmpc.jobs.progress.TqdmHandler
     formatter: simple
     stream: ext://sys.stdout
 root:

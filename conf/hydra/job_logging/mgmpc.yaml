@@ -1,12 +1,12 @@
 # Hydra's default job logging, with the console lines written above any progress bar
-# (mgmpc.progress.TqdmHandler) instead of into it.
+# (mgmpc.jobs.progress.TqdmHandler) instead of into it.
 version: 1
 formatters:
   simple:
     format: '[%(asctime)s][%(name)s][%(levelname)s] - %(message)s'
 handlers:
   console:
-    class: mgmpc.progress.TqdmHandler
+    class: mgmpc.jobs.progress.TqdmHandler
     formatter: simple
     stream: ext://sys.stdout
   file:

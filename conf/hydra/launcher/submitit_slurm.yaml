@@ -4,7 +4,7 @@
 # minute, a few hundred MB. Set the cluster's values on the command line, e.g.
 #   python -m mgmpc -m experiment=montecarlo hydra/launcher=submitit_slurm \
 #     hydra.launcher.partition=cpu hydra.launcher.timeout_min=30 hydra.launcher.array_parallelism=64
-# Its launcher (mgmpc.slurm) waits for every task, also without SLURM accounting (squeue instead
+# Its launcher (mgmpc.jobs.slurm) waits for every task, also without SLURM accounting (squeue instead
 # of sacct), and ends with "sweep incomplete: ..." when tasks were cancelled, killed or ran out of
 # time. Resume by re-running with the same hydra.sweep.dir (on a file system the nodes share).
 _target_: hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher

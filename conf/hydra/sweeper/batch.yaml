@@ -1,5 +1,5 @@
 # @package hydra.sweeper
-# Batch mode (mgmpc/batch.py): the basic sweeper's runs (same configs, job numbers and run
+# Batch mode (mgmpc/jobs/batch.py): the basic sweeper's runs (same configs, job numbers and run
 # directories), `runs_per_task` closed loops per Hydra job of the launcher (auto: four tasks per
 # worker of the launcher, one task with the basic launcher). Each task composes one config per
 # distinct set of config groups with Hydra and derives its other runs from it; every run keeps

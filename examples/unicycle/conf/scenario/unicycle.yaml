@@ -1,5 +1,5 @@
 # The paper's obstacles with a unicycle as the detailed model (examples/unicycle/unicycle.py) and
-# the point mass as the coarse one, projected by mgmpc.projection.VehicleToPoint.
+# the point mass as the coarse one, projected by mgmpc.VehicleToPoint.
 name: unicycle
 plant_model: fine
 x0: [0.0, 0.0, 0.0, 0.0]
@@ -19,7 +19,7 @@ models:
     ci_lower: [-.inf, -5.0, -.inf, 0.0]    # X_CI: at rest
     ci_upper: [.inf, 5.0, .inf, 0.0]
   coarse:
-    _target_: mgmpc.models.SingleIntegrator
+    _target_: mgmpc.SingleIntegrator
     state_names: [p_x, p_y]
     input_names: [v_x, v_y]
     position: [0, 1]
@@ -28,6 +28,6 @@ models:
     input_lower: [-3.0, -3.0]
     input_upper: [3.0, 3.0]
 projections:
-  - {source: fine, target: coarse, _target_: mgmpc.projection.VehicleToPoint}
+  - {source: fine, target: coarse, _target_: mgmpc.VehicleToPoint}
 obstacles:
   - {name: circle, a: 1.5, b: 1.5, x: 10.0, y: -0.1}

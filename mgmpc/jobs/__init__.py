@@ -1,0 +1,1 @@
+"""Running many closed loops: batch tasks, SLURM, signals and interruption, progress bars."""

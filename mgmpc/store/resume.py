@@ -1,0 +1,226 @@
+"""Resumable, idempotent sweeps: a run's identity is its config, not its directory.
+
+A run is identified by its config hash (:func:`mgmpc.config.config_hash`, the resolved config
+without logging/Hydra) and the code version (:func:`code_version`). A job holds the lock of its
+run directory (:class:`mgmpc.files.DirLock`) from before it looks at the directory until its
+record is written, then:
+
+1. its directory holds a verified complete record of its identity
+   (:func:`mgmpc.store.records.verify_record`: every file present, whole and unchanged): returned as
+   it is, nothing runs;
+2. its directory holds a verified record of *another* config of the same code version (the
+   sweep's parameters were given in another order, or ``hydra.sweep.subdir`` names several jobs
+   alike): that record is moved, not deleted, into the sweep's pool
+   ``<sweep>/.mgmpc/pool/<identity>/``, where the job it belongs to finds it;
+3. anything else there (a run killed mid-way, a damaged record, a record of another code
+   version) is removed with a log line naming why, as are temporaries of processes of this host
+   that no longer run; temporaries of live processes are never touched;
+4. in a sweep, a verified record of its identity elsewhere in the sweep (the pool, or another
+   run directory whose lock is free) is moved into its directory and returned.
+
+Steps 2 and 4 run one job at a time (the sweep's index lock) over the index
+``<sweep>/.mgmpc/index.json`` (identity -> directory) that the launching process builds when
+the sweep starts (:func:`build_index`). Each identity's record therefore lives in exactly one
+directory: re-running a sweep never redoes a finished run and never leaves two records of one
+run for the report to count.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import logging
+import os
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from mgmpc.config import REPO
+from mgmpc.files import DirLock, remove_dead_temporaries, write_atomic
+from mgmpc.store.records import RECORD_FILES, SUMMARY, loads, verify_record
+
+log = logging.getLogger("mgmpc")
+
+ENV = "MGMPC_CODE_VERSION"
+STATE = ".mgmpc"  # the sweep's index, index lock and pool of displaced records
+INDEX = "index.json"
+
+
+def code_version() -> str:
+    """The code version a record must match to be reused.
+
+    The git commit (``HEAD``, when this process first asked) without a dirty flag, so that a
+    sweep resumed in a working tree with unrelated uncommitted edits still reuses its runs;
+    outside a git checkout, the installed ``mgmpc`` version. The ``MGMPC_CODE_VERSION``
+    environment variable overrides both (e.g. to resume a long sweep across a commit known not
+    to change results).
+    """
+    if os.environ.get(ENV):
+        return os.environ[ENV]
+    return _installed_version()
+
+
+@functools.cache
+def _installed_version() -> str:
+    """The commit of the code this process runs, looked up once: the code was imported then,
+    and a sweep's task would otherwise start git for every run."""
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return f"mgmpc-{metadata.version('mgmpc')}"
+
+
+def identity_key(config_hash: str, version: str) -> str:
+    """``<config hash>-<8 hex digits of the code version>``: a pool directory's name."""
+    return f"{config_hash}-{hashlib.sha256(version.encode()).hexdigest()[:8]}"
+
+
+def _key(summary: dict) -> str:
+    return identity_key(str(summary.get("config_hash")), str(summary.get("code_version")))
+
+
+def build_index(sweep_dir: Path) -> dict[str, str]:
+    """Write ``<sweep>/.mgmpc/index.json``: identity -> directory (relative) of every record
+    marked complete below ``sweep_dir``. Call it with the sweep's lock held, before any job runs.
+
+    Records are only listed here; a job verifies one before it takes it.
+    """
+    sweep_dir = Path(sweep_dir)
+    index: dict[str, str] = {}
+    for path in sorted(sweep_dir.rglob(SUMMARY)):
+        try:
+            data = loads(path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError):
+            continue
+        if isinstance(data, dict) and data.get("complete") is True and "config_hash" in data:
+            index.setdefault(_key(data), str(path.parent.relative_to(sweep_dir)))
+    _write_index(sweep_dir, index)
+    return index
+
+
+def _write_index(sweep_dir: Path, index: dict[str, str]) -> None:
+    (sweep_dir / STATE).mkdir(parents=True, exist_ok=True)
+    write_atomic(sweep_dir / STATE / INDEX, json.dumps(index, indent=1, sort_keys=True).encode())
+
+
+def _read_index(sweep_dir: Path) -> dict[str, str]:
+    try:
+        data = loads((sweep_dir / STATE / INDEX).read_text())
+    except (OSError, ValueError):
+        return build_index(sweep_dir)
+    return data if isinstance(data, dict) else build_index(sweep_dir)
+
+
+def _move_record(src: Path, dst: Path) -> None:
+    """Move the record files from ``src`` to ``dst``, ``summary.json`` last (renames)."""
+    dst.mkdir(parents=True, exist_ok=True)
+    for name in RECORD_FILES:  # SUMMARY is the last entry
+        if (src / name).exists():
+            os.replace(src / name, dst / name)
+
+
+def _clear(run_dir: Path, why: str | None) -> None:
+    present = [name for name in RECORD_FILES if (run_dir / name).exists()]
+    if present:
+        log.warning("%s: rerunning (%s); removing %s", run_dir, why or "no summary", present)
+        for name in present:
+            (run_dir / name).unlink(missing_ok=True)
+    stale = remove_dead_temporaries(run_dir)
+    if stale:
+        log.warning("%s: removed temporaries of processes that no longer run: %s", run_dir, stale)
+
+
+def completed(
+    run_dir: Path, config_hash: str, version: str, sweep_dir: Path | None = None
+) -> dict | None:
+    """The summary of a verified complete record of this identity, else ``None`` (see the
+    module docstring); the caller holds ``run_dir``'s lock.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The job's output directory.
+    config_hash : str
+        :func:`mgmpc.config.config_hash` of the job's config.
+    version : str
+        :func:`code_version` of the running code.
+    sweep_dir : Path, optional
+        The sweep the job belongs to: its other records are searched and its pool used.
+    """
+    run_dir = Path(run_dir)
+    own, problem = verify_record(run_dir)
+    if own is not None:
+        if own.get("config_hash") == config_hash and own.get("code_version") == version:
+            return own
+        if own.get("code_version") != version:
+            problem, own = f"record of code {own.get('code_version')}, running {version}", None
+        elif sweep_dir is None:  # a single run directory reused for another config
+            problem, own = f"record of config {own.get('config_hash')}, job is {config_hash}", None
+    if sweep_dir is None:
+        _clear(run_dir, problem)
+        return None
+    # own: None, or a verified record of another config of this code version
+    sweep_dir, key = Path(sweep_dir), identity_key(config_hash, version)
+    with DirLock(sweep_dir / STATE, "index", wait=True):
+        index = _read_index(sweep_dir)
+        if own is not None:
+            pool = sweep_dir / STATE / "pool" / _key(own)
+            log.info("%s: record of config %s moved to %s", run_dir, own["config_hash"], pool)
+            _move_record(run_dir, pool)
+            index[_key(own)] = str(pool.relative_to(sweep_dir))
+        _clear(run_dir, problem)
+        found = _take(sweep_dir, index.get(key), run_dir, key)
+        if found is not None:
+            index[key] = str(run_dir.relative_to(sweep_dir))
+        if own is not None or found is not None:  # a fresh job changes nothing
+            _write_index(sweep_dir, index)
+    return found
+
+
+def _take(sweep_dir: Path, where: str | None, run_dir: Path, key: str) -> dict | None:
+    """Move the verified record of identity ``key`` from ``where`` into ``run_dir``."""
+    if where is None:
+        return None
+    src = (sweep_dir / where).resolve()
+    if src == run_dir.resolve() or not src.is_relative_to(sweep_dir.resolve()):
+        return None  # the index is data: it never points outside its sweep
+    pooled = src.parent == (sweep_dir / STATE / "pool").resolve()
+    lock = None if pooled else DirLock(src, "run")
+    try:
+        if lock is not None:
+            lock.acquire()
+    except OSError:  # LockedError: a job is running there; this one runs again, never waits
+        return None
+    try:
+        data, _ = verify_record(src)
+        if data is None or _key(data) != key:
+            return None
+        _move_record(src, run_dir)
+        log.info("%s: complete record of this config found in %s, moved here", run_dir, src)
+        if pooled:
+            try:
+                src.rmdir()
+            except OSError:
+                pass
+        return data
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def kept(sweep_dir: Path) -> tuple[int, int]:
+    """What an interrupt kept below ``sweep_dir``: verified complete records, and records
+    marked incomplete (interrupted runs, which a resumed sweep runs again)."""
+    complete = incomplete = 0
+    for path in Path(sweep_dir).rglob(SUMMARY):
+        if verify_record(path.parent)[0] is not None:
+            complete += 1
+        else:
+            try:
+                incomplete += loads(path.read_text()).get("complete") is False
+            except (OSError, ValueError, AttributeError):
+                pass
+    return complete, incomplete

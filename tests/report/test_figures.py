@@ -1,0 +1,238 @@
+"""Every report figure reads at a glance: each visible axes has both labels, no offset or
+scientific factor on its ticks, and a Table I row keeps its colour across figures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.colors import to_hex
+
+from mgmpc.report.bench.core import scaling_plot
+from mgmpc.report.style import ROW_COLORS, row_color, short_labels
+from mgmpc.report.sweep import figures
+from mgmpc.report.sweep.tables import TABLE1_ROWS
+
+OBSTACLES = [{"x": 10.0, "y": -0.1, "a": 1.5, "b": 1.5}, {"x": 15.2, "y": 1.3, "a": 5.0, "b": 1.4}]
+TARGET = [20.0, 0.0]
+
+
+def check_axes(fig) -> None:
+    """Labels present and no offset text on every visible axes (colour bars: their own label)."""
+    checked = 0
+    for ax in fig.axes:
+        if not ax.axison:
+            continue
+        checked += 1
+        if ax.get_label() == "<colorbar>":
+            assert ax.get_ylabel() or ax.get_xlabel(), "colour bar without label"
+        else:
+            assert ax.get_xlabel(), f"no x label on {ax.get_title()!r}"
+            assert ax.get_ylabel(), f"no y label on {ax.get_title()!r}"
+        for axis in (ax.xaxis, ax.yaxis):
+            assert axis.get_offset_text().get_text() == "", ax.get_title()
+    assert checked
+
+
+def _run_dir(tmp_path, name: str, side: float):
+    """A run directory with a 50-step path passing above (side > 0) or below the circle."""
+    run_dir = tmp_path / name
+    run_dir.mkdir()
+    px = np.linspace(0.0, 20.0, 51)
+    py = side * 2.5 * np.sin(np.pi * px / 20.0)
+    pd.DataFrame(
+        {"x_p_x": px[:-1], "x_p_y": py[:-1], "x_next_p_x": px[1:], "x_next_p_y": py[1:]}
+    ).to_parquet(run_dir / "steps.parquet")
+    return str(run_dir)
+
+
+@pytest.fixture
+def table1_runs(tmp_path):
+    rows = list(TABLE1_ROWS)
+    runs = pd.DataFrame(
+        [
+            {"controller": r, "guess": g, "method": g, "run_dir": _run_dir(tmp_path, f"{r}_{g}", s)}
+            for r in rows
+            for g, s in (("shifted", 1.0), ("hold", -1.0))
+        ]
+    )
+    table = pd.DataFrame(
+        {"controller": rows, "cost": np.linspace(5500.0, 5600.0, 7), "side": ["above"] * 7}
+    )
+    return table, runs
+
+
+def test_trajectories_and_guess_paths(table1_runs, tmp_path):
+    table, runs = table1_runs
+    shifted = runs[runs["guess"] == "shifted"]
+    fig = figures.trajectories(
+        table, shifted, OBSTACLES, TARGET, 5.0, tmp_path / "t.png", "initial guess 'shifted'"
+    )
+    check_axes(fig)
+    for ax in fig.axes:  # the whole corridor |p_y| <= 5 is on every map
+        lo, hi = ax.get_ylim()
+        assert lo < -5.0 and hi > 5.0
+    top = fig.axes[0]
+    colours = {line.get_label(): to_hex(line.get_color()) for line in top.get_lines()}
+    for row in figures.FIG2_ROWS:
+        assert colours[row] == ROW_COLORS[row]
+    widths = [ln.get_linewidth() for ln in top.get_lines() if ln.get_label() in figures.FIG2_ROWS]
+    assert widths == sorted(widths, reverse=True)  # widest first: coinciding paths stay visible
+    check_axes(figures.guess_paths(runs, OBSTACLES, TARGET, 5.0, tmp_path / "g.png"))
+    assert (tmp_path / "t.png").stat().st_size > 0 and (tmp_path / "g.png").stat().st_size > 0
+
+
+def _groups() -> pd.DataFrame:
+    rng = np.random.default_rng(0)
+    rows = [
+        {"controller": c, "guess.strategy": g, "controller.params.k_s": k}
+        for c in ("proposed", "gran", "h_standard")
+        for g in ("shifted", "multistart")
+        for k in (5, 10)
+    ]
+    t = pd.DataFrame(rows)
+    t["cost_mean"] = 5549.4776 + rng.normal(0, 1e-5, len(t))  # rounding noise only
+    t["solve_ms_mean"] = rng.uniform(1, 60, len(t))
+    return t
+
+
+def test_pareto_plot(tmp_path):
+    t = _groups()
+    keys = ["controller", "guess.strategy", "controller.params.k_s"]
+    fig = figures.plot_pareto(t, keys, tmp_path / "p.png", "contended cores")
+    check_axes(fig)
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "log"  # solve times spanning more than 5x
+    colours = {to_hex(c) for coll in ax.collections for c in coll.get_edgecolors()}
+    assert {ROW_COLORS["proposed"], ROW_COLORS["gran"], ROW_COLORS["standard_n10"]} <= colours
+
+
+def _heatmap_runs(keys: dict[str, tuple], noise: float) -> pd.DataFrame:
+    """One run per combination of ``keys``; the costs differ by multiples of ``noise``."""
+    grid = pd.MultiIndex.from_product(list(keys.values()), names=list(keys)).to_frame(index=False)
+    runs = grid.rename(columns={k: f"ov.{k}" for k in keys}).assign(status="ok")
+    runs["cost"] = 5549.477 + noise * np.arange(len(runs))
+    runs["solve_ms_mean"] = 2.0 + np.arange(len(runs)) % 7
+    return runs
+
+
+def test_heatmaps_of_three_keys_share_one_scale_without_offset():
+    keys = {
+        "controller": ("proposed", "gran"),
+        "controller.segments.0.terminal_set": ("ci", "none"),
+        "controller.segments.1.terminal_set": ("ci", "none"),
+        "guess.strategy": ("shifted", "multistart"),
+    }
+    figs = figures.heatmaps(_heatmap_runs(keys, 1e-7), list(keys))  # rounding noise only
+    assert list(figs) == ["cost", "solve_ms_mean"]
+    for fig in figs.values():
+        fig.canvas.draw()
+        check_axes(fig)
+        panels = [ax for ax in fig.axes if ax.axison and ax.get_label() != "<colorbar>"]
+        assert len(panels) == 2 * 3  # controllers x pairs of keys
+        for ax in panels:  # the two terminal_set keys are told apart
+            assert ax.get_xlabel() != ax.get_ylabel()
+        assert sum(ax.get_label() == "<colorbar>" for ax in fig.axes) == 1  # one shared scale
+
+
+def test_heatmaps_of_one_pair_wrap_into_rows():
+    keys = {"controller": TABLE1_ROWS, "guess.strategy": ("hold", "shifted"), "speed": (1, 2, 3)}
+    for fig in figures.heatmaps(_heatmap_runs(keys, 1.0), list(keys)).values():
+        fig.canvas.draw()
+        check_axes(fig)
+        w, h = fig.get_size_inches()
+        assert w > h  # seven panels in rows of four, not a one-column strip
+        titles = {ax.get_title(): ax.title.get_color() for ax in fig.axes if ax.get_title()}
+        assert to_hex(titles["gran"]) == ROW_COLORS["gran"]
+
+
+def test_montecarlo_plot(tmp_path):
+    rng = np.random.default_rng(1)
+    frame = pd.DataFrame(
+        {
+            "cost_ratio_proposed_standard": rng.normal(0.98, 0.02, 50),
+            "time_ratio_proposed_gran": rng.lognormal(0, 0.3, 50),
+            "path_changed_proposed_vs_standard": rng.integers(0, 2, 50).astype(float),
+        }
+    )
+    stats = pd.DataFrame(
+        [
+            {
+                "quantity": q,
+                "mean": frame[q].mean(),
+                "mean_ci_low": frame[q].mean() - 0.01,
+                "mean_ci_high": frame[q].mean() + 0.01,
+                "median": frame[q].median(),
+            }
+            for q in frame.columns
+        ]
+    )
+    fig = figures.plot_montecarlo(
+        {"per_scenario": frame, "stats": stats, "rejected": 2}, tmp_path / "m.png"
+    )
+    check_axes(fig)
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        [0.2188232194149646],  # one scenario: np.geomspace(a, a, 30) has edges that step back
+        [0.2188232194149646, 0.2188232194149646 * (1 + 1e-15)],
+        [],
+    ],
+    ids=["one-scenario", "equal-ratios", "none"],
+)
+def test_montecarlo_plot_degenerate_ratios(tmp_path, values):
+    frame = pd.DataFrame({"time_ratio_proposed_gran": pd.Series(values, dtype=float)})
+    m = frame["time_ratio_proposed_gran"].mean() if values else np.nan
+    stats = pd.DataFrame(
+        [
+            {
+                "quantity": "time_ratio_proposed_gran",
+                "mean": m,
+                "mean_ci_low": np.nan,
+                "mean_ci_high": np.nan,
+                "median": m,
+            }
+        ]
+    )
+    fig = figures.plot_montecarlo(
+        {"per_scenario": frame, "stats": stats, "rejected": 0}, tmp_path / "m.png"
+    )
+    assert (tmp_path / "m.png").is_file()
+    assert fig.axes[0].get_title()
+
+
+def test_scaling_plot(tmp_path):
+    df = pd.DataFrame(
+        {
+            "backend": ["ipopt"] * 3 + ["fatrop"] * 3,
+            "n_vars": [76, 150, 300] * 2,
+            "median_ms": [4.0, 6.0, 7.0, 0.7, 1.5, 3.0],
+        }
+    )
+    check_axes(scaling_plot(df, {"ipopt": 0.4, "fatrop": 1.1}, tmp_path / "s.png", "hold"))
+
+
+def test_row_colours_and_labels():
+    assert len(set(ROW_COLORS.values())) == len(ROW_COLORS) == len(TABLE1_ROWS)
+    assert row_color("h_proposed") == ROW_COLORS["proposed"]
+    seen: list[str] = []
+    assert row_color("mine", seen) != row_color("yours", seen)
+    assert short_labels(
+        ["guess.strategy", "a.segments.0.terminal_set", "a.segments.1.terminal_set"]
+    ) == {
+        "guess.strategy": "strategy",
+        "a.segments.0.terminal_set": "segments.0.terminal_set",
+        "a.segments.1.terminal_set": "segments.1.terminal_set",
+    }
+
+
+def test_marker_classes_name_a_missing_value():
+    """A key a part of the sweep does not set (the global rows have no initial guess) is "–",
+    not a crash of the join (pandas keeps NaN through ``astype(str)``)."""
+    from mgmpc.report.sweep.figures import _variants
+
+    table = pd.DataFrame({"guess.strategy": ["hold", None], "experiment": ["table1", np.nan]})
+    combo, title = _variants(table, ["guess.strategy", "experiment"])
+    assert combo.tolist() == ["hold / table1", "– / –"] and " / " in title
