@@ -120,7 +120,7 @@ BENCH_OPTS := -v -p no:cacheprovider -o addopts=--strict-markers --benchmark-onl
 bench: $(STAMP)
 	$(BENCH_ENV) $(PY) -m pytest $(BENCH_FILES) $(BENCH_OPTS) --benchmark-autosave \
 		--benchmark-json=$(BENCH_DIR)/latest.json
-	$(PY) -m mgmpc.report.bench.core $(BENCH_DIR)/latest.json
+	$(PY) -m mgmpc.report.bench $(BENCH_DIR)/latest.json
 
 ## The regression gate: single solves and closed loops (every row x backend) against the last
 ## saved run (reports/bench/latest.json, from `make bench`); fails on a median regression over

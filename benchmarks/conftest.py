@@ -4,7 +4,7 @@ Every problem is built once per session and per backend (as in a run: never per 
 single-solve benchmarks replay the OCPs of a reference closed loop (IPOPT, default initial guess):
 the plant state *and* the initial guess of each recorded solve, so every backend solves the
 identical problems. Per-round measurements go into ``benchmark.extra_info`` for the report
-(``python -m mgmpc.report.bench.core``).
+(``python -m mgmpc.report.bench``).
 
 Every benchmark runs through :func:`calibrated`: a fixed workload is timed right before and after
 each round, so that ``make bench-compare`` can compare runs also in units of the machine's speed at

@@ -28,7 +28,8 @@ from mgmpc.files import (
     temporary_path,
     write_atomic,
 )
-from mgmpc.report.bench.core import DEFAULT_JSON, table1_effort
+from mgmpc.report.bench.common import DEFAULT_JSON
+from mgmpc.report.bench.effort import table1_effort
 from mgmpc.report.sweep.figures import guess_paths, trajectories
 from mgmpc.report.sweep.readme import bench_note, render_readme
 from mgmpc.report.sweep.scan import Scan, run_config, scan_sweep

@@ -7,7 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from mgmpc.report.bench.core import fmincon_inputs, load, per_iteration_fits, render
+from mgmpc.report.bench.common import load
+from mgmpc.report.bench.fmincon import fmincon_inputs, per_iteration_fits
+from mgmpc.report.bench.render import render
 from mgmpc.report.sweep.tables import TABLE1_ROWS
 
 ROWS = list(TABLE1_ROWS)
@@ -151,7 +153,7 @@ def test_vehicle_section_states_the_ratio_and_the_target(tmp_path, vehicle_s, me
     main_run.write_text(json.dumps({"benchmarks": []}))
     extra.write_text(json.dumps({"datetime": "2026-12-15T09:04:15", "benchmarks": [
         vehicle_benchmark("paper", 1e-3), vehicle_benchmark("vehicle", vehicle_s)]}))  # fmt: skip
-    from mgmpc.report.bench.core import main
+    from mgmpc.report.bench.__main__ import main
 
     assert main([str(main_run), "--extra", str(extra), "--out", str(tmp_path)]) == 0
     text = (tmp_path / "bench.md").read_text()
@@ -162,7 +164,7 @@ def test_vehicle_section_states_the_ratio_and_the_target(tmp_path, vehicle_s, me
 
 
 def test_overhead_section_shows_every_phase_before_and_now(tmp_path, monkeypatch):
-    import mgmpc.report.bench.core as bench
+    import mgmpc.report.bench.overhead as bench
 
     for name, scale in (("before", 1.0), ("now", 0.5)):
         modes = ("basic", "joblib") if name == "before" else ("basic", "batch_joblib")

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 from matplotlib.colors import to_hex
 
-from mgmpc.report.bench.core import scaling_plot
+from mgmpc.report.bench.scaling import scaling_plot
 from mgmpc.report.style import ROW_COLORS, row_color, short_labels
 from mgmpc.report.sweep import figures
 from mgmpc.report.sweep.tables import TABLE1_ROWS

@@ -158,7 +158,7 @@ def table1(runs: pd.DataFrame, paper: dict, guess: str) -> pd.DataFrame:
 
 def with_bench_effort(t: pd.DataFrame, bench: dict | None) -> pd.DataFrame:
     """``t`` with the effort of every row from ``make bench`` (% of standard_n10 and its 95 %
-    interval, :func:`mgmpc.report.bench.core.table1_effort`; NaN without a bench run)."""
+    interval, :func:`mgmpc.report.bench.effort.table1_effort`; NaN without a bench run)."""
     rows = (bench or {}).get("rows", {})
     t = t.copy()
     for i, col in enumerate(BENCH_COLUMNS):
