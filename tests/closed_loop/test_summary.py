@@ -287,7 +287,7 @@ def test_a_changed_report_does_not_make_the_code_dirty(tmp_path):
     (tmp_path / "reports" / "table1.md").write_text("v2\n")
     (tmp_path / "README.md").write_text("v2\n")
     assert records._git_sha(tmp_path) == sha
-    (tmp_path / "mgmpc" / "ocp.py").write_text("v2\n")
+    (tmp_path / "mgmpc" / "mpc" / "ocp.py").write_text("v2\n")
     assert records._git_sha(tmp_path) == sha + "-dirty"
 
 

@@ -45,7 +45,11 @@ def test_code_version_outside_a_git_checkout_is_the_package_version(monkeypatch)
     assert code_version() == "mgmpc-0.1.0"
     assert code_version() == "mgmpc-0.1.0"  # and only once
     ((cmd, cwd, check),) = calls
-    assert cmd == ["git", "rev-parse", "HEAD"] and check and (cwd / "mgmpc" / "resume.py").is_file()
+    assert (
+        cmd == ["git", "rev-parse", "HEAD"]
+        and check
+        and (cwd / "mgmpc" / "store" / "resume.py").is_file()
+    )
     monkeypatch.setattr(resume.subprocess, "run", lambda *a, **kw: (_ for _ in ()).throw(OSError))
     resume._installed_version.cache_clear()
     assert code_version() == "mgmpc-0.1.0"
