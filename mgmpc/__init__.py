@@ -18,6 +18,7 @@ import importlib
 
 _EXPORTS = {
     "Model": "mgmpc.problem.models",
+    "PredictionModel": "mgmpc.problem.models",
     "LinearModel": "mgmpc.problem.models",
     "NonlinearModel": "mgmpc.problem.models",
     "DoubleIntegrator": "mgmpc.problem.models",
@@ -32,6 +33,7 @@ _EXPORTS = {
     "Horizon": "mgmpc.mpc.horizon",
     "build_horizon": "mgmpc.mpc.horizon",
     "build_ocp": "mgmpc.mpc.ocp",
+    "Backend": "mgmpc.solvers.common",
     "run_closed_loop": "mgmpc.closed_loop.loop",
     "steps_frame": "mgmpc.closed_loop.summary",
     "summarize": "mgmpc.closed_loop.summary",

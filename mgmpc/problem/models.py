@@ -20,6 +20,7 @@ raises :class:`~mgmpc.config.ConfigError` naming the argument in one line.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -66,6 +67,54 @@ def _weights(key: str, diag, n: int) -> np.ndarray:
     return arr
 
 
+@runtime_checkable
+class PredictionModel(Protocol):
+    """The contract of a model, as the horizon, the OCP, the guesses, the loop and Theorem 1's
+    check use it. :class:`Model` implements it; a model of your own subclasses :class:`Model`
+    (configs may name only its subclasses by ``_target_``) or one of its children and
+    implements :meth:`discrete_expr`."""
+
+    name: str
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    position: tuple[int, int]  # indices of (p_x, p_y) in the state
+    state_lower: np.ndarray
+    state_upper: np.ndarray
+    input_lower: np.ndarray
+    input_upper: np.ndarray
+    Q: np.ndarray  # diagonal of the base stage weight of the state
+    R: np.ndarray  # ... of the input
+    ci_lower: np.ndarray  # the control-invariant set as bounds on the state
+    ci_upper: np.ndarray
+    ci_input_zero: bool  # the CI set also fixes the segment's last input to zero
+
+    @property
+    def nx(self) -> int: ...
+
+    @property
+    def nu(self) -> int: ...
+
+    def discrete(self) -> ca.Function:
+        """``f(x, u, dt) -> x_next`` as a CasADi Function (numbers and symbols alike)."""
+        ...
+
+    def step(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        """One step in NumPy (the plant)."""
+        ...
+
+    def ci_input(self, x, dt: float):
+        """An input within bounds that keeps (or drives) the state in the CI set."""
+        ...
+
+    def state_on_path(self, x: np.ndarray, position: np.ndarray, velocity: np.ndarray):
+        """The state at a planar position with a planar velocity (homotopy guesses)."""
+        ...
+
+    def at_rest(self, x: np.ndarray) -> np.ndarray:
+        """``x`` at rest where it is."""
+        ...
+
+
 class Model:
     """A prediction model (or plant): dimensions, bounds, base weights, CI set, discrete map.
 
@@ -86,6 +135,8 @@ class Model:
     name : str
         Name in the scenario (set by :func:`mgmpc.problem.scenario.build_scenario`).
 
+    Notes
+    -----
     Subclasses implement :meth:`discrete_expr`; they may refine :meth:`ci_input`,
     :meth:`state_on_path` and :meth:`at_rest`.
     """
@@ -374,6 +425,8 @@ class KinematicBicycle(NonlinearModel):
     **kwargs
         Those of :class:`NonlinearModel` (4 state names, 2 input names; no ``ode``).
 
+    Notes
+    -----
     The CI-keeping input steers straight and brakes as hard as the bounds allow towards
     standstill: from a state with psi = 0 it keeps psi = 0 and reaches v = 0 (see
     :meth:`ci_input`).

@@ -1,9 +1,9 @@
 """Solver backends: each module builds a CasADi ``nlpsol`` from the NLP and its config options.
 
-``SOLVERS`` maps the names accepted in ``solver.name`` to their build functions
-``build(nlp, options, structure=None)``, which return a CasADi Function or (``fatrop_c``,
-``global``, ``fmincon_like``, ``slsqp``) an object with ``evaluator(lbx, ubx, lbg, ubg)`` (see
-:func:`mgmpc.solvers.common.evaluator`).
+``SOLVERS`` maps the names accepted in ``solver.name`` to their modules, each a
+:class:`~mgmpc.solvers.common.Backend`: ``build(nlp, options, structure=None)`` returns a
+CasADi Function or (``fatrop_c``, ``global``, ``fmincon_like``, ``slsqp``) a
+:class:`~mgmpc.solvers.common.Solver` with ``evaluator(lbx, ubx, lbg, ubg)``.
 ``structure`` carries what structure-exploiting backends need beyond the NLP itself
 (:class:`Structure`); backends that do not need it ignore it.
 A backend that cannot be built raises :class:`SolverBuildError` (a one-line
@@ -14,8 +14,6 @@ single-shooting NLP (:func:`check_transcription`); the others take either.
 """
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import casadi as ca
 
@@ -30,20 +28,28 @@ from mgmpc.solvers import (
     sqp,
     sqp_hpipm,
 )
-from mgmpc.solvers.common import SolverBuildError, Structure, plain
+from mgmpc.solvers.common import Backend, Solver, SolverBuildError, Structure, plain
 
-__all__ = ["SOLVERS", "SolverBuildError", "Structure", "build_solver", "check_transcription"]
+__all__ = [
+    "SOLVERS",
+    "Backend",
+    "Solver",
+    "SolverBuildError",
+    "Structure",
+    "build_solver",
+    "check_transcription",
+]
 
-SOLVERS: dict[str, Callable[..., ca.Function]] = {
-    "ipopt": ipopt.build,
-    "fatrop": fatrop.build,
-    "sqp": sqp.build,
-    "codegen": codegen.build,
-    "fatrop_c": fatrop_c.build,
-    "sqp_hpipm": sqp_hpipm.build,
-    "global": gurobi.build,
-    "fmincon_like": fmincon_like.build,
-    "slsqp": slsqp.build,
+SOLVERS: dict[str, Backend] = {
+    "ipopt": ipopt,
+    "fatrop": fatrop,
+    "sqp": sqp,
+    "codegen": codegen,
+    "fatrop_c": fatrop_c,
+    "sqp_hpipm": sqp_hpipm,
+    "global": gurobi,
+    "fmincon_like": fmincon_like,
+    "slsqp": slsqp,
 }
 
 
@@ -82,4 +88,4 @@ def build_solver(
     """
     if name not in SOLVERS:
         raise SolverBuildError(f"solver {name}: unknown backend, expected one of {sorted(SOLVERS)}")
-    return SOLVERS[name](nlp, plain(options), structure)
+    return SOLVERS[name].build(nlp, plain(options), structure)

@@ -1,11 +1,12 @@
-"""What every backend shares: the build error, the structure hint, CasADi error condensing."""
+"""What every backend shares: its contract (:class:`Backend`, :class:`Solver`,
+:class:`Evaluator`), the build error, the structure hint, CasADi error condensing."""
 
 from __future__ import annotations
 
 import re
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -142,13 +143,13 @@ def nlpsol(backend: str, plugin: str, problem: Any, opts: dict) -> ca.Function:
         raise SolverBuildError(f"solver {backend}: {condense(exc)}") from None
 
 
-class Evaluator:
+class Evaluator(Protocol):
     """Repeated solves of one built solver with fixed bounds, at the lowest call overhead.
 
     ``x0`` and ``p`` are NumPy arrays to fill before :meth:`run`; ``x``, ``f``, ``g`` hold the
     solution after it. :meth:`run` returns the solver's own wall time (s), :meth:`stats` the
     solver's statistics of the last run (``success``, ``return_status``,
-    ``unified_return_status``, ``iter_count``).
+    ``unified_return_status``, ``iter_count``, and the keys of :attr:`extra_stats`).
     """
 
     x0: np.ndarray
@@ -159,11 +160,37 @@ class Evaluator:
     # keys of stats() beyond the common ones that go into the records (steps.parquet: solver_*)
     extra_stats: tuple[str, ...] = ()
 
-    def run(self) -> float:
-        raise NotImplementedError
+    def run(self) -> float: ...
 
-    def stats(self) -> dict:
-        raise NotImplementedError
+    def stats(self) -> dict: ...
+
+
+@runtime_checkable
+class Solver(Protocol):
+    """A backend's own built solver, where it is not a CasADi ``nlpsol`` Function."""
+
+    def evaluator(self, lbx, ubx, lbg, ubg) -> Evaluator:
+        """The :class:`Evaluator` of this solver for fixed bounds of w and g."""
+        ...
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """The contract of a solver backend (a module of :mod:`mgmpc.solvers`, registered by name
+    in :data:`mgmpc.solvers.SOLVERS` and :data:`mgmpc.config.SOLVER_NAMES`).
+
+    ``build(nlp, options, structure)`` takes the NLP as CasADi symbols (``nlp`` with keys ``x``,
+    ``p``, ``f``, ``g``: every backend solves the same problem), the backend's options from
+    ``conf/solver/<name>.yaml`` as plain data, and the stage structure the OCP knows
+    (:class:`Structure`, which a backend that does not need it ignores). It returns a CasADi
+    Function with nlpsol's signature, or a :class:`Solver`. A backend that cannot be built, or
+    an option it does not know or accept, raises :class:`SolverBuildError` with one line
+    naming the backend and what is wrong, before anything is solved.
+    """
+
+    def build(
+        self, nlp: dict, options: dict, structure: Structure | None = None
+    ) -> ca.Function | Solver: ...
 
 
 class FunctionEvaluator(Evaluator):
