@@ -22,7 +22,7 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare mutation clean
+.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint docs bench bench-compare mutation clean
 
 install: $(STAMP)
 
@@ -184,5 +184,10 @@ lint: $(STAMP)
 	$(PY) -m ruff format --check mgmpc hydra_plugins tests benchmarks tools
 	$(VENV)/bin/lint-imports --no-logo
 
+## The documentation site (docs/, mkdocs.yml) into site/; --strict: a broken link or a missing
+## API reference fails the build
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 clean:
-	rm -rf runs outputs multirun mutants .pytest_cache .ruff_cache .hypothesis .benchmarks
+	rm -rf runs outputs multirun mutants site .pytest_cache .ruff_cache .hypothesis .benchmarks

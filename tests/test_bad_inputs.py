@@ -571,14 +571,14 @@ def test_a_damaged_run_is_excluded_loudly_by_the_report(small_sweep, tmp_path):
     assert [e["run"] for e in excluded] == [victim.name] and reason in excluded[0]["reason"]
 
 
-def test_the_readme_states_the_number_of_cases():
-    """README.md ("Bad input, faults and interruptions") says how many bad inputs this file
-    checks; a case added or removed here without it makes the README untrue."""
+def test_the_docs_state_the_number_of_cases():
+    """docs/faults.md ("Bad input, faults and interruptions") says how many bad inputs this file
+    checks; a case added or removed here without it makes the page untrue."""
     import re
 
     from conftest import ROOT
 
     ids = [c[0] for c in RUN_CASES] + FS_CASES + [c[0] for c in REPORT_CASES] + DAMAGE_IDS
     ids += REPORT_ENV_CASES
-    (stated,) = re.findall(r"checks (\d+) bad inputs", (ROOT / "README.md").read_text())
+    (stated,) = re.findall(r"checks (\d+) bad inputs", (ROOT / "docs" / "faults.md").read_text())
     assert len(set(ids)) == len(ids) == int(stated)

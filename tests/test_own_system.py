@@ -1,5 +1,5 @@
 """Your own system: nonlinear models, function projections, moving obstacles, plant-model
-mismatch, the vehicle scenario and the Python API (including the README's example, verbatim)."""
+mismatch, the vehicle scenario and the Python API (including the docs' example, verbatim)."""
 
 from __future__ import annotations
 
@@ -158,14 +158,17 @@ def test_global_backend_refuses_the_nonlinear_vehicle_in_one_line():
     assert "\n" not in str(err.value)
 
 
-def test_readme_python_example_runs_verbatim():
-    text = (ROOT / "README.md").read_text()
+def test_the_docs_python_example_runs_verbatim(capsys):
+    text = (ROOT / "docs" / "own-system.md").read_text()
     block = re.search(r"<!-- example:python -->\s*```python\n(.*?)```", text, re.S)
-    assert block, "README has no '<!-- example:python -->' block"
+    assert block, "docs/own-system.md has no '<!-- example:python -->' block"
     code = block.group(1)
-    assert len(code.strip().splitlines()) < 30
+    assert len(code.strip().splitlines()) < 35
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    exec(compile(code, "docs/own-system.md", "exec"), namespace)
+    assert re.search(
+        r"V\* = \d+\.\d, side (above|below|none), \d+ failed solves", capsys.readouterr().out
+    )
     steps = namespace["steps"]
     assert len(steps) == 50 and steps["success"].all()
     assert abs(steps["x_next_p_x"].iloc[-1] - 20.0) < 0.5  # it reached the target

@@ -249,7 +249,7 @@ def test_a_failing_report_leaves_the_previous_one_as_it_was(sweep, tmp_path, mon
 
 
 def _arrow_type(t) -> str:
-    """``list<element: large_string>`` -> ``list<string>``: the README's spelling."""
+    """``list<element: large_string>`` -> ``list<string>``: the docs' spelling."""
     return re.sub(r"element: |large_", "", str(t))
 
 
@@ -268,9 +268,9 @@ def test_results_parquet_is_typed_and_documented(report):
     rows = table.to_pandas()
     assert rows["reached"].map(type).eq(bool).all()
     assert {tuple(s) for s in rows["segments"]} >= {("detailed:10×0.2", "coarse:3×0.4")}
-    readme = (ROOT / "README.md").read_text()
+    page = (ROOT / "docs" / "reading-the-report.md").read_text()
     for name, kind, _, _ in SCHEMA:
-        assert f"| `{name}` | {kind} |" in readme, name
+        assert f"| `{name}` | {kind} |" in page, name
 
 
 def test_every_segment_of_a_long_horizon_is_listed():
