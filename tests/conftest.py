@@ -49,6 +49,32 @@ def pytest_collection_modifyitems(config, items):
     items[:] = [i for i in items if i.path.name in keep]
 
 
+# Where mgmpc writes when a test forgets hydra.run.dir / hydra.sweep.dir (conf/config.yaml and the
+# presets' defaults, relative to the repository, where run_python starts every process)
+DEFAULT_OUTPUTS = ("runs", "outputs", "multirun")
+
+
+def _outputs_in_repo() -> set[str]:
+    """The directories two levels below :data:`DEFAULT_OUTPUTS` in the repository
+    (``runs/<preset>/<stamp>``): what a test writing outside its tmp dir leaves behind."""
+    found = set()
+    for top in DEFAULT_OUTPUTS:
+        for child in (ROOT / top).glob("*"):
+            found.add(str(child.relative_to(ROOT)))
+            found.update(str(p.relative_to(ROOT)) for p in child.glob("*"))
+    return found
+
+
+@pytest.fixture(autouse=True)
+def no_output_in_the_repository():
+    """Every test writes into its tmp dirs only: fail the test that leaves a run or sweep
+    directory under the repository's ``runs/`` (or Hydra's ``outputs/``, ``multirun/``)."""
+    before = _outputs_in_repo()
+    yield
+    new = sorted(_outputs_in_repo() - before)
+    assert not new, f"the test wrote into the repository: {new} (give it hydra.*.dir=<tmp>)"
+
+
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", help="rewrite tests/golden/ files")
 

@@ -92,10 +92,11 @@ def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
 
 
 @pytest.mark.parametrize("value", ["0", "true", "many"])
-def test_runs_per_task_must_be_a_positive_integer_or_auto(value):
+def test_runs_per_task_must_be_a_positive_integer_or_auto(value, tmp_path):
     proc = run_python(
-        "-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], f"hydra.sweeper.runs_per_task={value}"
-    )
+        "-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], f"hydra.sweeper.runs_per_task={value}",
+        f"hydra.sweep.dir={tmp_path}",
+    )  # fmt: skip
     assert proc.returncode == 2
     assert "hydra.sweeper.runs_per_task: must be an integer >= 1 or 'auto', got" in proc.stderr
     assert "Traceback" not in proc.stderr
