@@ -23,8 +23,25 @@ ROW_COLORS = {
     "gran": "#1f77b4",
     "proposed": "#2ca02c",
 }
-# Controllers of other presets drawn as the row they derive from (conf/controller/h_*.yaml).
-ALIASES = {"h_proposed": "proposed", "h_gran": "gran", "h_standard": "standard_n10"}
+# Controllers of other presets drawn as the row they derive from (conf/controller/h_*.yaml), and
+# the vehicle rows (conf/controller/vehicle/, by choice or by name) as their kind of Table I row:
+# the short standard MPC as standard_n10, the long one as standard_n16.
+ALIASES = {
+    "h_proposed": "proposed",
+    "h_gran": "gran",
+    "h_standard": "standard_n10",
+    **{
+        f"{prefix}{row}": base
+        for row, base in {
+            "standard_short": "standard_n10",
+            "standard_long": "standard_n16",
+            "nush": "nush",
+            "gran": "gran",
+            "proposed": "proposed",
+        }.items()
+        for prefix in ("vehicle/", "v_")
+    },
+}
 # Anything else: colours no Table I row uses, in order of appearance.
 OTHER_COLORS = ["#17becf", "#bcbd22", "#7f7f7f", "#393b79", "#843c39", "#637939"]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*", "<", ">"]

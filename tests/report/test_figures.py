@@ -3,14 +3,18 @@ scientific factor on its ticks, and a Table I row keeps its colour across figure
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex
 
 from mgmpc.report.bench.scaling import scaling_plot
 from mgmpc.report.style import ROW_COLORS, row_color, short_labels
 from mgmpc.report.sweep import figures
+from mgmpc.report.sweep.layout import value_bands
 from mgmpc.report.sweep.tables import TABLE1_ROWS
 
 OBSTACLES = [{"x": 10.0, "y": -0.1, "a": 1.5, "b": 1.5}, {"x": 15.2, "y": 1.3, "a": 5.0, "b": 1.4}]
@@ -236,3 +240,42 @@ def test_marker_classes_name_a_missing_value():
     table = pd.DataFrame({"guess.strategy": ["hold", None], "experiment": ["table1", np.nan]})
     combo, title = _variants(table, ["guess.strategy", "experiment"])
     assert combo.tolist() == ["hold / table1", "– / –"] and " / " in title
+
+
+def test_vehicle_rows_take_the_colour_of_their_kind_in_every_figure():
+    assert row_color("vehicle/proposed") == row_color("v_proposed") == ROW_COLORS["proposed"]
+    assert row_color("vehicle/standard_short") == ROW_COLORS["standard_n10"]
+    assert row_color("vehicle/standard_long") == ROW_COLORS["standard_n16"]
+    assert row_color("vehicle/proposed", ["vehicle/gran"]) == ROW_COLORS["proposed"]  # no order
+
+
+def _front_table(costs, times) -> pd.DataFrame:
+    return pd.DataFrame({"controller": [f"r{i}" for i in range(len(costs))],
+                         "cost_mean": costs, "solve_ms_mean": times})  # fmt: skip
+
+
+def test_pareto_numbers_never_overprint(tmp_path):
+    # init/pareto.png's front: 1-3 apart, 4-8 within a few pixels of each other
+    # (and standard_n8_dt04's groups near 6000, which set the scale)
+    t = _front_table([5549, 5523, 5194, 5141, 5139.4, 5138.9, 5107, 5106, 5990, 5990, 6000],
+                     [7.25, 7.79, 8.91, 89.6, 95, 98.5, 100, 105, 18, 24, 50])  # fmt: skip
+    fig = figures.plot_pareto(t, ["controller"], tmp_path / "p.png", "")
+    canvas = FigureCanvasAgg(fig)  # the figure comes back closed
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    boxes = [a.get_window_extent(renderer) for ax in fig.axes for a in ax.texts
+             if a.get_text().isdigit()]  # fmt: skip
+    assert len(boxes) == 8
+    for a, b in itertools.combinations(boxes, 2):
+        assert not a.overlaps(b), (a, b)
+
+
+def test_two_clusters_of_v_get_a_broken_axis_each_readable(tmp_path):
+    # solver/pareto.png: one row near 5990, the others within 5520-5556
+    costs = [5989.7, 5989.8, 5520.8, 5521.3, 5529.6, 5549.5, 5555.6, 5524.6]
+    t = _front_table(costs, [2.0, 3.5, 1.2, 1.16, 1.3, 0.68, 3.4, 2.1])
+    fig = figures.plot_pareto(t, ["controller"], tmp_path / "p.png", "")
+    upper, lower = [ax for ax in fig.axes if ax.axison][:2]
+    assert upper.get_ylim()[0] > 5556 and lower.get_ylim()[1] < 5989  # each cluster its own
+    assert np.ptp(lower.get_ylim()) < 60  # not squeezed into a line by the upper cluster
+    assert value_bands([5100, 5549, 5990, 6000]) == [(5100.0, 6000.0)]  # init: one

@@ -427,6 +427,20 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         both = passed[a] & passed[b]
         return (side[a] != side[b]).astype(float).where(both)
 
+    # the lanes driven, in order (the vehicle scenario): a lane choice, where the side of the
+    # car ahead is no choice (it is passed on the left or not at all)
+    lanes = None
+    if "lanes_visited" in ok and ok["lanes_visited"].notna().any():
+        lanes = (
+            ok.set_index(["_index", "_ctrl"])["lanes_visited"]
+            .map(lambda v: None if v is None else tuple(int(x) for x in v))
+            .unstack()
+        )
+
+    def lanes_differ(a: str, b: str) -> pd.Series:
+        both = lanes[a].notna() & lanes[b].notna()
+        return (lanes[a] != lanes[b]).astype(float).where(both)
+
     def reached_more(a: str, b: str) -> pd.Series:
         r = ok.pivot_table(index="_index", columns="_ctrl", values="reached", aggfunc="first")
         return r[a].astype(float) - r[b].astype(float)
@@ -443,6 +457,8 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         per[f"cost_ratio_{sa}_{sb}"] = wide["cost"][a] / wide["cost"][b]
         per[f"time_ratio_{sa}_{sb}"] = wide["solve_ms_mean"][a] / wide["solve_ms_mean"][b]
         per[f"path_changed_{sa}_vs_{sb}"] = changed(a, b)
+        if lanes is not None:
+            per[f"lanes_differ_{sa}_vs_{sb}"] = lanes_differ(a, b)
         per[f"reached_{sa}_minus_{sb}"] = reached_more(a, b)
     frame = pd.DataFrame(per)
     stats = []
@@ -465,6 +481,9 @@ def montecarlo(runs: pd.DataFrame) -> dict:
             }
         )
     out["per_scenario"] = frame
+    # whether the side obstacle was passed on both sides in some scenario (else the side is no
+    # choice here, as with the car ahead on a motorway)
+    out["two_sided"] = bool(side.isin(["above"]).any().any() and side.isin(["below"]).any().any())
     out["stats"] = pd.DataFrame(stats)
     out["pairs"] = names
     fails = wide["failures"].fillna(0)
@@ -643,7 +662,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "different sides, counted over the scenarios where both passed it (`n`), so its mean "
             "is the share of scenarios where the horizon changes the path choice; "
             "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
-            "the loop (the other stopped in front of an obstacle), -1 the other way round.",
+            "the loop (the other stopped in front of an obstacle), -1 the other way round; "
+            "`lanes_differ_<a>_vs_<b>` (a scenario with lanes) is 1 when the two drove different "
+            "sequences of lanes.",
             "",
             _md(mc["stats"], 3),
             "",

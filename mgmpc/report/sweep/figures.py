@@ -18,7 +18,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Ellipse
+from matplotlib.patches import Ellipse, Rectangle
 from matplotlib.ticker import LogFormatter
 
 from mgmpc.report.stats import pareto_front
@@ -31,6 +31,7 @@ from mgmpc.report.style import (
     row_color,
     short_labels,
 )
+from mgmpc.report.sweep.layout import break_marks, number_points, padded, value_bands
 from mgmpc.store.records import STEPS
 
 FIG2_ROWS = ("standard_n10", "gran", "proposed")
@@ -241,22 +242,34 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
     marker = {v: MARKERS[i % MAX_MARKERS] for i, v in enumerate(dict.fromkeys(variant))}
     fig = plt.figure(figsize=(11, 6), layout="constrained")
     grid = fig.add_gridspec(1, 2, width_ratios=[2.2, 1])
-    ax, side = fig.add_subplot(grid[0]), fig.add_subplot(grid[1])
-    for c, v in dict.fromkeys(zip(ctrl, variant, strict=True)):
-        sel = ((ctrl == c) & (variant == v)).to_numpy()
-        for on_front in (False, True):
-            pick = sel & (front == on_front)
-            ax.scatter(
-                x[pick],
-                y[pick],
-                marker=marker[v],
-                s=46,
-                facecolors=colour[c] if on_front else "none",
-                edgecolors=colour[c],
-                linewidths=1.2,
-                zorder=3 if on_front else 2,
-            )
-    top = robust_upper(y)
+    bands = value_bands(y)  # two: a broken V* axis, each cluster of values readable
+    if len(bands) == 2:
+        n_upper, n_lower = (int(((y >= lo) & (y <= hi)).sum()) for lo, hi in bands)
+        cells = grid[0].subgridspec(2, 1, height_ratios=[1, 3 if n_lower >= n_upper else 1],
+                                    hspace=0.04)  # fmt: skip
+        upper = fig.add_subplot(cells[0])
+        ax = fig.add_subplot(cells[1], sharex=upper)
+        axes = [upper, ax]
+    else:
+        ax = fig.add_subplot(grid[0])
+        axes = [ax]
+    side = fig.add_subplot(grid[1])
+    for panel in axes:
+        for c, v in dict.fromkeys(zip(ctrl, variant, strict=True)):
+            sel = ((ctrl == c) & (variant == v)).to_numpy()
+            for on_front in (False, True):
+                pick = sel & (front == on_front)
+                panel.scatter(
+                    x[pick],
+                    y[pick],
+                    marker=marker[v],
+                    s=46,
+                    facecolors=colour[c] if on_front else "none",
+                    edgecolors=colour[c],
+                    linewidths=1.2,
+                    zorder=3 if on_front else 2,
+                )
+    top = robust_upper(y) if len(bands) == 1 else y.max()
     above = y > top
     # named in the title, not over the markers it would hide
     above_note = (
@@ -268,37 +281,43 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         ax.set_ylim(y.min() - pad, top + 2 * pad)
         ax.scatter(x[above], np.full(above.sum(), top + 1.6 * pad), marker="^", s=30,
                    color=[colour[c] for c in ctrl[above]], zorder=3)  # fmt: skip
+    elif len(bands) == 2:
+        for panel, band in zip(axes, bands, strict=True):
+            panel.set_ylim(*padded(*band, fraction=0.15))
+        break_marks(*axes)
     order = np.flatnonzero(front)[np.argsort(x[front])]
-    ax.plot(x[order], y[order], color="0.4", lw=0.8, ls="--", zorder=1)
     listing = []
+    numbers: dict = {id(panel): [] for panel in axes}
+    for panel in axes:
+        panel.plot(x[order], y[order], color="0.4", lw=0.8, ls="--", zorder=1)
     for n, i in enumerate(order, 1):
-        ax.annotate(
-            str(n),
-            (x[i], y[i]),
-            xytext=(5, 4 if n % 2 else -11),
-            textcoords="offset points",
-            fontsize=8,
-        )
+        where = next((p for p, b in zip(axes, bands, strict=True) if b[0] <= y[i] <= b[1]), ax)
+        numbers[id(where)].append((x[i], y[i], str(n)))
         row = table.iloc[i]
         what = " / ".join(_text(pd.Series([row[k] for k in variant_keys])))
         who = ": ".join(p for p in (row["controller"] if by_ctrl else "", what) if p) or "all"
         listing.append(f"{n}. {who}\n    {x[i]:.3g} ms, V* {y[i]:.0f}")
     log_x = x.min() > 0 and x.max() / x.min() > 5
-    if log_x:
-        log_axis(ax)
-    else:
-        plain_numbers(ax.xaxis)
-    plain_numbers(ax.yaxis)
-    ax.grid(True, which="both", alpha=0.25)
+    for panel in axes:
+        if log_x:
+            log_axis(panel)
+        else:
+            plain_numbers(panel.xaxis)
+        plain_numbers(panel.yaxis)
+        panel.grid(True, which="both", alpha=0.25)
     ax.set_xlabel(
         "mean solve time per step (ms" + (", log scale" if log_x else "") + "; timing, varies "
         "between runs" + (f"; {note}" if note else "") + ")"
     )
     ax.set_ylabel("V* (closed-loop cost, mean over the group)")
-    ax.set_title(
+    axes[0].set_title(
         "Cost against computational effort (filled: Pareto-efficient, dashed: front)"
         + (above_note if above.any() else "")
+        + ("\nV* axis broken: two clusters of values" if len(axes) == 2 else "")
     )
+    if len(axes) == 2:
+        axes[0].set_ylabel("V*")
+        axes[0].set_xlabel(" ")  # the shared x axis is labelled below
     side.set_axis_off()
     handles = [Line2D([], [], ls="none", marker="o", color=colour[c], label=c) for c in colour if c]
     if handles:
@@ -332,6 +351,8 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         family="monospace",
         transform=side.transAxes,
     )
+    for panel in axes:  # last: placed where the finished layout puts the points
+        number_points(panel, numbers[id(panel)])
     fig.savefig(path)
     plt.close(fig)
     return fig
@@ -345,20 +366,67 @@ def _order(values) -> list:
         return list(values)
 
 
-def _sorted(grid: pd.DataFrame) -> pd.DataFrame:
-    return grid.loc[_order(grid.index), _order(grid.columns)]
-
-
 def _text_colour(rgba) -> str:
     """Black on light cells, white on dark ones (relative luminance)."""
     r, g, b = rgba[:3]
     return "k" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5 else "w"
 
 
+# The stripes of a heatmap cell whose runs pass the side obstacle on different sides, top down.
+SIDES = ("above", "none", "below")
+
+
+def median_run(values) -> float:
+    """The median of ``values`` that one of them is: of an even count the lower middle one (the
+    mean of the two middle values would be a V* no closed loop had)."""
+    v = np.sort(np.asarray(values, float))
+    v = v[np.isfinite(v)]
+    return float(v[(v.size - 1) // 2]) if v.size else math.nan
+
+
+def _cell_values(sub: pd.DataFrame, a: str, b: str, metric: str) -> dict:
+    """``(value of a, value of b) -> [(side, median run), ...]``: one entry per side the cell's
+    runs passed (one entry, side ``""``, when they agree or no side is recorded)."""
+    cells = {}
+    for (va, vb), grp in sub.groupby([f"ov.{a}", f"ov.{b}"], sort=False, dropna=False):
+        sides = grp["side"].astype(str) if "side" in grp else pd.Series("", index=grp.index)
+        if sides.nunique() == 1:
+            cells[va, vb] = [("", median_run(grp[metric]))]
+        else:
+            order = [s for s in SIDES if s in set(sides)] + sorted(set(sides) - set(SIDES))
+            cells[va, vb] = [(s, median_run(grp.loc[sides == s, metric])) for s in order]
+    return cells
+
+
+def _draw_cells(ax, cells: dict, rows: list, cols: list, cmap, norm, fmt: str) -> None:
+    """Each cell as a coloured square with its value, split into one stripe per side when its
+    runs passed the side obstacle on different sides."""
+    for (va, vb), parts in cells.items():
+        r, q = rows.index(va), cols.index(vb)
+        height = 1.0 / len(parts)
+        for n, (side, v) in enumerate(parts):
+            if not np.isfinite(v):
+                continue
+            top = r - 0.5 + n * height
+            colour = cmap(norm(v))
+            ax.add_patch(Rectangle((q - 0.5, top), 1.0, height, facecolor=colour, lw=0))
+            text = f"{side} {fmt.format(v)}" if side else fmt.format(v)
+            if n:  # a white line between the stripes of a split cell
+                ax.plot([q - 0.5, q + 0.5], [top, top], color="w", lw=1.5)
+            ax.text(q, top + height / 2, text, ha="center", va="center", fontsize=7,
+                    color=_text_colour(colour))  # fmt: skip
+    ax.set_xlim(-0.5, len(cols) - 0.5)
+    ax.set_ylim(len(rows) - 0.5, -0.5)  # the first row on top, as in a table
+
+
 def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
-    """Per metric one figure of median values over every pair of swept keys besides the
+    """Per metric one figure of the median run over every pair of swept keys besides the
     controller (up to three pairs), one panel per controller and pair, one colour scale for all
     panels of a figure.
+
+    A cell shows the median run of its runs (:func:`median_run`: a value some run had); where
+    they passed the side obstacle on different sides, the cell is split into one stripe per
+    side, each with the median run of that side, never a value between two paths.
 
     Parameters
     ----------
@@ -383,16 +451,16 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
     panels = [(c, p) for c in ctrls for p in pairs]
     ncols = len(pairs) if len(pairs) > 1 else min(4, len(panels))
     nrows = -(-len(panels) // ncols)
+    # every value of a key on every panel's axis, also where a controller's runs lack one
+    values_of = {k: _order(dict.fromkeys(ok[f"ov.{k}"])) for k in others}
     out = {}
-    for metric, (title, cell) in METRICS.items():
-        grids = []
+    for metric, (title, fmt) in METRICS.items():
+        panel_cells = []
         for c, (a, b) in panels:
             sub = ok if c == "all" else ok[ok["ov.controller"] == c]
-            grid = sub.pivot_table(
-                index=f"ov.{a}", columns=f"ov.{b}", values=metric, aggfunc="median"
-            )
-            grids.append(_sorted(grid))
-        values = np.concatenate([g.to_numpy(float).ravel() for g in grids])
+            panel_cells.append(_cell_values(sub, a, b, metric))
+        values = np.array([v for cells in panel_cells for parts in cells.values()
+                           for _, v in parts], float)  # fmt: skip
         values = values[np.isfinite(values)]
         lo, hi = float(values.min()), robust_upper(values)
         clipped = bool((values > hi).any())
@@ -407,17 +475,15 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
             squeeze=False,
             layout="constrained",
         )
-        for ax, (c, (a, b)), grid in zip(axes.ravel(), panels, grids, strict=False):
-            data = grid.to_numpy(float)
-            ax.imshow(data, cmap=cmap, norm=norm, aspect="auto")
-            ax.set_xticks(range(grid.shape[1]), [_cell(v) for v in grid.columns], fontsize=7)
-            ax.set_yticks(range(grid.shape[0]), [_cell(v) for v in grid.index], fontsize=7)
+        split = False
+        for ax, (c, (a, b)), cells in zip(axes.ravel(), panels, panel_cells, strict=False):
+            rows, cols = values_of[a], values_of[b]
+            _draw_cells(ax, cells, rows, cols, cmap, norm, fmt)
+            split = split or any(len(parts) > 1 for parts in cells.values())
+            ax.set_xticks(range(len(cols)), [_cell(v) for v in cols], fontsize=7)
+            ax.set_yticks(range(len(rows)), [_cell(v) for v in rows], fontsize=7)
             ax.set_xlabel(labels[b], fontsize=8)
             ax.set_ylabel(labels[a], fontsize=8)
-            for (r, q), v in np.ndenumerate(data):
-                if np.isfinite(v):
-                    ax.text(q, r, cell.format(v), ha="center", va="center", fontsize=7,
-                            color=_text_colour(cmap(norm(v))))  # fmt: skip
             ax.set_title(c, fontsize=9, color=row_color(c) if c != "all" else "k")
         for ax in axes.ravel()[len(panels) :]:
             ax.set_axis_off()
@@ -426,13 +492,16 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
             ax=axes,
             shrink=0.7,
             extend="max" if clipped else "neither",
-            label=title + (f" (cells above {cell.format(hi)}: top colour)" if clipped else ""),
+            label=title + (f" (cells above {fmt.format(hi)}: top colour)" if clipped else ""),
         )
         if isinstance(norm, LogNorm):
             bar.ax.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
         else:
             plain_numbers(bar.ax.yaxis)
-        fig.suptitle(f"{title}: median per cell, one colour scale for every panel")
+        fig.suptitle(
+            f"{title}: the median run per cell, one colour scale for every panel"
+            + ("\ncells split by the side their runs passed the side obstacle" if split else "")
+        )
         out[metric] = fig
     return out
 
@@ -447,14 +516,15 @@ def plot_heatmaps(runs: pd.DataFrame, keys: list[str], out: Path) -> list[Path]:
     return paths
 
 
-def _mc_title(name: str, pairs: dict) -> tuple[str, str]:
-    """Title of a Monte-Carlo ratio and the row whose colour it takes (the first of its pair)."""
+def _mc_title(name: str, pairs: dict) -> tuple[str, str, str]:
+    """Title of a Monte-Carlo ratio and its pair of rows (the bars take the first's colour, their
+    edges the second's)."""
     if name not in pairs:
-        return name.replace("_", " "), ""
+        return name.replace("_", " "), "", ""
     a, b = pairs[name]
     if name.startswith("time_"):
-        return f"solve time {a} / {b} (timing)", a
-    return f"V*({a}) / V*({b})", a
+        return f"solve time {a} / {b} (timing)", a, b
+    return f"V*({a}) / V*({b})", a, b
 
 
 def plot_montecarlo(mc: dict, path: Path) -> Figure:
@@ -468,8 +538,18 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
     """
     frame, stats = mc["per_scenario"], mc["stats"].set_index("quantity")
     ratios = [c for c in frame.columns if "ratio" in c]
-    shares = [c for c in frame.columns if c.startswith("path_changed")]
-    n = len(ratios) + bool(shares)
+    # the share panels: the side of the side obstacle where it can be passed on either side,
+    # the lanes driven where the scenario has lanes
+    panels = [
+        (family, title, ylabel)
+        for family, title, ylabel, shown in (
+            ("path_changed_", "passed the side obstacle on different sides",
+             "% of scenarios (both passed it)", mc.get("two_sided", True)),
+            ("lanes_differ_", "drove different sequences of lanes", "% of scenarios", True),
+        )
+        if shown and any(c.startswith(family) for c in frame.columns)
+    ]  # fmt: skip
+    n = len(ratios) + len(panels)
     ncols = min(3, max(n, 1))
     nrows = max(1, math.ceil(n / ncols))
     fig, axes = plt.subplots(
@@ -479,7 +559,7 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
     for ax, name in zip(flat, ratios, strict=False):
         col = frame[name].dropna()
         col = col[col > 0]
-        title, row = _mc_title(name, mc.get("pairs", {}))
+        title, row, other = _mc_title(name, mc.get("pairs", {}))
         if col.empty:
             ax.set_title(title, fontsize=9)
             ax.text(0.5, 0.5, "no scenario with this ratio", ha="center", transform=ax.transAxes)
@@ -490,7 +570,8 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
         log_x = spread and (name.startswith("time_") or col.max() > 10 * col.min())
         # np.unique: geomspace of nearly equal ends can round to edges that step backwards
         bins = np.unique(np.geomspace(col.min(), col.max(), 30)) if log_x else 30
-        ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.7)
+        ax.hist(col, bins=bins, color=row_color(row) if row else NEUTRAL, alpha=0.75,
+                edgecolor=row_color(other) if other else "none", linewidth=1.0)  # fmt: skip
         if log_x:
             log_axis(ax)
         else:
@@ -504,22 +585,23 @@ def plot_montecarlo(mc: dict, path: Path) -> Figure:
         ax.set_xlabel("ratio per scenario" + (" (log scale)" if log_x else ""))
         ax.set_ylabel("scenarios")
         ax.legend(fontsize=7)
-    if shares:
-        ax = flat[len(ratios)]
+    for ax, (family, title, ylabel) in zip(flat[len(ratios) :], panels, strict=False):
+        shares = [c for c in frame.columns if c.startswith(family)]
         st = stats.loc[shares]
         err = np.vstack([st["mean"] - st["mean_ci_low"], st["mean_ci_high"] - st["mean"]])
         ax.bar(range(len(shares)), 100 * st["mean"], yerr=100 * err, color=NEUTRAL, capsize=4)
-        labels = [c.replace("path_changed_", "").replace("_vs_", " vs ") for c in shares]
+        labels = [c.removeprefix(family).replace("_vs_", " vs ") for c in shares]
         ax.set_xticks(range(len(shares)), labels, fontsize=7, rotation=15, ha="right")
         ax.set_ylim(bottom=0, top=max(5.0, 1.15 * float(100 * st["mean_ci_high"].max())))
         ax.set_xlabel("pair of controllers")
-        ax.set_ylabel("% of scenarios (both passed it)")
-        ax.set_title("other side of the side obstacle (bars: 95 % CI)", fontsize=9)
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{title} (bars: 95 % CI)", fontsize=9)
     for ax in flat[n:]:
         ax.set_axis_off()
     fig.suptitle(
         f"Monte-Carlo: {len(frame)} scenarios solved by every controller, "
-        f"{mc['rejected']} draws rejected"
+        f"{mc['rejected']} draws rejected; a ratio's bars in the first controller's colour, "
+        "edged in the second's"
     )
     fig.savefig(path)
     plt.close(fig)
