@@ -19,7 +19,9 @@ from omegaconf.errors import OmegaConfBaseException
 from mgmpc.callbacks import EMPTY_SWEEPS, FAILED_REPORTS, SWEEP
 from mgmpc.config import (
     ConfigError,
+    check_controller_scenario,
     check_targets,
+    override_error,
     register_configs,
 )
 from mgmpc.files import os_error_line, yaml_error_line
@@ -55,6 +57,9 @@ def main(cfg: DictConfig) -> None:
     if multirun:
         interrupt.guard_worker()
     try:
+        from hydra.core.global_hydra import GlobalHydra
+
+        check_controller_scenario(hc.runtime.choices, GlobalHydra.instance().config_loader())
         sweep_dir = _sweep_dir(hc, run_dir) if multirun else None
         # the bar of a single run only: a sweep has its own (mgmpc.callbacks.SweepProgress)
         with task_signals():  # in a SLURM/submitit task: its time limit ends the run like Ctrl-C
@@ -195,7 +200,8 @@ def _error_line(exc: Exception) -> str | None:
     if isinstance(exc, ConfigError):
         return str(exc)
     if isinstance(exc, HydraException | OmegaConfBaseException):  # (some are IOErrors too)
-        return one_line(exc)
+        multirun = any(a in ("-m", "--multirun") or a.startswith("experiment=") for a in sys.argv)
+        return override_error(exc, multirun) or one_line(exc)
     yaml_exc = _cause(exc, yaml.YAMLError)
     if yaml_exc is not None:
         return yaml_error_line(yaml_exc)

@@ -11,18 +11,30 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.config import CONF, register_configs
+from mgmpc.config import CONF, check_controller_scenario, register_configs
 
 
 def compose(*overrides: str, config: str = "config", config_dir: str | Path | None = None):
-    """The composed config of ``config`` (``conf/`` or ``config_dir``) with ``overrides``."""
+    """The composed config of ``config`` (``conf/`` or ``config_dir``) with ``overrides``.
+
+    Raises
+    ------
+    mgmpc.config.ConfigError
+        For a controller of another scenario's models (:func:`check_controller_scenario`).
+    """
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import open_dict
 
     register_configs()
     with initialize_config_dir(config_dir=str(Path(config_dir or CONF).resolve()),
                                version_base="1.3"):  # fmt: skip
-        return hydra_compose(config, overrides=list(overrides))
+        cfg = hydra_compose(config, overrides=list(overrides), return_hydra_config=True)
+        check_controller_scenario(cfg.hydra.runtime.choices, GlobalHydra.instance().config_loader())
+    with open_dict(cfg):
+        del cfg["hydra"]  # what a run reads; Hydra's own node is Hydra's
+    return cfg
 
 
 def run(

@@ -10,15 +10,18 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import difflib
 import hashlib
 import json
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
@@ -288,10 +291,7 @@ def check_keys(node: Any, key: str = "") -> None:
             known = [f.name for f in dataclasses.fields(schema)]
             for k in node.keys():
                 if k not in known:
-                    raise ConfigError(
-                        f"{key + '.' if key else ''}{k}: unknown key, {schema.__name__} has "
-                        f"{', '.join(known)}"
-                    )
+                    raise ConfigError(unknown_key_line(f"{key}.{k}" if key else str(k), known))
         for k in node.keys():
             child = node._get_node(k)
             if isinstance(child, DictConfig | ListConfig):
@@ -301,6 +301,16 @@ def check_keys(node: Any, key: str = "") -> None:
             child = node._get_node(i)
             if isinstance(child, DictConfig | ListConfig):
                 check_keys(child, f"{key}[{i}]")
+
+
+def unknown_key_line(key: str, known: list[str]) -> str:
+    """``<key>: unknown key; did you mean <the closest known keys>? <node> has <known>``."""
+    where, _, name = key.rpartition(".")
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    full = [f"{where}.{k}" if where else k for k in close]
+    closest = f"did you mean {' or '.join(full)}? " if close else ""
+    has = ", ".join(known) or "no keys"
+    return f"{key}: unknown key; {closest}{where or 'the config'} has {has}"
 
 
 def _number(key: str, value: Any, low: float, high: float = math.inf, low_open=False) -> None:
@@ -553,3 +563,133 @@ def count_jobs(params: dict, task: list) -> int | None:
         return len(BasicSweeper.split_arguments(overrides, None)[0])
     except Exception:  # glob() needs the config loader, another sweeper other grammar: no bar
         return None
+
+
+# --- overrides the composed config cannot take --------------------------------------------------
+
+
+def _dotted(full_key: str) -> str:
+    """``controller.segments[1].dt`` as it is typed on the command line: ``controller.segments.1.dt``."""
+    return re.sub(r"\[(\d+)\]", r".\1", full_key)
+
+
+def _flow(node: Any) -> str:
+    """A config node as one line of YAML flow style (``{model: coarse, dt: 0.4, steps: 3}``)."""
+    return yaml.safe_dump(node, default_flow_style=True, sort_keys=False, width=10**6).strip()
+
+
+def _segment_text(segment: Any) -> str:
+    """One segment in flow style, without the values that are its defaults."""
+    defaults = {f.name: f.default for f in dataclasses.fields(SegmentConf)}
+    try:
+        data = OmegaConf.to_container(segment, resolve=True)
+    except Exception:  # an interpolation that needs the whole config: keep it as written
+        data = OmegaConf.to_container(segment, resolve=False)
+    return _flow({k: v for k, v in data.items() if defaults.get(k, MISSING) != v})
+
+
+def override_error(exc: BaseException, multirun: bool = False) -> str | None:
+    """mgmpc's one line for an override that Hydra could not apply to the composed config, or
+    ``None`` for any other error.
+
+    - a key the config does not have: the closest keys of its node (Hydra's own text suggests
+      ``+key=...``, which mgmpc refuses for a key its schema does not know);
+    - a segment appended key by key (``controller.segments.2.dt=0.8`` or
+      ``+controller.segments.2={...}`` on a horizon of two): the one way that works, the whole
+      list, written out from the current segments.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What Hydra raised while composing (its cause is OmegaConf's error, which knows the
+        node).
+    multirun : bool
+        Whether the command line is a sweep: then a key that only the swept configs have is
+        given per job (``key=choice(value)``).
+    """
+    from omegaconf.errors import ConfigAttributeError, ConfigIndexError, ConfigKeyError
+    from omegaconf.errors import ValidationError as OmegaValidationError
+
+    cause = exc.__cause__
+    parent = getattr(cause, "parent_node", None)
+    full_key = getattr(cause, "full_key", None)
+    if parent is None or not full_key:
+        return None
+    typed = re.search(r"override (\+?)(\S+?)=(.*)$", str(exc).splitlines()[0])
+    if isinstance(parent, ListConfig) and re.fullmatch(r"controller\.segments\[\d+\]", full_key):
+        if not isinstance(cause, ConfigIndexError | OmegaValidationError):
+            return None
+        index = int(cause.key)
+        new = typed.group(3) if typed and typed.group(1) else None  # +...segments.2={...}
+        if new is None:
+            field_value = re.search(r"segments\.\d+\.(\w+)=(\S+)", str(exc))
+            given = f"{field_value.group(1)}: {field_value.group(2)}" if field_value else ""
+            new = "{" + ", ".join(p for p in ("model: <model>", "steps: <steps>", given) if p) + "}"
+        segments = [_segment_text(s) for s in parent] + [new]
+        return (
+            f"controller.segments.{index}: the horizon has {len(parent)} segments "
+            f"(0 to {len(parent) - 1}), and a segment is not added key by key: give the whole "
+            f"list, 'controller.segments=[{', '.join(segments)}]'"
+        )
+    if not isinstance(cause, ConfigKeyError | ConfigAttributeError):
+        return None
+    key = _dotted(full_key)
+    known = [str(k) for k in parent.keys()]
+    line = unknown_key_line(key, known)
+    if dataclasses.is_dataclass(OmegaConf.get_type(parent)):
+        return line  # the schema's keys are all there are
+    # a free mapping (solver options, a model's arguments, controller.params): new keys welcome
+    if typed is None:
+        plus = re.search(r"use \+(\S+?=.*?)(?:\n|$)", str(exc))
+        value = plus.group(1).split("=", 1)[1] if plus else "<value>"
+    else:
+        value = typed.group(3)
+    line = line.replace(": unknown key; ", ": not in the composed config; ", 1)
+    line += f"; a new key of this mapping is added with +{key}={value}"
+    if multirun:  # the sweep's first config is composed without the swept groups
+        line += f", in a sweep whose swept configs have it with {key}=choice({value})"
+    return line
+
+
+def check_controller_scenario(choices: Any, loader: Any) -> None:
+    """Refuse a controller written for another scenario's models, naming both.
+
+    A scenario with controllers of its own keeps them in ``conf/controller/<scenario>/``
+    (``scenario=vehicle``: ``controller=vehicle/proposed``); the controllers at the top of
+    ``conf/controller/`` are the paper's rows. Model names alone cannot tell them apart (both
+    scenarios call theirs ``detailed`` and ``coarse``), so the config groups do: a controller
+    from a scenario's folder runs only with that scenario, and a scenario that has a folder runs
+    only controllers from it. A scenario without a folder (your own, in ``--config-dir``) takes
+    any controller.
+
+    Parameters
+    ----------
+    choices : mapping
+        Hydra's config-group choices of the run (``hydra.runtime.choices``).
+    loader : hydra ConfigLoader
+        To list the groups (``GlobalHydra.instance().config_loader()``).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the controller, its scenario and the scenario's own controllers.
+    """
+    controller, scenario = choices.get("controller"), choices.get("scenario")
+    if not controller or not scenario:
+        return
+    scenarios = set(loader.get_group_options("scenario"))
+    folders = set(loader.list_groups("controller")) & scenarios
+    own = controller.rsplit("/", 1)[0] if "/" in controller else None
+    if own not in folders:
+        own = None  # a folder that is no scenario's: no claim
+    if own == scenario or (own is None and scenario not in folders):
+        return
+    if scenario in folders:
+        theirs = [f"{scenario}/{c}" for c in loader.get_group_options(f"controller/{scenario}")]
+    else:
+        theirs = loader.get_group_options("controller")
+    of = f"scenario={own}" if own else f"the paper's scenario (scenario={PAPER_SCENARIO})"
+    raise ConfigError(
+        f"controller={controller} is a controller of {of}, not of scenario={scenario}: "
+        f"scenario={scenario}'s controllers are {', '.join(theirs)}"
+    )

@@ -32,8 +32,16 @@ RUN_CASES = [
     ("unknown-scenario", ["scenario=mars"], "Could not find 'scenario/mars'"),
     ("unknown-experiment", ["experiment=nope"], "Could not find 'experiment/nope'"),
     ("unknown-solver-name", ["solver.name=fmincon"], "solver.name: unknown solver 'fmincon'"),
-    ("misspelled-key", ["controller.segments.0.dtt=0.2"], "Key 'dtt' not in 'SegmentConf'"),
-    ("misspelled-top-key", ["closed_loop.stepz=3"], "Key 'stepz' not in 'ClosedLoopConf'"),
+    (
+        "misspelled-key",
+        ["controller.segments.0.dtt=0.2"],
+        "controller.segments.0.dtt: unknown key; did you mean controller.segments.0.dt?",
+    ),
+    (
+        "misspelled-top-key",
+        ["closed_loop.stepz=3"],
+        "closed_loop.stepz: unknown key; did you mean closed_loop.steps? closed_loop has steps,",
+    ),
     ("type-int", ["controller.segments.0.steps=ten"], "(key: controller.segments[0].steps)"),
     ("type-float", ["closed_loop.dt=fast"], "(key: closed_loop.dt)"),
     ("type-node", ["guess=hold"], "(key: guess)"),
@@ -183,16 +191,20 @@ RUN_CASES = [
     (
         "plus-unknown-key",
         ["+closed_loop.stepz=3"],
-        "closed_loop.stepz: unknown key, ClosedLoopConf",
+        "closed_loop.stepz: unknown key; did you mean closed_loop.steps? closed_loop has",
     ),
-    ("plus-unknown-top-key", ["+foo=1"], "foo: unknown key, Config has controller, scenario"),
+    ("plus-unknown-top-key", ["+foo=1"], "foo: unknown key; the config has controller, scenario"),
     (
         "plus-unknown-model-key",
         ["+scenario.models.detailed.zz=1"],
         "DoubleIntegrator got an unexpected keyword argument 'zz'",
     ),
     ("plus-unknown-list-key", ["+controller.segments.0.dtt=1"], "segments[0].dtt: unknown key"),
-    ("removed-logging-level", ["logging.level=DEBUG"], "Key 'level' not in 'LoggingConf'"),
+    (
+        "removed-logging-level",
+        ["logging.level=DEBUG"],
+        "logging.level: unknown key; logging has rerun",
+    ),
     # malformed command lines
     ("malformed-override", ["controller=["], "no viable alternative at input '['"),
     ("override-without-value", ["closed_loop.steps"], "Error parsing override 'closed_loop.steps'"),
