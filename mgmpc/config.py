@@ -569,7 +569,7 @@ def count_jobs(params: dict, task: list) -> int | None:
 
 
 def _dotted(full_key: str) -> str:
-    """``controller.segments[1].dt`` as it is typed on the command line: ``controller.segments.1.dt``."""
+    """``controller.segments[1].dt`` as typed on the command line: ``controller.segments.1.dt``."""
     return re.sub(r"\[(\d+)\]", r".\1", full_key)
 
 
