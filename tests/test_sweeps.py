@@ -18,9 +18,10 @@ import pandas as pd
 import pytest
 from conftest import CONF, ROOT, local_slurm_env, make_cfg, run_python
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from mgmpc.callbacks import SweepProgress, sweep_size
-from mgmpc.config import ConfigError
+from mgmpc.config import ConfigError, count_jobs
 from mgmpc.files import DirLock
 from mgmpc.jobs.progress import SWEEP_BAR_ENV, bar
 from mgmpc.mpc.horizon import build_horizon
@@ -70,6 +71,19 @@ def test_every_preset_composes_and_expands_to_its_run_count(name):
     assert sweep_size(cfg) == runs
     assert cfg.hydra.launcher._target_.endswith(launcher)
     assert str(cfg.hydra.sweep.dir).startswith(f"runs/{name}/")
+
+
+@pytest.mark.filterwarnings(LAUNCHER_NAME)
+def test_a_preset_is_narrowed_by_a_key_of_its_swept_controllers():
+    # docs/ablations-and-sweeps.md: make sweep EXP=horizon ARGS='controller.params.k_s=8,10
+    # controller.params.dt2=0.4'. Hydra first composes the config with the overrides that are
+    # no sweep; it once was standard_n10's, without controller.params ("Key 'dt2' is not in
+    # struct")
+    cfg = compose_hydra("experiment=horizon", "controller.params.dt2=0.4")
+    assert cfg.controller.params.dt2 == 0.4
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params)
+    task = ["controller.params.k_s=8,10", "controller.params.dt2=0.4"]
+    assert count_jobs(params, task) == 3 * 2 * 4 * 1
 
 
 LAUNCHERS = {

@@ -6,6 +6,9 @@
 # python -m mgmpc -m experiment=horizon   |   make sweep EXP=horizon
 defaults:
   - override /hydra/launcher: joblib
+  # the first config Hydra composes, before the sweep: a horizon row, so that narrowing a key
+  # of controller.params on the command line (controller.params.dt2=0.4) finds it there
+  - override /controller: h_proposed
 
 logging:
   rerun: false   # 192 recordings are of little use; switch on for a closer look
