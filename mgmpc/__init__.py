@@ -9,7 +9,23 @@ The data flows one way: config -> model -> horizon -> OCP -> closed loop -> reco
     cl = mgmpc.run_closed_loop(ocp, scenario, steps=50, dt=0.2)
     mgmpc.summarize(cl, scenario, horizon, 0.2)                 # V*, side, failures, ...
 
-The names below are imported on first use, so that ``import mgmpc`` stays cheap.
+The API (imported on first use, so that ``import mgmpc`` stays cheap; ``dir(mgmpc)`` lists it):
+
+Running a config
+    run, compose
+Models
+    PredictionModel (the contract), Model, LinearModel, DoubleIntegrator, SingleIntegrator,
+    NonlinearModel, KinematicBicycle
+Projections between models
+    Projection, LinearProjection, VehicleToPoint
+The task
+    Obstacle, Scenario
+The horizon and the OCP
+    Segment, Horizon, build_horizon, build_ocp, Backend (the solver contract)
+The closed loop and its record
+    run_closed_loop, steps_frame, summarize
+Errors
+    ConfigError
 """
 
 from __future__ import annotations

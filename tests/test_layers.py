@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import inspect
 import json
+import pydoc
+import re
 import subprocess
 import sys
 
@@ -75,6 +77,18 @@ def test_a_record_is_named_by_its_class_not_by_the_module_it_lives_in(target):
     assert config_hash(other) != "e2f217a5f1eb"  # a user's class of the same name is another
 
 
-def test_dir_lists_the_api():
+def test_dir_and_help_list_the_api():
     assert {"DoubleIntegrator", "run", "summarize", "build_ocp", "Scenario"} <= set(dir(mgmpc))
     assert "importlib" not in dir(mgmpc)
+    assert set(mgmpc.__all__) <= set(dir(mgmpc))
+    # help(mgmpc): its first screen (the docstring) lists every exported name, and no other
+    api = mgmpc.__doc__.split("The API", 1)[1]
+    entries = [line.strip() for line in api.splitlines() if line.startswith("    ")]
+    names = {n.strip() for line in entries for n in re.sub(r"\(.*?\)", "", line).split(",")}
+    assert names - {""} == set(mgmpc.__all__)
+    text = pydoc.render_doc(mgmpc, renderer=pydoc.plaintext)
+    classes, functions = text.split("\nCLASSES\n")[1].split("\nFUNCTIONS\n")
+    functions = functions.split("\nDATA\n")[0]
+    for name in mgmpc.__all__:  # and documents each below, with its signature and docstring
+        where = classes if inspect.isclass(getattr(mgmpc, name)) else functions
+        assert re.search(rf"^    (class )?{name}\b", where, re.M), name

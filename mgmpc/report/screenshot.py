@@ -57,9 +57,23 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def recordings(sweep_dir: Path) -> list[Path]:
+    """Every run's ``run.rrd`` at any depth below ``sweep_dir`` (``make reproduce`` writes
+    ``<stamp>/local/<run>/`` and ``<stamp>/global/<run>/``), none in a hidden directory
+    (``.mgmpc/``: records waiting for their job), in order of their paths."""
+    root = Path(sweep_dir)
+    found = [root / "run.rrd"] if (root / "run.rrd").is_file() else []
+    found += [
+        p for p in root.rglob("*/run.rrd")
+        if not any(part.startswith(".") for part in p.relative_to(root).parts)
+    ]  # fmt: skip
+    return sorted(found)
+
+
 def merge(sweep_dir: Path, out: Path) -> int:
-    """Merge every ``run.rrd`` below ``sweep_dir`` into ``out``; return how many."""
-    runs = sorted(Path(sweep_dir).glob("*/run.rrd")) or sorted(Path(sweep_dir).glob("run.rrd"))
+    """Merge every run's ``run.rrd`` below ``sweep_dir`` (:func:`recordings`) into ``out``;
+    return how many."""
+    runs = recordings(sweep_dir)
     if not runs:
         raise ScreenshotError(f"{sweep_dir}: no run.rrd (was the sweep run with RERUN=off?)")
     proc = subprocess.run(

@@ -37,3 +37,14 @@ def test_screenshot_of_a_run(tmp_path):
     assert head[:8] == b"\x89PNG\r\n\x1a\n"
     assert struct.unpack(">II", head[16:24]) == screenshot.WINDOW
     assert out.stat().st_size > 50_000  # a drawn viewer, not a blank or loading page
+
+
+def test_recordings_are_found_at_any_depth_but_not_in_hidden_directories(tmp_path):
+    # make reproduce: <stamp>/local/<run>/run.rrd and <stamp>/global/<run>/run.rrd
+    for rel in ("local/0_standard_n10_hold", "global/0_standard_n10_global", ".mgmpc/pool/x"):
+        (tmp_path / rel).mkdir(parents=True)
+        (tmp_path / rel / "run.rrd").write_bytes(b"")
+    assert screenshot.recordings(tmp_path) == [
+        tmp_path / "global/0_standard_n10_global/run.rrd",
+        tmp_path / "local/0_standard_n10_hold/run.rrd",
+    ]
