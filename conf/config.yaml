@@ -30,7 +30,8 @@ hydra:
     dir: runs/single/${now:%Y-%m-%d_%H-%M-%S}_${controller.name}
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}_${controller.name}_${guess.strategy}
+    # <job>_<controller>_<guess>, then every other swept key's value (config.run_name)
+    subdir: ${hydra.job.num}_${mgmpc.run_name:}
   job:
     chdir: false
   callbacks:         # the only _target_ a config may name (mgmpc.config.check_targets)

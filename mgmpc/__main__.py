@@ -23,6 +23,7 @@ from mgmpc.config import (
     check_targets,
     override_error,
     register_configs,
+    swept_from_env,
 )
 from mgmpc.files import os_error_line, yaml_error_line
 from mgmpc.jobs import batch, interrupt
@@ -80,7 +81,7 @@ def main(cfg: DictConfig) -> None:
         interrupt.exit_now(130)  # a worker: take no further job
     from mgmpc.store.records import summary_line
 
-    log.info("%s", summary_line(s, run_dir))
+    log.info("%s", summary_line(s, run_dir, swept_from_env() if multirun else ()))
 
 
 def one_line(exc: BaseException) -> str:

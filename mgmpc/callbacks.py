@@ -14,7 +14,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from mgmpc.config import count_jobs, register_resolvers
+from mgmpc.config import SWEPT_ENV, count_jobs, register_resolvers, swept_from_env, swept_keys
 from mgmpc.files import DirLock, os_error_line
 from mgmpc.jobs.batch import TASKS
 from mgmpc.jobs.interrupt import SWEEP_PID_ENV, token
@@ -109,11 +109,16 @@ class SweepCheck(Callback):
             EMPTY_SWEEPS.append(f"empty sweep: overrides {overrides} launched no run")
 
 
-def sweep_size(config: DictConfig) -> int | None:
-    """Number of jobs of the multirun described by ``config`` (basic sweeper), or ``None``."""
+def _sweep_arguments(config: DictConfig) -> tuple[dict, list]:
+    """The sweeper's ``params`` and the command line's overrides of a multirun, as plain data."""
     params = config.hydra.sweeper.get("params")
     params = {} if params is None else OmegaConf.to_container(params, resolve=False)
-    return count_jobs(params, OmegaConf.to_container(config.hydra.overrides.task, resolve=False))
+    return params, OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
+
+
+def sweep_size(config: DictConfig) -> int | None:
+    """Number of jobs of the multirun described by ``config`` (basic sweeper), or ``None``."""
+    return count_jobs(*_sweep_arguments(config))
 
 
 class SweepProgress(Callback):
@@ -141,7 +146,9 @@ class SweepProgress(Callback):
         self.__init__(**state)
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-
+        # the swept keys, for the jobs' run directories and result lines (inherited by the
+        # workers launched after this; read by mgmpc.config.run_name and swept_from_env)
+        os.environ[SWEPT_ENV] = json.dumps(swept_keys(*_sweep_arguments(config)))
         total = sweep_size(config)
         sweep_dir = Path(config.hydra.sweep.dir)
         launcher = str(config.hydra.launcher._target_).rsplit(".", 1)[-1]
@@ -181,6 +188,7 @@ class SweepProgress(Callback):
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
 
         os.environ.pop(SWEEP_BAR_ENV, None)
+        os.environ.pop(SWEPT_ENV, None)
         if self._thread is not None:
             self._stop.set()
             self._thread.join(timeout=5)
@@ -205,7 +213,7 @@ def _result_line(path: Path) -> str:
     from mgmpc.store.records import summary_line
 
     try:
-        return summary_line(json.loads(path.read_text()), path.parent)
+        return summary_line(json.loads(path.read_text()), path.parent, swept_from_env())
     except (OSError, ValueError):
         return f"{path.parent}: finished"
 

@@ -14,6 +14,7 @@ import difflib
 import hashlib
 import json
 import math
+import os
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -252,13 +253,14 @@ def steps_covering(dt: float, *terms: float) -> int:
 
 
 def register_resolvers() -> None:
-    """The ``mgmpc.steps`` resolver (:func:`steps_covering`), and one warning filter.
+    """The ``mgmpc.steps`` and ``mgmpc.run_name`` resolvers, and one warning filter.
 
     Idempotent. Called by :func:`register_configs` and at import of :mod:`mgmpc.callbacks`:
     joblib workers receive the task function of ``python -m mgmpc`` by value (it lives in
     ``__main__``), so they never run this module's callers, but they do import the callbacks.
     """
     OmegaConf.register_new_resolver("mgmpc.steps", steps_covering, replace=True)
+    OmegaConf.register_new_resolver("mgmpc.run_name", run_name, replace=True)
     # conf/hydra/launcher/{joblib,submitit_*}.yaml keep the plugins' names on purpose (the
     # documented interface) and so are validated against the plugins' schemas; Hydra 1.3 warns
     # that this matching by name is deprecated. The validation is what we want: silence it.
@@ -693,3 +695,71 @@ def check_controller_scenario(choices: Any, loader: Any) -> None:
         f"controller={controller} is a controller of {of}, not of scenario={scenario}: "
         f"scenario={scenario}'s controllers are {', '.join(theirs)}"
     )
+
+
+# --- what a sweep varies: in its run directories' names and its result lines ------------------
+
+# The keys a sweep varies (JSON list), set by the sweep's process for the jobs it launches
+# (mgmpc.callbacks), which inherit it: their run directories and result lines name the values
+SWEPT_ENV = "MGMPC_SWEPT_KEYS"
+# Always in a run's name and result line, as ever: the controller's name and the initial guess
+NAMED_ALWAYS = ("controller", "guess.strategy")
+
+
+def swept_keys(params: dict, task: list) -> list[str]:
+    """The keys of the sweep overrides among the sweeper's ``params`` and the command line's
+    ``task`` overrides (``controller=gran,proposed``, ``range(...)``, ``choice(...)``, globs),
+    in order; plain data in."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    args = [f"{k}={v}" for k, v in (params or {}).items()] + [str(t) for t in task or []]
+    try:
+        overrides = OverridesParser.create().parse_overrides(args)
+    except Exception:  # a grammar of another sweeper: nothing named
+        return []
+    keys = [o.key_or_group for o in overrides if o.is_sweep_override()]
+    return list(dict.fromkeys(keys))
+
+
+def swept_from_env() -> list[str]:
+    """The swept keys of the sweep this process runs jobs of (:data:`SWEPT_ENV`), or none."""
+    try:
+        keys = json.loads(os.environ.get(SWEPT_ENV, "[]"))
+    except ValueError:
+        return []
+    return [str(k) for k in keys] if isinstance(keys, list) else []
+
+
+def swept_values(overrides: list[str], swept: list[str]) -> list[str]:
+    """``key=value`` of a job's ``overrides`` for each swept key but :data:`NAMED_ALWAYS`, the
+    key shortened to its last part where that names it alone (``scale_weights=false``;
+    ``segments.0.terminal_set=ci`` beside ``segments.1.terminal_set``)."""
+    given = {}
+    for item in overrides or []:
+        key, _, value = str(item).lstrip("+~").partition("=")
+        given[key] = value
+    keys = [k for k in swept if k in given and k not in NAMED_ALWAYS]
+    out = []
+    for key in keys:
+        parts = key.split(".")
+        n = 1
+        while n < len(parts) and (
+            parts[-n].isdigit()
+            or any(o != key and o.split(".")[-n:] == parts[-n:] for o in keys)
+            or parts[-n - 1].isdigit()
+        ):
+            n += 1
+        out.append(f"{'.'.join(parts[-n:])}={given[key]}")
+    return out
+
+
+def run_name(*, _root_: DictConfig) -> str:
+    """The ``mgmpc.run_name`` resolver: ``<controller>_<guess>`` and the job's value of every
+    other swept key (``proposed_shifted_scale_weights=false``), for ``hydra.sweep.subdir``.
+
+    Characters a directory name cannot hold (``/``) become ``-``.
+    """
+    overrides = list(OmegaConf.select(_root_, "hydra.overrides.task", default=[]) or [])
+    parts = [str(_root_.controller.name), str(_root_.guess.strategy)]
+    parts += swept_values(overrides, swept_from_env())
+    return "_".join(parts).replace("/", "-").replace(os.sep, "-")

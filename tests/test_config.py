@@ -109,3 +109,28 @@ def test_config_hash_changes_with_results_not_with_logging():
     base = config_hash(make_cfg())
     assert config_hash(make_cfg("logging.rerun=true")) == base
     assert config_hash(make_cfg("controller.segments.0.steps=11")) != base
+
+
+def test_a_run_is_named_by_the_values_of_the_keys_its_sweep_varies(monkeypatch):
+    from omegaconf import OmegaConf
+
+    from mgmpc.config import SWEPT_ENV, run_name, swept_keys, swept_values
+
+    params = {"controller": "proposed,gran", "controller.scale_weights": "true,false",
+              "controller.segments.1.Q": "null"}  # fmt: skip
+    task = ["experiment=weights", "guess.strategy=shifted,multistart", "solver.options.tol=1e-6"]
+    swept = swept_keys(params, task)
+    assert swept == ["controller", "controller.scale_weights", "guess.strategy"]
+    job = ["controller=gran", "controller.scale_weights=False", "controller.segments.1.Q=null",
+           "guess.strategy=hold", "solver.options.tol=1e-6"]  # fmt: skip
+    assert swept_values(job, swept) == ["scale_weights=False"]
+    both = ["controller.segments.0.terminal_set", "controller.segments.1.terminal_set"]
+    assert swept_values([f"{k}=ci" for k in both], both) == [
+        "segments.0.terminal_set=ci", "segments.1.terminal_set=ci"
+    ]  # fmt: skip
+    monkeypatch.setenv(SWEPT_ENV, '["controller", "controller.scale_weights", "guess.strategy"]')
+    root = OmegaConf.create({"controller": {"name": "gran"}, "guess": {"strategy": "hold"},
+                             "hydra": {"overrides": {"task": job}}})  # fmt: skip
+    assert run_name(_root_=root) == "gran_hold_scale_weights=False"
+    monkeypatch.setenv(SWEPT_ENV, '["controller", "guess.strategy"]')  # Table I: as ever
+    assert run_name(_root_=root) == "gran_hold"

@@ -380,8 +380,12 @@ def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
     records = _records(root)
     assert all(s["complete"] and s["n_steps"] == 3 for s in records.values())
     if launcher == "joblib":
-        assert sorted(records) == ["0_proposed_shifted", "1_proposed_shifted"]
-        assert sorted(s["k_s"] for s in records.values()) == [8, 10]
+        # the directories and the result lines name the value of the swept key
+        assert sorted(records) == [
+            "0_proposed_shifted_segments.0.steps=8", "1_proposed_shifted_segments.0.steps=10"
+        ]  # fmt: skip
+        assert {s["k_s"] for n, s in records.items()} == {8, 10}
+        assert "proposed [shifted] segments.0.steps=10: V*=" in proc.stdout + proc.stderr
         report = root / "report"
         df = pd.read_parquet(report / "results.parquet")
         assert len(df) == 2 and {"cost", "ov.controller.segments.0.steps", "prov.git_sha"} <= set(

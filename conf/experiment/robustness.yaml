@@ -23,4 +23,3 @@ hydra:
       solver.options.mu_strategy: adaptive,monotone
   sweep:
     dir: runs/robustness/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra.job.num}_${controller.name}_${guess.strategy}

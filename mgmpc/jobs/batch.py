@@ -27,7 +27,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, open_dict, read_write
 
-from mgmpc.config import ConfigError
+from mgmpc.config import ConfigError, swept_from_env
 from mgmpc.files import write_atomic
 
 log = logging.getLogger("mgmpc")
@@ -165,7 +165,7 @@ def run_task(task_cfg: DictConfig, hydra_cfg: DictConfig, sweep_dir: Path, run: 
                         f"mgmpc: {run_dir}: {exc}; its record is marked incomplete", file=sys.stderr
                     )
                 raise KeyboardInterrupt from None
-            log.info("%s", summary_line(s, run_dir))
+            log.info("%s", summary_line(s, run_dir, swept_from_env()))
     finally:
         if uses_hydra:
             HydraConfig.instance().set_config(master)

@@ -33,7 +33,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from mgmpc.config import REPO
+from mgmpc.config import REPO, swept_values
 from mgmpc.files import sha256_file, write_atomic
 
 SUMMARY = "summary.json"
@@ -92,9 +92,12 @@ def finite(data):
     return walk(data, ""), bad
 
 
-def summary_line(s: dict, run_dir: Path) -> str:
-    """One line on a run's result, for the console (a run's own log, a sweep's bar)."""
-    who = f"{s.get('controller')} [{s.get('guess')}]"
+def summary_line(s: dict, run_dir: Path, swept: list[str] | tuple = ()) -> str:
+    """One line on a run's result, for the console (a run's own log, a sweep's bar): the
+    controller, the initial guess and the run's value of every other key in ``swept`` (the keys
+    its sweep varies, :func:`mgmpc.config.swept_values`), then its figures."""
+    values = swept_values(s.get("overrides") or [], list(swept))
+    who = f"{s.get('controller')} [{s.get('guess')}]" + "".join(f" {v}" for v in values)
     if s.get("skipped"):
         return f"{who}: complete record found, skipped -> {run_dir}"
     if s.get("status") in ("rejected", "failed"):
