@@ -277,7 +277,7 @@ def report_sweep(
     publish(Path(target), build)
     if readme is not None and target == reference and "table1" in result:
         _update_readme_block(Path(readme), result["table1"], result.get("bench"))
-    result["out"] = Path(target)
+    result["out"], result["guess"] = Path(target), guess
     return result
 
 
@@ -316,7 +316,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mgmpc.report: error: {exc}", file=sys.stderr)
         return 2
     log.info("report written to %s", result["out"])
+    if args.reference is not None and result["out"] == args.reference:
+        _closing(result, args.reference, args.readme)
     return 0
+
+
+def _closing(result: dict, reference: Path, readme: Path | None) -> None:
+    """The last lines of ``make reproduce``: the headline, and what changed in the reference."""
+    from mgmpc.report.closing import describe, headline
+
+    lines = []
+    if "table1" in result:
+        text = (reference / "README.md").read_text() if (reference / "README.md").is_file() else ""
+        lines += headline(result["table1"], result.get("guess", ""), text)
+    lines += describe(reference, readme)
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,83 @@
+"""The last lines of make reproduce: the headline of the report, and which committed files its
+run changed and why (provenance and timings only, or which results)."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pandas as pd
+import pytest
+
+from mgmpc.report.closing import describe, headline
+
+RUNS = pd.DataFrame({
+    "job": ["0_gran_shifted", "1_proposed_shifted"], "cost": [5530.2, 5524.6],
+    "side": ["above", "below"], "solve_ms_mean": [5.0, 6.0], "prov.timestamp": ["t0", "t1"],
+    "code_version": ["a", "a"],
+})  # fmt: skip
+
+
+@pytest.fixture
+def checkout(tmp_path):
+    """A git checkout with a committed reports/results.parquet and README.md."""
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "reports").mkdir()
+    RUNS.to_parquet(tmp_path / "reports" / "results.parquet")
+    (tmp_path / "README.md").write_text("readme\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "reports")
+    return tmp_path
+
+
+def test_an_unchanged_reference_says_so(checkout):
+    assert describe(checkout / "reports", checkout / "README.md") == [
+        f"{checkout / 'reports'}: every file as committed"
+    ]
+
+
+def test_timings_and_provenance_alone_are_named_as_such(checkout):
+    runs = RUNS.assign(solve_ms_mean=[9.0, 1.0], **{"prov.timestamp": ["t2", "t3"]})
+    runs.assign(code_version="b").to_parquet(checkout / "reports" / "results.parquet")
+    (checkout / "reports" / "sweep.md").write_text("new\n")
+    lines = describe(checkout / "reports", checkout / "README.md")
+    assert lines[0] == "2 files differ from the commit: reports/results.parquet, reports/sweep.md"
+    assert "only in provenance and timings" in lines[1] and "equals the committed one" in lines[1]
+
+
+def test_a_changed_result_is_named_with_its_runs(checkout):
+    RUNS.assign(side=["above", "above"]).to_parquet(checkout / "reports" / "results.parquet")
+    lines = describe(checkout / "reports")
+    assert lines == [
+        "1 file differs from the commit: reports/results.parquet",
+        f"  results changed: side (1 run) (git diff {checkout / 'reports'} shows them)",
+    ]
+
+
+def test_outside_a_checkout_nothing_is_said(tmp_path):
+    assert describe(tmp_path) == []
+
+
+def test_the_headline_is_the_verdicts_then_table1_beside_the_paper():
+    t1 = pd.DataFrame({
+        "controller": ["standard_n10", "proposed"], "cost": [5549.4, 5524.6],
+        "side": ["above", "above"], "paper_cost": [5900.0, 5600.0],
+        "paper_side": ["above", "below"], "global_cost": [5549.4, float("nan")],
+        "global_side": ["above", None],
+    })  # fmt: skip
+    readme = (
+        "# r\n\n## Verdicts on the claims\n\n| claim | verdict |\n|:--|:--|\n| (ii) | no |\n\nx"
+    )
+    assert headline(t1, "shifted", readme) == [
+        "Verdicts:",
+        "  claim | verdict",
+        "  (ii) | no",
+        "Table I (initial guess 'shifted'): V* and side of the circle; the paper's, and the "
+        "globally optimal MPC's",
+        "  standard_n10    5549 above  paper 5900 above  global 5549 above",
+        "  proposed        5525 above  paper 5600 below",
+    ]
+    assert headline(t1, "shifted")[0].startswith("Table I")  # no verdict table: Table I only
