@@ -6,9 +6,19 @@
 # 210 draws (about 200 accepted) x {standard_n10, gran, proposed} = 630 closed loops.
 defaults:
   - override /hydra/launcher: joblib
+  # the fast path: tasks of many closed loops (mgmpc/jobs/batch.py), the same records
+  - override /hydra/sweeper: batch
 
 logging:
   rerun: false
+
+# Every draw has the OCP of its row with other obstacle values (and start): with the obstacles
+# and the reference as parameters of the OCP, all draws of a row share one built solver (one
+# compile for solver=fatrop_c or codegen, instead of one per draw). The constant build
+# (controller.scenario_parameters=false) evaluates the derivatives in another order; its loops
+# differ from these in rounding (docs/ablations-and-sweeps.md gives by how much).
+controller:
+  scenario_parameters: true
 
 scenario:
   perturbation:

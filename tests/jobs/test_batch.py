@@ -50,7 +50,7 @@ def records(directory) -> dict:
 def both(tmp_path_factory):
     """The same sweep, ordinary and in batch mode (2 tasks of up to 4 runs)."""
     root = tmp_path_factory.mktemp("batch")
-    sweep(root / "ordinary")
+    sweep(root / "ordinary", "hydra/sweeper=basic")  # the preset's default is batch
     batch = sweep(root / "batch", *BATCH)
     return root / "ordinary", root / "batch", batch
 

@@ -90,3 +90,19 @@ def test_the_key_holds_what_the_ocp_is_built_from():
     assert _key("controller.scenario_parameters=true", "scenario.obstacles.0.x=9.0") == params
     assert _key("controller.scenario_parameters=true", "scenario.x_ref=[20,0,0,0]") == params
     assert _key("controller.scenario_parameters=true", *MC[:1]) == params  # a draw: values only
+
+
+def test_the_scenario_as_parameters_changes_a_loop_by_rounding_only(tmp_path):
+    # The Monte-Carlo presets' default (controller.scenario_parameters=true) against the constant
+    # build: gran's draws 0 and 2 differed most among 12 loops measured (V* 1.4e-9 relative,
+    # states 1e-7 m); the tolerances are a thousand times wider, and far from any path change.
+    for i in (0, 2):
+        draw = ("controller=gran", "logging.rerun=false", MC[0], f"scenario.perturbation.index={i}")
+        constant = run(make_cfg(*draw), tmp_path / f"constant{i}")
+        params = run(make_cfg(*draw, MC[1]), tmp_path / f"params{i}")
+        for key in ("side", "failures", "reached", "n_steps"):
+            assert params[key] == constant[key], key
+        assert params["cost"] == pytest.approx(constant["cost"], rel=1e-6)
+        a, b = (frames(tmp_path / f"{w}{i}")[0] for w in ("constant", "params"))
+        states = [c for c in a.columns if c.startswith("x_next_")]
+        assert (a[states] - b[states]).abs().to_numpy().max() < 1e-4  # m, m/s
