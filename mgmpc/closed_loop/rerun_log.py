@@ -160,7 +160,9 @@ def blueprint() -> rrb.Blueprint:
         rrb.Horizontal(
             # origin "/", not "/world": the view then applies MAP_UP, logged on /world
             rrb.Spatial2DView(origin="/", contents="/world/**", name="map (p_x right, p_y up)"),
-            rrb.Vertical(*series),
+            # four plots tall enough for their axes' numbers (six were not), the solver's
+            # success and the objective's shares a tab away
+            rrb.Vertical(*series[:4], rrb.Tabs(*series[4:][::-1])),
             column_shares=[3, 2],
         ),
         rrb.TimePanel(timeline="step", play_state="following"),

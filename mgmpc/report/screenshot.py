@@ -1,11 +1,14 @@
 """``python -m mgmpc.report.screenshot [SWEEP_DIR] [--out PNG]``: the Rerun view of a sweep.
 
-Merges the sweep's ``run.rrd`` files, serves Rerun's web viewer (``rerun --serve-web``) and the
-merged recording over HTTP on free local ports, opens the viewer in headless Chromium (its
-software rasterizer, no GPU or display needed) through the DevTools protocol on a pipe, waits
-until the recording is loaded and the picture stops changing, and saves a screenshot
-(``make screenshot`` writes ``reports/rerun.png``). Needs ``chromium`` (Debian: apt install
-chromium); without it, it stops with one line saying so.
+Takes every ``run.rrd`` below the sweep, serves Rerun's web viewer (``rerun --serve-web``) and
+the recordings over HTTP on free local ports (the run shown first, ``--run``, default the
+proposed row with the shifted guess; the others merged into one file), opens the viewer in
+headless Chromium (its software rasterizer, no GPU or display needed) through the DevTools
+protocol on a pipe, waits until the recordings are loaded and the picture stops changing, puts
+the time cursor at the first step whose plan reaches past the side obstacle (the predictions,
+CI sets and input arrow in view), and saves a screenshot (``make screenshot`` writes
+``reports/rerun.png``). Needs ``chromium`` (Debian: apt install chromium); without it, it stops
+with one line saying so.
 """
 
 from __future__ import annotations
@@ -26,7 +29,11 @@ from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import quote
 
+import pandas as pd
+
 from mgmpc.config import REPO
+from mgmpc.files import read_yaml
+from mgmpc.store.records import CONFIG, PREDICTIONS
 
 ROOT = REPO
 RERUN = Path(sys.executable).parent / "rerun"
@@ -70,12 +77,8 @@ def recordings(sweep_dir: Path) -> list[Path]:
     return sorted(found)
 
 
-def merge(sweep_dir: Path, out: Path) -> int:
-    """Merge every run's ``run.rrd`` below ``sweep_dir`` (:func:`recordings`) into ``out``;
-    return how many."""
-    runs = recordings(sweep_dir)
-    if not runs:
-        raise ScreenshotError(f"{sweep_dir}: no run.rrd (was the sweep run with RERUN=off?)")
+def merge_files(runs: list[Path], out: Path) -> None:
+    """Merge the recordings ``runs`` into ``out`` (``rerun rrd merge``)."""
     proc = subprocess.run(
         [str(RERUN), "rrd", "merge", "-o", str(out), *map(str, runs)],
         capture_output=True,
@@ -85,7 +88,6 @@ def merge(sweep_dir: Path, out: Path) -> int:
     )
     if proc.returncode != 0:
         raise ScreenshotError(f"rerun rrd merge failed: {proc.stderr.strip().splitlines()[-1]}")
-    return len(runs)
 
 
 class _Files(SimpleHTTPRequestHandler):
@@ -174,6 +176,45 @@ class Browser:
     def png(self) -> bytes:
         return base64.b64decode(self.send("Page.captureScreenshot", format="png")["data"])
 
+    def scrub(self, x: float, y: float) -> None:
+        """Press at (x, y), move a little and back, release: how the viewer's timeline takes a
+        new time (a bare click only pauses it)."""
+        self.move(x, y)
+        self.send("Input.dispatchMouseEvent", type="mousePressed", x=x, y=y, button="left",
+                  buttons=1, clickCount=1)  # fmt: skip
+        time.sleep(0.3)
+        for dx in (2, 0):
+            self.send("Input.dispatchMouseEvent", type="mouseMoved", x=x + dx, y=y,
+                      button="left", buttons=1)  # fmt: skip
+            time.sleep(0.3)
+        self.send("Input.dispatchMouseEvent", type="mouseReleased", x=x, y=y, button="left",
+                  clickCount=1)  # fmt: skip
+        time.sleep(1.0)
+
+    def move(self, x: float, y: float) -> None:
+        self.send("Input.dispatchMouseEvent", type="mouseMoved", x=x, y=y)
+        time.sleep(0.5)
+
+    def drag(self, start: tuple[float, float], end: tuple[float, float], steps: int = 8) -> None:
+        """Press at ``start``, move to ``end`` in ``steps``, release there."""
+        self.send("Input.dispatchMouseEvent", type="mouseMoved", x=start[0], y=start[1])
+        time.sleep(0.5)
+        self.send("Input.dispatchMouseEvent", type="mousePressed", x=start[0], y=start[1],
+                  button="left", clickCount=1)  # fmt: skip
+        for i in range(1, steps + 1):
+            x = start[0] + (end[0] - start[0]) * i / steps
+            y = start[1] + (end[1] - start[1]) * i / steps
+            self.send("Input.dispatchMouseEvent", type="mouseMoved", x=x, y=y, button="left",
+                      buttons=1)  # fmt: skip
+            time.sleep(0.2)
+        self.send("Input.dispatchMouseEvent", type="mouseReleased", x=end[0], y=end[1],
+                  button="left", clickCount=1)  # fmt: skip
+        time.sleep(0.5)
+
+    def resize(self, width: int, height: int) -> None:
+        self.send("Emulation.setDeviceMetricsOverride", width=width, height=height,
+                  deviceScaleFactor=1, mobile=False)  # fmt: skip
+
     def close(self) -> None:
         try:
             self.send("Browser.close")
@@ -182,13 +223,20 @@ class Browser:
             self.proc.kill()
 
 
-def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0) -> Path:
-    """Serve ``rrd`` with Rerun's web viewer and save what headless Chromium shows to ``out``.
+def screenshot(
+    rrds: list[Path],
+    out: Path,
+    timeout: float = 600.0,
+    settle: float = 6.0,
+    step: tuple[int, int] | None = None,
+) -> Path:
+    """Serve ``rrds`` with Rerun's web viewer and save what headless Chromium shows to ``out``.
 
     Parameters
     ----------
-    rrd : Path
-        A recording (one run or a merged sweep).
+    rrds : list of Path
+        Recordings in one directory (runs, or merged sweeps); the viewer shows the first loaded,
+        the first given.
     out : Path
         The PNG to write.
     timeout : float
@@ -196,6 +244,9 @@ def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0
         five minutes with the software rasterizer on the shared 2-core machine).
     settle : float
         Seconds between two captures that must be identical before the picture is taken.
+    step : (int, int), optional
+        ``(step, last step)``: put the time cursor at that closed-loop step (a click on the
+        timeline, which spans step 0 to the last), instead of the end where the viewer opens.
     """
     web, grpc, files = free_port(), free_port(), free_port()
     viewer = subprocess.Popen(
@@ -204,12 +255,14 @@ def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0
         stderr=subprocess.DEVNULL,
         env={**os.environ, "RUST_LOG": "warn"},
     )
-    url = f"http://127.0.0.1:{web}/?url=" + quote(f"http://127.0.0.1:{files}/{rrd.name}", safe="")
+    url = f"http://127.0.0.1:{web}/?" + "&".join(
+        "url=" + quote(f"http://127.0.0.1:{files}/{rrd.name}", safe="") for rrd in rrds
+    )
     with tempfile.TemporaryDirectory(prefix="mgmpc-chromium-") as profile:
         browser = Browser(Path(profile))  # before the server thread: it forks
         _Files.sent.clear()
         server = ThreadingHTTPServer(
-            ("127.0.0.1", files), functools.partial(_Files, directory=str(rrd.parent))
+            ("127.0.0.1", files), functools.partial(_Files, directory=str(rrds[0].parent))
         )
         threading.Thread(target=server.serve_forever, daemon=True).start()
         try:
@@ -218,15 +271,12 @@ def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0
             deadline = time.monotonic() + timeout
             if not _Files.sent.wait(timeout):
                 raise ScreenshotError("the viewer never fetched the recording")
-            last = b""
-            while time.monotonic() < deadline:
-                time.sleep(settle)
-                shot = browser.png()
-                if shot == last:
-                    break
-                last = shot
-            else:
-                raise ScreenshotError(f"the view kept changing for {timeout:.0f} s")
+            shot = _settled(browser, deadline, settle, timeout)
+            if step is not None:  # first: after the drag below the viewer ignored it
+                browser.scrub(*timeline_point(*step))
+            browser.drag(*SIDE_PANEL_EDGE)  # wide enough for the recordings' names
+            browser.move(*PARKED)  # no hover line, no tooltip
+            shot = _settled(browser, time.monotonic() + timeout, settle, timeout)
         finally:
             browser.close()
             server.shutdown()
@@ -236,6 +286,51 @@ def screenshot(rrd: Path, out: Path, timeout: float = 600.0, settle: float = 6.0
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_bytes(shot)
     return out
+
+
+# Where Rerun 0.41's web viewer draws its timeline in a WINDOW-sized page: the x of the first
+# and the last step, and a y in the rows of streams below the time ruler, where a click sets
+# the time (read off screenshots of it)
+TIMELINE = (216.6, 1573.6, 968.0)
+# The right edge of the left panel (sources, blueprint) where it opens, and where it is dragged
+SIDE_PANEL_EDGE = ((198.0, 500.0), (330.0, 500.0))
+PARKED = (1200.0, 15.0)  # the pointer at the end: over the empty top bar
+
+
+def timeline_point(step: int, last: int) -> tuple[float, float]:
+    """The point of the time ruler to click for ``step`` of a timeline of steps 0 to ``last``."""
+    x0, x1, y = TIMELINE
+    return x0 + (x1 - x0) * step / max(last, 1), y
+
+
+def _settled(browser: Browser, deadline: float, settle: float, timeout: float) -> bytes:
+    """A capture identical to the one ``settle`` seconds before it."""
+    last = b""
+    while time.monotonic() < deadline:
+        time.sleep(settle)
+        shot = browser.png()
+        if shot == last:
+            return shot
+        last = shot
+    raise ScreenshotError(f"the view kept changing for {timeout:.0f} s")
+
+
+def passing_step(run_dir: Path) -> tuple[int, int] | None:
+    """``(step, last step)`` of a run: the first step whose plan reaches past the side obstacle
+    while the robot is still before it (the predictions, the CI sets and the applied input are
+    all in view then), or ``None`` without the files to tell."""
+    try:
+        config = read_yaml(run_dir / CONFIG)
+        scenario = config["scenario"]
+        ob = scenario["obstacles"][scenario.get("side_obstacle", 0)]
+        plans = pd.read_parquet(run_dir / PREDICTIONS, columns=["step", "segment", "node", "p_x"])
+    except (OSError, KeyError, IndexError, TypeError, ValueError):
+        return None
+    reach = plans.groupby("step")["p_x"].max()
+    here = plans[(plans["segment"] == 0) & (plans["node"] == 0)].set_index("step")["p_x"]
+    passing = reach.index[(reach >= ob["x"] + ob["a"]) & (here.reindex(reach.index) < ob["x"])]
+    last = int(reach.index.max()) + 1  # the timeline runs to the state after the last step
+    return (int(passing[0]), last) if len(passing) else None
 
 
 def _wait_for_port(port: int, timeout: float) -> None:
@@ -255,6 +350,15 @@ def latest_sweep(root: Path = ROOT / "runs" / "table1") -> Path:
     return sweeps[-1]
 
 
+def common_passing_step(runs: list[Path]) -> tuple[int, int] | None:
+    """``(step, last step)`` at which every run's plan reaches past the side obstacle while its
+    robot is still before it (:func:`passing_step`), whichever run the viewer shows (it opens
+    one of a merged file's recordings, not always the same); the latest first passing step of
+    the runs that have one."""
+    steps = [s for s in (passing_step(r.parent) for r in runs) if s is not None]
+    return (max(s[0] for s in steps), max(s[1] for s in steps)) if steps else None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mgmpc.report.screenshot", description=__doc__)
     parser.add_argument("sweep_dir", nargs="?", type=Path, help="default: latest runs/table1/*")
@@ -263,11 +367,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         sweep = args.sweep_dir or latest_sweep()
+        runs = recordings(sweep)
+        if not runs:
+            raise ScreenshotError(f"{sweep}: no run.rrd (was the sweep run with RERUN=off?)")
         with tempfile.TemporaryDirectory(prefix="mgmpc-rrd-") as tmp:
             rrd = Path(tmp) / "sweep.rrd"
-            n = merge(sweep, rrd)
-            print(f"merged {n} recordings of {sweep}; serving them to headless Chromium ...")
-            screenshot(rrd, args.out, args.timeout)
+            merge_files(runs, rrd)
+            step = common_passing_step(runs)
+            print(f"merged {len(runs)} recordings of {sweep}"
+                  + (f", shown at step {step[0]}" if step else "")
+                  + "; serving them to headless Chromium ...")  # fmt: skip
+            screenshot([rrd], args.out, args.timeout, step=step)
     except ScreenshotError as exc:
         print(f"mgmpc.report.screenshot: error: {exc}", file=sys.stderr)
         return 2
