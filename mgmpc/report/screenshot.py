@@ -1,14 +1,15 @@
 """``python -m mgmpc.report.screenshot [SWEEP_DIR] [--out PNG]``: the Rerun view of a sweep.
 
-Takes every ``run.rrd`` below the sweep, serves Rerun's web viewer (``rerun --serve-web``) and
-the recordings over HTTP on free local ports (the run shown first, ``--run``, default the
-proposed row with the shifted guess; the others merged into one file), opens the viewer in
-headless Chromium (its software rasterizer, no GPU or display needed) through the DevTools
-protocol on a pipe, waits until the recordings are loaded and the picture stops changing, puts
-the time cursor at the first step whose plan reaches past the side obstacle (the predictions,
-CI sets and input arrow in view), and saves a screenshot (``make screenshot`` writes
-``reports/rerun.png``). Needs ``chromium`` (Debian: apt install chromium); without it, it stops
-with one line saying so.
+Merges every ``run.rrd`` below the sweep (``make reproduce``: ``<stamp>/local/`` and
+``<stamp>/global/``), serves Rerun's web viewer (``rerun --serve-web``) and the merged recording
+over HTTP on free local ports, opens the viewer in headless Chromium (its software rasterizer,
+no GPU or display needed) through the DevTools protocol on a pipe and waits until the recording
+is loaded and the picture stops changing. Then, as a reader would: it pauses the viewer and
+types the step at which every run's plan reaches past the side obstacle into its time field
+(the predictions, CI sets and applied input in view), widens the left panel so the recordings'
+names read whole, and saves a screenshot (``make screenshot`` writes ``reports/rerun.png``).
+The viewer shows one of the merged recordings, not always the same. Needs ``chromium``
+(Debian: apt install chromium); without it, it stops with one line saying so.
 """
 
 from __future__ import annotations
@@ -176,20 +177,24 @@ class Browser:
     def png(self) -> bytes:
         return base64.b64decode(self.send("Page.captureScreenshot", format="png")["data"])
 
-    def scrub(self, x: float, y: float) -> None:
-        """Press at (x, y), move a little and back, release: how the viewer's timeline takes a
-        new time (a bare click only pauses it)."""
+    def click(self, x: float, y: float) -> None:
+        """A left click: the pointer there first, then a short press."""
         self.move(x, y)
-        self.send("Input.dispatchMouseEvent", type="mousePressed", x=x, y=y, button="left",
-                  buttons=1, clickCount=1)  # fmt: skip
-        time.sleep(0.3)
-        for dx in (2, 0):
-            self.send("Input.dispatchMouseEvent", type="mouseMoved", x=x + dx, y=y,
-                      button="left", buttons=1)  # fmt: skip
-            time.sleep(0.3)
-        self.send("Input.dispatchMouseEvent", type="mouseReleased", x=x, y=y, button="left",
-                  clickCount=1)  # fmt: skip
+        for kind in ("mousePressed", "mouseReleased"):
+            self.send("Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left",
+                      clickCount=1)  # fmt: skip
+            time.sleep(0.05)
         time.sleep(1.0)
+
+    def key(self, key: str, code: str, keycode: int, modifiers: int = 0) -> None:
+        for kind in ("keyDown", "keyUp"):
+            self.send("Input.dispatchKeyEvent", type=kind, key=key, code=code,
+                      windowsVirtualKeyCode=keycode, modifiers=modifiers)  # fmt: skip
+            time.sleep(0.1)
+
+    def type_text(self, text: str) -> None:
+        self.send("Input.insertText", text=text)
+        time.sleep(0.3)
 
     def move(self, x: float, y: float) -> None:
         self.send("Input.dispatchMouseEvent", type="mouseMoved", x=x, y=y)
@@ -228,7 +233,7 @@ def screenshot(
     out: Path,
     timeout: float = 600.0,
     settle: float = 6.0,
-    step: tuple[int, int] | None = None,
+    step: int | None = None,
 ) -> Path:
     """Serve ``rrds`` with Rerun's web viewer and save what headless Chromium shows to ``out``.
 
@@ -244,9 +249,9 @@ def screenshot(
         five minutes with the software rasterizer on the shared 2-core machine).
     settle : float
         Seconds between two captures that must be identical before the picture is taken.
-    step : (int, int), optional
-        ``(step, last step)``: put the time cursor at that closed-loop step (a click on the
-        timeline, which spans step 0 to the last), instead of the end where the viewer opens.
+    step : int, optional
+        The closed-loop step to show (:func:`set_time`), instead of the last, where the viewer
+        opens.
     """
     web, grpc, files = free_port(), free_port(), free_port()
     viewer = subprocess.Popen(
@@ -272,8 +277,8 @@ def screenshot(
             if not _Files.sent.wait(timeout):
                 raise ScreenshotError("the viewer never fetched the recording")
             shot = _settled(browser, deadline, settle, timeout)
-            if step is not None:  # first: after the drag below the viewer ignored it
-                browser.scrub(*timeline_point(*step))
+            if step is not None:
+                set_time(browser, step)
             browser.drag(*SIDE_PANEL_EDGE)  # wide enough for the recordings' names
             browser.move(*PARKED)  # no hover line, no tooltip
             shot = _settled(browser, time.monotonic() + timeout, settle, timeout)
@@ -288,19 +293,24 @@ def screenshot(
     return out
 
 
-# Where Rerun 0.41's web viewer draws its timeline in a WINDOW-sized page: the x of the first
-# and the last step, and a y in the rows of streams below the time ruler, where a click sets
-# the time (read off screenshots of it)
-TIMELINE = (216.6, 1573.6, 968.0)
+# Where Rerun 0.41's web viewer puts, in a WINDOW-sized page, the play/pause button and the
+# field of the current time (read off screenshots of it)
+PLAY_BUTTON = (25.0, 864.0)
+TIME_FIELD = (461.0, 864.0)
 # The right edge of the left panel (sources, blueprint) where it opens, and where it is dragged
 SIDE_PANEL_EDGE = ((198.0, 500.0), (330.0, 500.0))
 PARKED = (1200.0, 15.0)  # the pointer at the end: over the empty top bar
 
 
-def timeline_point(step: int, last: int) -> tuple[float, float]:
-    """The point of the time ruler to click for ``step`` of a timeline of steps 0 to ``last``."""
-    x0, x1, y = TIMELINE
-    return x0 + (x1 - x0) * step / max(last, 1), y
+def set_time(browser: Browser, step: int) -> None:
+    """Pause the viewer (it opens following the last step) and type ``step`` into its time
+    field (a click or a drag on the timeline only paused it in headless Chromium)."""
+    browser.click(*PLAY_BUTTON)
+    browser.click(*TIME_FIELD)
+    browser.key("a", "KeyA", 65, modifiers=2)  # Ctrl+A: the field's text, replaced
+    browser.type_text(str(step))
+    browser.key("Enter", "Enter", 13)
+    time.sleep(1.0)
 
 
 def _settled(browser: Browser, deadline: float, settle: float, timeout: float) -> bytes:
@@ -315,10 +325,10 @@ def _settled(browser: Browser, deadline: float, settle: float, timeout: float) -
     raise ScreenshotError(f"the view kept changing for {timeout:.0f} s")
 
 
-def passing_step(run_dir: Path) -> tuple[int, int] | None:
-    """``(step, last step)`` of a run: the first step whose plan reaches past the side obstacle
-    while the robot is still before it (the predictions, the CI sets and the applied input are
-    all in view then), or ``None`` without the files to tell."""
+def passing_step(run_dir: Path) -> int | None:
+    """The first step of a run whose plan reaches past the side obstacle while the robot is
+    still before it (its predictions, CI sets and applied input all in view then), or ``None``
+    (no such step, or not the files to tell)."""
     try:
         config = read_yaml(run_dir / CONFIG)
         scenario = config["scenario"]
@@ -329,8 +339,7 @@ def passing_step(run_dir: Path) -> tuple[int, int] | None:
     reach = plans.groupby("step")["p_x"].max()
     here = plans[(plans["segment"] == 0) & (plans["node"] == 0)].set_index("step")["p_x"]
     passing = reach.index[(reach >= ob["x"] + ob["a"]) & (here.reindex(reach.index) < ob["x"])]
-    last = int(reach.index.max()) + 1  # the timeline runs to the state after the last step
-    return (int(passing[0]), last) if len(passing) else None
+    return int(passing[0]) if len(passing) else None
 
 
 def _wait_for_port(port: int, timeout: float) -> None:
@@ -350,13 +359,12 @@ def latest_sweep(root: Path = ROOT / "runs" / "table1") -> Path:
     return sweeps[-1]
 
 
-def common_passing_step(runs: list[Path]) -> tuple[int, int] | None:
-    """``(step, last step)`` at which every run's plan reaches past the side obstacle while its
-    robot is still before it (:func:`passing_step`), whichever run the viewer shows (it opens
-    one of a merged file's recordings, not always the same); the latest first passing step of
-    the runs that have one."""
+def common_passing_step(runs: list[Path]) -> int | None:
+    """A step at which every run's plan reaches past the side obstacle (:func:`passing_step`),
+    whichever run the viewer shows (it opens one of a merged file's recordings, not always the
+    same): the latest first such step of the runs."""
     steps = [s for s in (passing_step(r.parent) for r in runs) if s is not None]
-    return (max(s[0] for s in steps), max(s[1] for s in steps)) if steps else None
+    return max(steps) if steps else None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -375,7 +383,7 @@ def main(argv: list[str] | None = None) -> int:
             merge_files(runs, rrd)
             step = common_passing_step(runs)
             print(f"merged {len(runs)} recordings of {sweep}"
-                  + (f", shown at step {step[0]}" if step else "")
+                  + (f", shown at step {step}" if step is not None else "")
                   + "; serving them to headless Chromium ...")  # fmt: skip
             screenshot([rrd], args.out, args.timeout, step=step)
     except ScreenshotError as exc:

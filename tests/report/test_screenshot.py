@@ -48,3 +48,18 @@ def test_recordings_are_found_at_any_depth_but_not_in_hidden_directories(tmp_pat
         tmp_path / "global/0_standard_n10_global/run.rrd",
         tmp_path / "local/0_standard_n10_hold/run.rrd",
     ]
+
+
+def test_the_picture_is_taken_where_every_plan_reaches_past_the_circle(tmp_path):
+    # proposed (coarse tail, 3.2 s) sees past the circle sooner than standard_n10 (2 s)
+    sweep = tmp_path / "sweep"
+    for row in ("standard_n10", "proposed"):
+        run(make_cfg(f"controller={row}", "closed_loop.steps=20", "logging.rerun=false"),
+            sweep / f"0_{row}")  # fmt: skip
+    first = {
+        row: screenshot.passing_step(sweep / f"0_{row}") for row in ("standard_n10", "proposed")
+    }
+    assert 0 < first["proposed"] < first["standard_n10"] < 20
+    runs = [sweep / f"0_{row}" / "run.rrd" for row in first]
+    assert screenshot.common_passing_step(runs) == first["standard_n10"]
+    assert screenshot.passing_step(tmp_path) is None  # no record: no step
