@@ -4,7 +4,7 @@
 # worker of the launcher, one task with the basic launcher). Each task composes one config per
 # distinct set of config groups with Hydra and derives its other runs from it; every run keeps
 # its own directory, lock and verified record. hydra/sweeper=batch on any preset:
-#   python -m mgmpc -m experiment=montecarlo hydra/sweeper=batch hydra.sweeper.runs_per_task=50
+#   python -m mgmpc -m experiment=robustness hydra/sweeper=batch hydra.sweeper.runs_per_task=50
 _target_: hydra_plugins.mgmpc_batch.batch_sweeper.BatchSweeper
 runs_per_task: auto
 max_batch_size: null
