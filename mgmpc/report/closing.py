@@ -16,6 +16,7 @@ import io
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from mgmpc.report.sweep.aggregate import SCHEMA
@@ -25,6 +26,12 @@ TIMING = tuple(name for name, _, _, meaning in SCHEMA if "(timing)" in meaning)
 PROVENANCE_PREFIXES = ("prov.",)
 PROVENANCE = ("code_version",)
 RESULTS = "results.parquet"
+# What a run ended with, beside the numbers it measured
+OUTCOMES = (
+    "side", "reached", "status", "failures", "fallbacks", "failures_feasible", "failed_steps",
+    "certificate_held", "certificate_checked", "lanes_visited", "gt_loop_side",
+    "gt_loop_failures",
+)  # fmt: skip
 
 
 def _git(repo: Path, *args: str) -> subprocess.CompletedProcess:
@@ -48,13 +55,40 @@ def _results(frame: pd.DataFrame) -> pd.DataFrame:
         c for c in frame.columns
         if c not in TIMING and c not in PROVENANCE and not c.startswith(PROVENANCE_PREFIXES)
     ]  # fmt: skip
-    return frame[keep].sort_values("job", kind="stable").reset_index(drop=True)
+    order = [c for c in ("job", "solver") if c in frame]
+    return frame[keep].sort_values(order, kind="stable").reset_index(drop=True)
 
 
-def result_difference(repo: Path, reference: Path) -> str | None:
-    """How ``reference``'s ``results.parquet`` differs from the committed one in anything but
-    timings and provenance (``""``: it does not), or ``None`` when there is nothing to compare
-    (no committed file, or no git)."""
+def _plain(value):
+    """A cell as plain comparable data: a vector as a tuple, any missing value as ``None``
+    (files written by other pandas versions spell them NaN, None or NA)."""
+    if isinstance(value, np.ndarray | list | tuple):
+        return tuple(_plain(v) for v in value)
+    try:
+        if pd.isna(value):
+            return None
+    except (TypeError, ValueError):
+        pass
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _runs(n: int) -> str:
+    return f"{n} run{'s' if n > 1 else ''}"
+
+
+def committed_commits(repo: Path, reference: Path) -> str:
+    """The commits the committed ``results.parquet`` of ``reference`` came from."""
+    rel = (Path(reference).resolve() / RESULTS).relative_to(Path(repo).resolve())
+    committed = _git(repo, "show", f"HEAD:{rel.as_posix()}")
+    shas = pd.read_parquet(io.BytesIO(committed.stdout)).get("prov.git_sha", pd.Series([]))
+    return ", ".join(sorted({str(sha)[:12] for sha in shas.dropna()})) or "unknown"
+
+
+def result_difference(repo: Path, reference: Path) -> list[str] | None:
+    """How ``reference``'s ``results.parquet`` differs from the committed one, timings and
+    provenance apart: ``[]`` when it does not, else one phrase per kind of difference (outcomes
+    such as the side or the failures; numbers, with the largest relative difference; the config
+    as written); ``None`` when there is nothing to compare (no committed file, or no git)."""
     try:
         rel = (Path(reference).resolve() / RESULTS).relative_to(Path(repo).resolve())
     except ValueError:  # a reference outside the checkout: nothing committed to compare with
@@ -66,14 +100,37 @@ def result_difference(repo: Path, reference: Path) -> str | None:
     new = _results(pd.read_parquet(Path(reference) / RESULTS))
     if list(old["job"]) != list(new["job"]):
         gone, added = set(old["job"]) - set(new["job"]), set(new["job"]) - set(old["job"])
-        return f"other runs ({len(added)} new, {len(gone)} no longer there)"
-    columns = sorted(set(old.columns) ^ set(new.columns))
-    for col in sorted(set(old.columns) & set(new.columns)):
-        a, b = old[col].astype(str), new[col].astype(str)
-        if not a.equals(b):
-            n = int((a != b).sum())
-            columns.append(f"{col} ({n} run{'s' if n > 1 else ''})")
-    return ", ".join(columns)
+        return [f"other runs ({len(added)} new, {len(gone)} no longer there)"]
+    outcomes, numbers, config = [], [], []
+    for col in sorted(set(old.columns) | set(new.columns)):
+        if col not in old or col not in new:
+            (config if col.startswith("cfg.") else outcomes).append(f"{col} (only one has it)")
+            continue
+        a, b = old[col], new[col]
+        differ = pd.Series([_plain(x) != _plain(y) for x, y in zip(a, b, strict=True)])
+        if not differ.any():
+            continue
+        n = int(differ.sum())
+        if col.startswith("cfg."):
+            config.append(f"{col} ({_runs(n)})")
+        elif col not in OUTCOMES and all(map(pd.api.types.is_numeric_dtype, (a, b))):
+            x, y = a[differ.to_numpy()].to_numpy(float), b[differ.to_numpy()].to_numpy(float)
+            scale = np.maximum(np.abs(x), np.abs(y))
+            rel = np.where(scale > 0, np.abs(x - y) / np.where(scale > 0, scale, 1.0), np.inf)
+            worst = float(np.max(np.where(np.isnan(rel), np.inf, rel)))
+            numbers.append(f"{col} in {_runs(n)} (at most {worst:.1e} relative)")
+        else:
+            outcomes.append(f"{col} in {_runs(n)}")
+    out = []
+    if outcomes:
+        out.append("outcomes: " + ", ".join(outcomes))
+    elif numbers or config:
+        out.append("outcomes (sides, targets reached, failures, status): as committed")
+    if numbers:
+        out.append("numbers: " + ", ".join(numbers))
+    if config:
+        out.append("the config as written: " + ", ".join(config))
+    return out
 
 
 def describe(reference: Path, readme: Path | None = None) -> list[str]:
@@ -93,7 +150,7 @@ def describe(reference: Path, readme: Path | None = None) -> list[str]:
     listed = ", ".join(files) if len(files) <= 12 else ", ".join(files[:12]) + ", ..."
     what = f"{len(files)} files differ" if len(files) > 1 else "1 file differs"
     head = f"{what} from the commit: {listed}"
-    if why == "":
+    if why == []:
         return [
             head,
             "  only in provenance and timings (the commit and time of the runs, the sweep's "
@@ -102,7 +159,12 @@ def describe(reference: Path, readme: Path | None = None) -> list[str]:
         ]
     if why is None:
         return [head, f"  (no committed {RESULTS} to compare the results with)"]
-    return [head, f"  results changed: {why} (git diff {reference} shows them)"]
+    return [
+        head,
+        f"  besides provenance and timings, the results differ from the committed ones, of "
+        f"commit {committed_commits(repo, reference)} (git diff {reference}):",
+        *(f"    {line}" for line in why),
+    ]
 
 
 def _verdict_lines(readme_text: str) -> list[str]:

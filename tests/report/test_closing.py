@@ -49,12 +49,25 @@ def test_timings_and_provenance_alone_are_named_as_such(checkout):
 
 
 def test_a_changed_result_is_named_with_its_runs(checkout):
-    RUNS.assign(side=["above", "above"]).to_parquet(checkout / "reports" / "results.parquet")
-    lines = describe(checkout / "reports")
-    assert lines == [
+    runs = RUNS.assign(side=["above", "above"], cost=[5530.2, 5524.6 * (1 + 3e-9)])
+    runs.to_parquet(checkout / "reports" / "results.parquet")
+    assert describe(checkout / "reports") == [
         "1 file differs from the commit: reports/results.parquet",
-        f"  results changed: side (1 run) (git diff {checkout / 'reports'} shows them)",
+        "  besides provenance and timings, the results differ from the committed ones, of "
+        f"commit unknown (git diff {checkout / 'reports'}):",
+        "    outcomes: side in 1 run",
+        "    numbers: cost in 1 run (at most 3.0e-09 relative)",
     ]
+
+
+def test_missing_values_are_equal_however_they_are_spelt(checkout):
+    runs = RUNS.assign(dt2=[float("nan"), 0.4], long_model=[None, "coarse"])
+    runs.to_parquet(checkout / "reports" / "results.parquet")
+    subprocess.run(["git", "-C", str(checkout), "-c", "user.name=t", "-c", "user.email=t@t",
+                    "commit", "-qam", "x"], check=True, capture_output=True)  # fmt: skip
+    spelt = runs.assign(long_model=[float("nan"), "coarse"], dt2=[None, 0.4])
+    spelt.astype({"long_model": object}).to_parquet(checkout / "reports" / "results.parquet")
+    assert "only in provenance and timings" in describe(checkout / "reports")[1]
 
 
 def test_outside_a_checkout_nothing_is_said(tmp_path):
