@@ -28,6 +28,9 @@ HOLD_MODES = ("state", "rest")
 TERMINAL_SETS = ("none", "ci")
 FALLBACKS = ("previous_plan", "solver_output")
 TRANSCRIPTIONS = ("multiple_shooting", "single_shooting")  # mgmpc.mpc.ocp.single_shooting
+# The later segment's first input at a boundary: the projection's (v_ks from P(x_ks, u_ks)), or a
+# decision variable of its own within the later model's input bounds (mgmpc.mpc.ocp.build_ocp)
+BOUNDARY_INPUTS = ("projected", "free")
 # The backends of solver.name (mgmpc.solvers.SOLVERS builds them; a test holds the two equal)
 SOLVER_NAMES = (
     "ipopt",
@@ -166,6 +169,11 @@ class ControllerConf:
     # The NLP the solver sees: states and inputs as variables (multiple_shooting), or the inputs
     # only with the states simulated from them (single_shooting, the paper's decision vector)
     transcription: str = "multiple_shooting"
+    # v_ks, the later segment's first input at a segment boundary: "projected" takes it from
+    # (z_ks, v_ks) = P(x_ks, u_ks) (eq. sim_projection: the velocities of x_ks), "free" makes it a
+    # decision variable of its own within the later model's input bounds V (the paper's decision
+    # vector lists v_ks; conf/reading/vks_free.yaml); z_ks stays P's
+    boundary_input: str = "projected"
     # Free numbers for interpolations in controller files (e.g. conf/controller/h_gran.yaml
     # derives its segments from k_s, n_long, dt2 so a sweep varies one horizon for all rows).
     params: dict[str, Any] = field(default_factory=dict)
@@ -210,6 +218,9 @@ class AnalysisConf:
     """
 
     global_reference: bool = False
+    # Whether the OCP at the state after every successful solve is feasible at all, decided by
+    # the global backend on a feasibility problem (mgmpc.closed_loop.feasibility); needs gurobipy
+    exact_feasibility: bool = False
     solver: SolverConf = field(default_factory=lambda: SolverConf(name="global"))
 
 
@@ -389,10 +400,12 @@ def check_settings(cfg: DictConfig) -> None:
     # a perturbation of the guess
     _number("guess.jitter", cfg.guess.jitter, 0.0, 0.5)
     _number("guess.jitter_seed", cfg.guess.jitter_seed, 0)
-    if cfg.analysis.global_reference and cfg.analysis.solver.name != "global":
+    if (
+        cfg.analysis.global_reference or cfg.analysis.exact_feasibility
+    ) and cfg.analysis.solver.name != "global":
         raise ConfigError(
-            f"analysis.solver.name: the ground truth needs the 'global' backend, got "
-            f"'{cfg.analysis.solver.name}'"
+            f"analysis.solver.name: the ground truth and the exact feasibility check need the "
+            f"'global' backend, got '{cfg.analysis.solver.name}'"
         )
     cl = cfg.closed_loop
     if not 1 <= cl.steps <= MAX_LOOP_STEPS:
@@ -422,9 +435,13 @@ def config_hash(cfg: DictConfig | dict) -> str:
         data.get("scenario", {}).pop("perturbation", None)
     if not data.get("controller", {}).get("params"):
         data.get("controller", {}).pop("params", None)
-    if data.get("controller", {}).get("transcription") == "multiple_shooting":
-        data["controller"].pop("transcription")
-    if not data.get("analysis", {}).get("global_reference", False):
+    for key, default in (("transcription", "multiple_shooting"), ("boundary_input", "projected")):
+        if data.get("controller", {}).get(key) == default:
+            data["controller"].pop(key)
+    analysis = data.get("analysis", {})
+    if not analysis.get("exact_feasibility", False):
+        analysis.pop("exact_feasibility", None)
+    if not analysis.get("global_reference", False) and "exact_feasibility" not in analysis:
         data.pop("analysis", None)
     blob = json.dumps(_hashed_targets(data), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:12]

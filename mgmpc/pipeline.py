@@ -128,6 +128,7 @@ def _run_locked(
 
     from mgmpc.closed_loop import ground_truth
     from mgmpc.closed_loop.certificate import certify_closed_loop
+    from mgmpc.closed_loop.feasibility import check_closed_loop
     from mgmpc.closed_loop.loop import Interrupted, run_closed_loop
     from mgmpc.closed_loop.rerun_log import RunLog
     from mgmpc.closed_loop.summary import predictions_frame, steps_frame, summarize
@@ -195,15 +196,19 @@ def _run_locked(
         raise
     steps_bar.close()
     certify_closed_loop(ocp, cl, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
+    t0 = time.perf_counter()
+    if cfg.analysis.exact_feasibility:  # before the frame: steps.parquet records the answers
+        check_closed_loop(ocp, cl, cfg.analysis.solver.options)
     steps = steps_frame(cl, scenario)
     analysis = {}
     if cfg.analysis.global_reference:
-        t0 = time.perf_counter()
         gt, analysis = ground_truth.analyse(
             ocp, horizon, scenario, cl, cfg.analysis.solver, cfg.closed_loop.dt,
+            cfg.closed_loop.certificate_tol, cfg.analysis.exact_feasibility,
             fallback=cfg.closed_loop.fallback, stop=interrupt.requested,
         )  # fmt: skip
         steps = pd.concat([steps, gt], axis=1)
+    if cfg.analysis.global_reference or cfg.analysis.exact_feasibility:
         analysis["analysis_s"] = time.perf_counter() - t0
     written = rlog.finish()  # run.rrd before summary.json, which marks the record complete
     figures = summarize(cl, scenario, horizon, cfg.closed_loop.dt)

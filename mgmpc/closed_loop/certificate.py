@@ -17,6 +17,19 @@ and projections. :func:`check` evaluates every constraint of the OCP on it, at t
 and time (so moving obstacles are where the OCP puts them). Nothing here assumes the candidate is
 feasible: rows whose CI set is not at the end of the first segment are checked the same way.
 
+With a free boundary input (``controller.boundary_input=free``) the candidate's v_ks is the later
+model's CI-keeping input too (zero for the coarse model), within V.
+
+Theorem 1 covers the rows with X_CI at the end of the first segment. For the others (NUSH, gran)
+the proof's extension is one choice among several; :data:`ALTERNATIVES` are two more, reported
+beside it (:func:`certify_closed_loop`): ``hold_one_step`` keeps, for one more node after the
+shifted first segment, the input the previous plan foresaw at that node's time (zero-order hold,
+mapped into the node's model: NUSH's 0.4 s input u_ks|t one more 0.2 s step, gran's coarse
+velocity as zero force) before the CI-keeping inputs; ``hold_all`` keeps the previous plan's
+inputs so for every node its horizon still covers (the shifted initial guess's inputs, the states
+rolled out from the measured state), CI-keeping inputs only after it. Both need a horizon whose
+projections are matrices (the shift is then a matrix, :func:`mgmpc.mpc.guess.shift_operator`).
+
 The check is not needed to choose the input, so it runs after the closed loop
 (:func:`certify_closed_loop`), not between its solves. The construction is written once, in
 CasADi symbols, as one function (previous solution, OCP parameter) -> (violations, cost) per OCP
@@ -32,16 +45,22 @@ import casadi as ca
 import numpy as np
 
 from mgmpc.closed_loop.loop import Certificate, ClosedLoop
+from mgmpc.mpc.guess import shift_operator
 from mgmpc.mpc.ocp import OCP, Plan
 
 DEFAULT_TOL = 1e-6
+# Candidates beside the proof's (module docstring): nodes past the shifted first segment that keep
+# the previous plan's input, None for every node the previous horizon covers
+ALTERNATIVES = {"hold_one_step": 1, "hold_all": None}
 
 
-def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
-    """The candidate w as an expression of the previous solution and the measured state."""
+def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float, hold: int | None = 0) -> ca.SX:
+    """The candidate w as an expression of the previous solution and the measured state; ``hold``
+    more nodes keep the previous plan's input (:data:`ALTERNATIVES`; 0: the proof's)."""
     h = ocp.horizon
     first_times = h.times[: h.start[1] + 1]  # node times of the previous first segment
-    states, inputs = [x], []
+    held = ca.mtimes(ca.DM(shift_operator(ocp, delta)), w_prev) if hold != 0 else None
+    states, inputs, extra = [x], [], 0
     for k in range(h.n_nodes - 1):
         j, j_out = h.segment_of_node(k), h.segment_after_node(k)
         m, s = h.segments[j].model, h.segments[j_out]
@@ -50,14 +69,23 @@ def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
         if j_out == 0 and t_old < first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs
             n = int(np.searchsorted(first_times, t_old, side="right") - 1)
             u = w_prev[ocp.u_index[n]]
+        elif held is not None and (
+            t_old < h.times[-1] - 1e-12 if hold is None else extra < hold
+        ):  # an alternative: the previous plan's input at this time, held
+            extra += 1
+            u = held[ocp.u_index[k].tolist()]
         elif j != j_out:  # step 3: the boundary input u_ks enters nothing but its bounds
             u = ca.SX(np.clip(np.zeros(m.nu), m.input_lower, m.input_upper))
+            if h.free_input_of(k) is not None:  # a free v_ks: the later model's CI input
+                z = h.projections[j](ca.vertcat(xk, u))[: s.model.nx]
+                u = ca.vertcat(u, s.model.ci_input(z, s.dt))
         else:  # steps 2 and 4: keep the state in (or drive it towards) the CI set
             u = m.ci_input(xk, s.dt)
         inputs.append(u)
         if j != j_out:
-            zv = h.projections[j](ca.vertcat(xk, u))
-            z, v = zv[: s.model.nx], zv[s.model.nx :]
+            zv = h.projections[j](ca.vertcat(xk, u[: m.nu]))
+            z = zv[: s.model.nx]
+            v = u[m.nu :] if h.free_input_of(k) is not None else zv[s.model.nx :]
         else:
             z, v = xk, u
         states.append(s.model.discrete()(z, v, s.dt))
@@ -78,10 +106,11 @@ def _violation_exprs(ocp: OCP, w: ca.SX, p: ca.SX) -> list[ca.SX]:
     return [viol_g, viol_x, ca.sum1(ocp.cost_terms(w, p))]
 
 
-def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
+def _function(ocp: OCP, kind: str, delta: float | None = None, hold: int | None = 0) -> ca.Function:
     """Built once per OCP: ``candidate`` (w_prev, p) -> w; ``certify`` (w_prev, p) ->
     (g violations, bound violations, cost) of the candidate; ``check`` (w, p) -> the same of w;
-    p the OCP's parameter at the measured state (:meth:`mgmpc.mpc.ocp.OCP.parameter`)."""
+    p the OCP's parameter at the measured state (:meth:`mgmpc.mpc.ocp.OCP.parameter`); ``hold``
+    chooses the candidate (:func:`_candidate_expr`)."""
 
     def build() -> ca.Function:
         w = ca.SX.sym("w", ocp.n_w)
@@ -89,16 +118,24 @@ def _function(ocp: OCP, kind: str, delta: float | None = None) -> ca.Function:
         if kind == "check":
             out = _violation_exprs(ocp, w, p)
         else:
-            cand = _candidate_expr(ocp, w, p[: ocp.layout.nx], delta)
+            cand = _candidate_expr(ocp, w, p[: ocp.layout.nx], delta, hold)
             out = [cand] if kind == "candidate" else _violation_exprs(ocp, cand, p)
         return ca.Function(kind, [w, p], out)
 
-    key = ("certificate", kind, None if delta is None else round(float(delta), 12))
+    key = ("certificate", kind, None if delta is None else round(float(delta), 12), hold)
     return ocp.derived_value(key, build)
 
 
-def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 0.0) -> np.ndarray:
-    """The proof's candidate w for the OCP at measured state ``x``, ``delta`` s after ``previous``.
+def candidate(
+    ocp: OCP,
+    previous: Plan,
+    x: np.ndarray,
+    delta: float,
+    t: float = 0.0,
+    alternative: str | None = None,
+) -> np.ndarray:
+    """The proof's candidate w for the OCP at measured state ``x``, ``delta`` s after ``previous``
+    (or one of :data:`ALTERNATIVES`).
 
     Parameters
     ----------
@@ -111,17 +148,31 @@ def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 
         Plant step since ``previous`` was computed (s).
     t : float
         Time now (s).
+    alternative : str, optional
+        A key of :data:`ALTERNATIVES` (needs a horizon whose projections are matrices).
     """
-    return np.asarray(_function(ocp, "candidate", delta)(previous.w, ocp.parameter(x, t))).ravel()
+    f = _function(ocp, "candidate", delta, _hold(alternative))
+    return np.asarray(f(previous.w, ocp.parameter(x, t))).ravel()
+
+
+def _hold(alternative: str | None) -> int | None:
+    if alternative is None:
+        return 0
+    if alternative not in ALTERNATIVES:
+        raise ValueError(f"unknown candidate '{alternative}', expected one of {list(ALTERNATIVES)}")
+    return ALTERNATIVES[alternative]
 
 
 def _variable_labels(ocp: OCP) -> list[str]:
     def build() -> list[str]:
         labels = [f"bound w[{i}]" for i in range(ocp.n_w)]
+        h = ocp.horizon
         for name, index in (("x", ocp.x_index), ("u", ocp.u_index)):
             for k, idx in enumerate(index):
-                for c, i in enumerate(idx):
-                    labels[i] = f"bound {name}_{k}[{c}]"
+                nu = h.segments[h.segment_of_node(k)].model.nu
+                for c, i in enumerate(idx):  # after u_ks: a free v_ks
+                    own = name == "x" or c < nu
+                    labels[i] = f"bound {name}_{k}[{c}]" if own else f"bound v_{k}[{c - nu}]"
         return labels
 
     return ocp.derived_value(("variable_labels",), build)
@@ -139,7 +190,7 @@ def _certificates(ocp: OCP, f: ca.Function, w: np.ndarray, p: np.ndarray, tol: f
     certs = []
     for i in cols:
         violation = max(float(max_g[i]), float(max_x[i])) + 0.0  # no -0.0
-        if violation <= 0.0:
+        if violation <= tol:  # a constraint is named only where it fails the check
             worst = ""
         elif max_g[i] >= max_x[i]:
             worst = ocp.g_labels[worst_g[i]]
@@ -164,19 +215,22 @@ def certify(
     delta: float,
     tol: float = DEFAULT_TOL,
     t: np.ndarray | float = 0.0,
+    alternative: str | None = None,
 ) -> list[Certificate]:
-    """:func:`check` of the :func:`candidate` built from every row of ``previous`` (solution
-    vectors w, ``delta`` s old) at the matching row of ``x`` (measured states) and of ``t``
-    (times), in one mapped evaluation.
+    """:func:`check` of the :func:`candidate` (or ``alternative``) built from every row of
+    ``previous`` (solution vectors w, ``delta`` s old) at the matching row of ``x`` (measured
+    states) and of ``t`` (times), in one mapped evaluation.
     """
     x = np.atleast_2d(x)
     times = np.broadcast_to(np.asarray(t, float), (x.shape[0],))
     p = np.array([ocp.parameter(xi, ti) for xi, ti in zip(x, times, strict=True)])
-    return _certificates(ocp, _function(ocp, "certify", delta), previous, p, tol)
+    f = _function(ocp, "certify", delta, _hold(alternative))
+    return _certificates(ocp, f, previous, p, tol)
 
 
 def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAULT_TOL) -> None:
-    """Fill in ``certificate`` of every step of ``cl`` that follows a successful solve.
+    """Fill in ``certificate`` of every step of ``cl`` that follows a successful solve, and
+    ``alternatives`` (:data:`ALTERNATIVES`, where the horizon's projections are matrices).
 
     Parameters
     ----------
@@ -192,6 +246,10 @@ def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAUL
         return
     previous = np.array([prev.result.w for prev, _ in checked])
     x = np.array([r.x for _, r in checked])
-    certs = certify(ocp, previous, x, dt, tol, t=np.array([r.t for _, r in checked]))
-    for (_, r), c in zip(checked, certs, strict=True):
+    t = np.array([r.t for _, r in checked])
+    certs = certify(ocp, previous, x, dt, tol, t=t)
+    names = list(ALTERNATIVES) if ocp.horizon.linear else []
+    others = [certify(ocp, previous, x, dt, tol, t=t, alternative=name) for name in names]
+    for i, ((_, r), c) in enumerate(zip(checked, certs, strict=True)):
         r.certificate = c
+        r.alternatives = {name: alt[i] for name, alt in zip(names, others, strict=True)}

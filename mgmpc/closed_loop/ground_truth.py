@@ -27,8 +27,12 @@ import math
 import numpy as np
 import pandas as pd
 
+from mgmpc.closed_loop.certificate import DEFAULT_TOL, certify_closed_loop
+from mgmpc.closed_loop.decision import node_positions, plan_side
+from mgmpc.closed_loop.feasibility import check_closed_loop
 from mgmpc.closed_loop.loop import ClosedLoop, run_closed_loop
 from mgmpc.closed_loop.metrics import side_passed, stage_costs
+from mgmpc.closed_loop.summary import summarize as summarize_loop
 from mgmpc.config import ConfigError
 from mgmpc.mpc.horizon import Horizon
 from mgmpc.mpc.ocp import OCP, build_ocp
@@ -39,28 +43,6 @@ from mgmpc.solvers.gurobi import Disjunction, GlobalQCQP
 SIDES = {"above": 1.0, "below": -1.0}
 # relative objective difference below which two optima count as equal (the global gap is 1e-6)
 TIE = 1e-6
-
-
-def node_positions(ocp: OCP) -> tuple[tuple[int, int], ...]:
-    """Indices in w of (p_x, p_y) of every node, each in its own segment's model."""
-    out = []
-    for k, idx in enumerate(ocp.x_index):
-        m = ocp.horizon.segments[ocp.horizon.segment_of_node(k)].model
-        out.append((int(idx[m.position[0]]), int(idx[m.position[1]])))
-    return tuple(out)
-
-
-def plan_side(ocp: OCP, w: np.ndarray, obstacle: Obstacle) -> str:
-    """'above', 'below', 'none' (no node level with the obstacle) or 'mixed' for the plan w."""
-    w = np.asarray(w, float)
-    if not np.isfinite(w).all():
-        return "none"
-    pos = np.array([(w[ix], w[iy]) for ix, iy in node_positions(ocp)])
-    level = np.abs(pos[:, 0] - obstacle.x) < obstacle.a - 1e-9
-    if not level.any():
-        return "none"
-    up = pos[level, 1] >= obstacle.y
-    return "above" if up.all() else "below" if not up.any() else "mixed"
 
 
 def side_disjunction(ocp: OCP, obstacle: Obstacle, side: str) -> Disjunction:
@@ -216,8 +198,20 @@ def _finite_or_none(value) -> float | None:
     return value if math.isfinite(value) else None
 
 
+# Figures of the globally optimal loop's summary kept as gt_loop_<figure> (prefixes)
+LOOP_FIGURES = ("certificate_", "next_ocp_", "commitment_step", "detection_step", "iters_mean")
+
+
 def analyse(
-    ocp: OCP, horizon: Horizon, scenario: Scenario, cl: ClosedLoop, solver_cfg, dt: float, **loop
+    ocp: OCP,
+    horizon: Horizon,
+    scenario: Scenario,
+    cl: ClosedLoop,
+    solver_cfg,
+    dt: float,
+    tol: float = DEFAULT_TOL,
+    exact_feasibility: bool = False,
+    **loop,
 ) -> tuple[pd.DataFrame, dict]:
     """The ground truth of the closed loop ``cl`` of ``ocp``: per-step columns and summary.
 
@@ -229,6 +223,11 @@ def analyse(
         The ``global`` backend's config (``analysis.solver``).
     dt : float
         Plant step (s).
+    tol : float
+        The certificate's tolerance (``closed_loop.certificate_tol``).
+    exact_feasibility : bool
+        Also check the exact feasibility along the optimal loop
+        (:func:`~mgmpc.closed_loop.feasibility.check_closed_loop`).
     **loop
         Further arguments of :func:`~mgmpc.closed_loop.loop.run_closed_loop` for the globally
         optimal loop (fallback).
@@ -239,7 +238,9 @@ def analyse(
         The ``gt_*`` columns per step (:meth:`GroundTruth.along`) and the globally optimal
         loop's positions ``gt_loop_p_x``, ``gt_loop_p_y`` after each step.
     summary : dict
-        :func:`summarize` and ``gt_loop_cost``, ``gt_loop_side``, ``gt_loop_failures``.
+        :func:`summarize` and ``gt_loop_cost``, ``gt_loop_side``, ``gt_loop_failures``, and
+        the optimal loop's :data:`LOOP_FIGURES` prefixed ``gt_loop_`` (its certificates, exact
+        feasibility, commitment and detection steps).
     """
     steps = GroundTruth(ocp, scenario, solver_cfg.get("options")).along(cl)
     global_ocp = build_ocp(horizon, scenario, solver_cfg, ocp.layout.scenario)
@@ -248,10 +249,16 @@ def analyse(
     positions = best.X[:, list(plant.position)]
     steps["gt_loop_p_x"], steps["gt_loop_p_y"] = positions[1:, 0], positions[1:, 1]
     printed, _ = stage_costs(best.X, best.U, plant, scenario.x_ref, scenario.u_ref)
+    # Theorem 1's candidates, the exact feasibility and the decision along the optimal loop too
+    certify_closed_loop(global_ocp, best, dt, tol)
+    if exact_feasibility:
+        check_closed_loop(global_ocp, best, solver_cfg.get("options"))
+    figures = summarize_loop(best, scenario, horizon, dt)
     summary = {
         **summarize(steps),
         "gt_loop_cost": float(printed.sum()),
         "gt_loop_side": side_passed(positions, scenario.obstacles[scenario.side_obstacle]),
         "gt_loop_failures": int(sum(not r.result.success for r in best.records)),
+        **{f"gt_loop_{k}": v for k, v in figures.items() if k.startswith(LOOP_FIGURES)},
     }
     return steps, summary

@@ -46,6 +46,13 @@ class StepRecord:
     # mgmpc.closed_loop.certificate.certify_closed_loop; None when that solve failed (and at the
     # first step)
     certificate: Certificate | None = None
+    # the same check of the alternative candidates (mgmpc.closed_loop.certificate.ALTERNATIVES)
+    alternatives: dict[str, Certificate] = field(default_factory=dict)
+    # Whether the OCP at this step's state is feasible at all, where the previous solve succeeded
+    # (mgmpc.closed_loop.feasibility, analysis.exact_feasibility): "feasible", "infeasible" or
+    # the global backend's status when it decided neither; None when not checked
+    feasibility: str | None = None
+    feasibility_violation: float = float("nan")  # of the feasible point found
 
     @cached_property
     def plan(self) -> Plan:

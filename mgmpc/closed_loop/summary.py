@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mgmpc.closed_loop.decision import decision_steps
 from mgmpc.closed_loop.loop import ClosedLoop
 from mgmpc.closed_loop.metrics import (
     lanes_visited,
@@ -52,6 +53,9 @@ def steps_frame(cl: ClosedLoop, scenario: Scenario) -> pd.DataFrame:
             "candidate_violation": np.nan if c is None else c.violation,
             "candidate_cost": np.nan if c is None else c.cost,
             "candidate_worst": None if c is None else c.worst,
+            **{f"candidate_feasible_{name}": a.feasible for name, a in r.alternatives.items()},
+            "ocp_feasibility": r.feasibility,
+            "ocp_feasibility_violation": r.feasibility_violation,
         }
         row |= {f"objective_segment_{j}": c for j, c in enumerate(r.cost_terms)}
         rows.append(row)
@@ -96,7 +100,8 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: fl
     goal = list(scenario.goal)
     final_distance = float(np.linalg.norm(cl.X[-1, goal] - scenario.x_ref[goal]))
     depth, inside = penetration(positions, scenario.obstacles, plant_dt)
-    certs = [(r.certificate, r.result) for r in cl.records if r.certificate is not None]
+    checked = [r for r in cl.records if r.certificate is not None]
+    certs = [(r.certificate, r.result) for r in checked]
     side = (
         side_passed(positions, scenario.obstacles[scenario.side_obstacle], times)
         if scenario.obstacles
@@ -139,6 +144,14 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: fl
         "certificate_held": int(sum(c.feasible for c, _ in certs)),
         "certificate_checked": len(certs),
         "certificate_max_violation": float(max((c.violation for c, _ in certs), default=0.0)),
+        # the alternative candidates on the same steps (mgmpc.closed_loop.certificate)
+        **{
+            f"certificate_held_{name}": int(sum(r.alternatives[name].feasible for r in checked))
+            for name in (checked[0].alternatives if checked else ())
+        },
+        # exactly: is the OCP at the state after a successful solve feasible at all
+        # (analysis.exact_feasibility; mgmpc.closed_loop.feasibility)
+        **_feasibility_counts(cl),
         # a feasible candidate should never beat a successful solve's (local) optimum
         "candidate_below_optimum": int(
             sum(
@@ -149,10 +162,44 @@ def summarize(cl: ClosedLoop, scenario: Scenario, horizon: Horizon, plant_dt: fl
             )
         ),
         "n_steps": len(cl.records),
+        # when the plans first see the other obstacles, and from when they keep the loop's side
+        **(
+            decision_steps(
+                cl.records[0].ocp,
+                [r.result.w if r.result.success else None for r in cl.records],
+                scenario.obstacles,
+                scenario.side_obstacle,
+                side,
+            )
+            if scenario.obstacles and not any(o.moving for o in scenario.obstacles)
+            else {}  # a moving obstacle's extent moves along the plan: no static "level"
+        ),
         **(
             {"lanes_visited": lanes_visited(positions[:, 1], scenario.lanes)}
             if scenario.lanes
             else {}
         ),
         **horizon.describe(),
+    }
+
+
+def _feasibility_counts(cl: ClosedLoop) -> dict:
+    """``next_ocp_checked`` (steps after a successful solve whose OCP was checked),
+    ``next_ocp_feasible``, ``next_ocp_infeasible`` (certified either way) and
+    ``next_ocp_undecided``; nothing when no step was checked."""
+    found = [r.feasibility for r in cl.records if r.feasibility is not None]
+    if not found:
+        return {}
+    feasible, infeasible = found.count("feasible"), found.count("infeasible")
+    return {
+        "next_ocp_checked": len(found),
+        "next_ocp_feasible": feasible,
+        "next_ocp_infeasible": infeasible,
+        "next_ocp_undecided": len(found) - feasible - infeasible,
+        "next_ocp_infeasible_steps": [r.step for r in cl.records if r.feasibility == "infeasible"],
+        # the largest violation of a feasible point found, in the OCP's own terms
+        "next_ocp_max_violation": max(
+            (r.feasibility_violation for r in cl.records if r.feasibility == "feasible"),
+            default=0.0,
+        ),
     }

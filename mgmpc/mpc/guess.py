@@ -66,6 +66,17 @@ def _node_spaces(ocp: OCP):
 # costs ~0.7 ms a step for the 14-node proposed horizon, the product ~2 us.
 
 
+def _node_input(ocp: OCP, k: int, m, joint_in) -> np.ndarray:
+    """Node ``k``'s input from its segment's joint (state, input) ``joint_in(j)`` in the space
+    of segment j: the input part, and at a boundary with a free v_ks the later segment's input
+    part after it."""
+    own = joint_in(ocp.horizon.segment_of_node(k))[m.nx :]
+    later = ocp.horizon.free_input_of(k)
+    if later is None:
+        return own
+    return np.concatenate([own, joint_in(later)[ocp.horizon.segments[later].model.nx :]])
+
+
 def _hold_nodes(ocp: OCP, x: np.ndarray) -> np.ndarray:
     h = ocp.horizon
     plant_u = np.zeros((h.segments[0].model.nu, *x.shape[1:]))
@@ -73,7 +84,7 @@ def _hold_nodes(ocp: OCP, x: np.ndarray) -> np.ndarray:
     for k, j, m in _node_spaces(ocp):
         states.append(h.map_joint(np.concatenate([x, plant_u]), 0, j)[: m.nx])
         if k < h.n_nodes - 1:
-            inputs.append(np.zeros((m.nu, *x.shape[1:])))
+            inputs.append(np.zeros((len(ocp.u_index[k]), *x.shape[1:])))
     return ocp.pack(states, inputs)
 
 
@@ -81,12 +92,22 @@ def _shifted_nodes(ocp: OCP, plan: Plan, delta: float) -> np.ndarray:
     h = ocp.horizon
     states, inputs = [], []
     for k, j, m in _node_spaces(ocp):
-        joint = sample_plan(plan, ocp, h.times[k] + delta, j)
-        states.append(joint[: m.nx])
+        t = h.times[k] + delta
+        states.append(sample_plan(plan, ocp, t, j)[: m.nx])
         if k < h.n_nodes - 1:
-            inputs.append(joint[m.nx :])
+            inputs.append(_node_input(ocp, k, m, lambda i, t=t: sample_plan(plan, ocp, t, i)))
     states[0] = np.zeros_like(states[0])  # replaced by the measured state
     return ocp.pack(states, inputs)
+
+
+def shift_operator(ocp: OCP, delta: float) -> np.ndarray:
+    """The matrix S with ``S @ w`` the solution w advanced by ``delta`` seconds (its first state
+    zero: the measured state goes there), for a horizon whose projections are all matrices;
+    built once per OCP and plant step."""
+    return ocp.derived_value(
+        ("shifted", round(float(delta), 12)),
+        lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_w)), delta)),
+    )
 
 
 def hold(ocp: OCP, x: np.ndarray, mode: str = "state") -> np.ndarray:
@@ -111,11 +132,7 @@ def shifted(ocp: OCP, previous: np.ndarray, x: np.ndarray, delta: float) -> np.n
     """The previous solution ``previous`` (a vector w) advanced by ``delta`` seconds, its first
     state replaced by the measured one."""
     if ocp.horizon.linear:
-        S = ocp.derived_value(
-            ("shifted", round(float(delta), 12)),
-            lambda: frozen(_shifted_nodes(ocp, ocp.unpack(np.eye(ocp.n_w)), delta)),
-        )
-        w = S @ previous
+        w = shift_operator(ocp, delta) @ previous
     else:  # a nonlinear projection: no matrix, the nodes one by one
         w = _shifted_nodes(ocp, ocp.unpack(previous), delta)
     w[ocp.x_index[0]] = x
@@ -151,12 +168,13 @@ def homotopy(
     vel[:-1] = np.diff(pos, axis=0) / np.diff(h.times)[:, None]
     states, inputs = [], []
     for k, j, m in _node_spaces(ocp):
-        xk = plant.state_on_path(np.zeros(plant.nx), pos[k], vel[k])
-        joint = h.map_joint(np.concatenate([xk, np.zeros(plant.nu)]), 0, j)
-        states.append(joint[: m.nx])
+        on_path = np.concatenate(
+            [plant.state_on_path(np.zeros(plant.nx), pos[k], vel[k]), np.zeros(plant.nu)]
+        )
+        states.append(h.map_joint(on_path, 0, j)[: m.nx])
         if k < h.n_nodes - 1:
             # A kinematic model's input is the velocity itself (its projection); a force is zero.
-            inputs.append(joint[m.nx :])
+            inputs.append(_node_input(ocp, k, m, lambda i, xu=on_path: h.map_joint(xu, 0, i)))
     states[0] = np.asarray(x, float)
     return ocp.pack(states, inputs)
 

@@ -15,6 +15,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from mgmpc.config import (
+    BOUNDARY_INPUTS,
     MAX_HORIZON_STEPS,
     MAX_SEGMENT_STEPS,
     TERMINAL_SETS,
@@ -71,6 +72,9 @@ class Horizon:
     segments: tuple[Segment, ...]
     projections: tuple[Projection, ...]  # projections[j]: segment j (x, u) -> segment j+1 (z, v)
     boundary_stage_cost: bool = True
+    # v_ks a decision variable of its own (controller.boundary_input=free): a boundary node then
+    # carries (u_ks, v_ks) as its input, the later segment's first input no longer projected
+    free_boundary_input: bool = False
 
     # The layout is fixed once built; the closed loop asks for it thousands of times per run
     # (initial guesses), so it is computed once and returned read-only.
@@ -104,6 +108,13 @@ class Horizon:
 
     def is_boundary(self, k: int) -> bool:
         return 0 < k < self.n_nodes - 1 and self.segment_of_node(k) != self.segment_after_node(k)
+
+    def free_input_of(self, k: int) -> int | None:
+        """The later segment whose first input node ``k`` carries as a variable of its own
+        (``free_boundary_input`` at a boundary), else None."""
+        if self.free_boundary_input and self.is_boundary(k):
+            return self.segment_after_node(k)
+        return None
 
     def map_joint(self, xu: np.ndarray, source: int, target: int) -> np.ndarray:
         """Map a joint (state, input) vector from segment ``source``'s space to ``target``'s.
@@ -174,6 +185,11 @@ def validate_controller(c, s: Scenario) -> None:
             f"controller.transcription: unknown '{c.transcription}', expected one of "
             f"{TRANSCRIPTIONS}"
         )
+    if c.boundary_input not in BOUNDARY_INPUTS:
+        raise ConfigError(
+            f"controller.boundary_input: unknown '{c.boundary_input}', expected one of "
+            f"{BOUNDARY_INPUTS}"
+        )
     total = sum(seg.steps for seg in c.segments)
     if total > MAX_HORIZON_STEPS:
         raise ConfigError(
@@ -199,8 +215,8 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
     controller_cfg : DictConfig or mapping
         ``segments`` (each ``model``, ``dt``, ``steps``, optional ``terminal_set`` ("none" or
         "ci"), ``terminal_cost``, ``Q``, ``R``), optional ``scale_weights``,
-        ``boundary_stage_cost``. A plain mapping gets the config's defaults and checks
-        (one-line :class:`~mgmpc.config.ConfigError`).
+        ``boundary_stage_cost``, ``boundary_input``. A plain mapping gets the config's defaults
+        and checks (one-line :class:`~mgmpc.config.ConfigError`).
     scenario : Scenario
     """
     if not isinstance(controller_cfg, DictConfig):
@@ -235,7 +251,12 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
             )
         )
         prev_name = seg.model
-    return Horizon(tuple(segments), tuple(projections), bool(controller_cfg.boundary_stage_cost))
+    return Horizon(
+        tuple(segments),
+        tuple(projections),
+        bool(controller_cfg.boundary_stage_cost),
+        controller_cfg.get("boundary_input", "projected") == "free",
+    )
 
 
 def frozen(a: np.ndarray) -> np.ndarray:

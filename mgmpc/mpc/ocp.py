@@ -3,7 +3,9 @@
 Decision variables and constraints are ordered stage by stage so that structure-exploiting
 solvers can detect the stages: w = [x_0, u_0, x_1, u_1, ..., x_K] and, per stage k, g holds the
 dynamics gap x_{k+1} - f(x_k, u_k), the initial constraint x_0 = p at k = 0, then the path
-constraints of node k (obstacles; projected bounds at a segment boundary).
+constraints of node k (obstacles; projected bounds at a segment boundary). With a free boundary
+input (``controller.boundary_input=free``) a boundary node's input is (u_ks, v_ks): v_ks, the
+later segment's first input, bounded by that model's input bounds, and no projected row for it.
 
 Everything that changes from step to step or from scenario to scenario enters as the parameter
 ``p`` (:class:`ParameterLayout`): the current plant state, the current time, every obstacle's
@@ -259,17 +261,23 @@ class OCP:
         return np.asarray(self.cost_terms(w, self.parameter(x_current, t))).ravel()
 
     @cached_property
-    def _segment_layout(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
-        """Per segment: indices in w of its own states (nodes x inputs), of its own inputs, and
-        of the boundary (x_ks, u_ks) that its first node is projected from (None for the first)."""
+    def _segment_layout(self) -> list[tuple]:
+        """Per segment: indices in w of its own states (nodes x inputs), of its own inputs, of
+        the boundary (x_ks, u_ks) that its first node is projected from (None for the first),
+        and of its first input v_ks where that is a variable of its own (else None)."""
         h, layout = self.horizon, []
         for j, seg in enumerate(h.segments):
             k0, k1 = int(h.start[j]), int(h.start[j + 1])
             own = k0 if j == 0 else k0 + 1
             xi = np.array([self.x_index[k] for k in range(own, k1 + 1)], dtype=int)
             ui = np.array([self.u_index[k] for k in range(own, k1)], dtype=int)
-            boundary = None if j == 0 else np.concatenate([self.x_index[k0], self.u_index[k0]])
-            layout.append((xi, ui.reshape(-1, seg.model.nu), boundary))
+            boundary = free = None
+            if j > 0:
+                nu = h.segments[j - 1].model.nu
+                boundary = np.concatenate([self.x_index[k0], self.u_index[k0][:nu]])
+                if h.free_input_of(k0) is not None:
+                    free = self.u_index[k0][nu:]
+            layout.append((xi, ui.reshape(-1, seg.model.nu), boundary, free))
         return layout
 
     def unpack(self, w: np.ndarray) -> Plan:
@@ -278,12 +286,13 @@ class OCP:
         h = self.horizon
         w = np.asarray(w, float)
         times, states, inputs = [], [], []
-        for j, (xi, ui, boundary) in enumerate(self._segment_layout):
+        for j, (xi, ui, boundary, free) in enumerate(self._segment_layout):
             xs, us = w[xi], w[ui]
             if boundary is not None:  # the first node is the projection of (x_ks, u_ks)
                 zv = h.projections[j - 1](w[boundary])[None]
                 nx = h.segments[j].model.nx
-                xs, us = np.concatenate([zv[:, :nx], xs]), np.concatenate([zv[:, nx:], us])
+                v = zv[:, nx:] if free is None else w[free][None]  # or v_ks itself
+                xs, us = np.concatenate([zv[:, :nx], xs]), np.concatenate([v, us])
             times.append(h.times[h.start[j] : h.start[j + 1] + 1])
             states.append(xs)
             inputs.append(us)
@@ -447,9 +456,18 @@ def build_ocp(
             lo, hi = m.input_lower.copy(), m.input_upper.copy()
             j_out = h.segment_after_node(k)
             seg_out = h.segments[j_out]
-            last_input = k == h.start[j_out + 1] - 1
-            if last_input and seg_out.ci and seg_out.model.ci_input_zero and j_out == j:
+            standstill = (
+                k == h.start[j_out + 1] - 1 and seg_out.ci and seg_out.model.ci_input_zero
+            )  # the last input of a segment whose Z_CI is read as standstill
+            if standstill and j_out == j:
                 lo, hi = np.zeros(m.nu), np.zeros(m.nu)
+            if h.free_input_of(k) is not None:  # v_ks, in V (zero for a standstill)
+                m_out = seg_out.model
+                u = ca.vertcat(u, ca.SX.sym(f"v_{k}", m_out.nu))
+                v_lo, v_hi = m_out.input_lower.copy(), m_out.input_upper.copy()
+                if standstill:
+                    v_lo, v_hi = np.zeros(m_out.nu), np.zeros(m_out.nu)
+                lo, hi = np.concatenate([lo, v_lo]), np.concatenate([hi, v_hi])
             add_var(u, lo, hi, u_index)
             inputs.append(u)
 
@@ -472,10 +490,12 @@ def build_ocp(
         j, j_out = h.segment_of_node(k), h.segment_after_node(k)
         seg, seg_out = h.segments[j], h.segments[j_out]
         m_out = seg_out.model
+        free = h.free_input_of(k) is not None
         if j != j_out:  # boundary node k = k_s: (z_ks, v_ks) = P (x_ks, u_ks)
             P = h.projections[j]
-            zv = P(ca.vertcat(states[k], inputs[k]))
-            z, v = zv[: m_out.nx], zv[m_out.nx :]
+            own = inputs[k][: seg.model.nu]  # u_ks (and v_ks after it when free)
+            zv = P(ca.vertcat(states[k], own))
+            z, v = zv[: m_out.nx], (inputs[k][seg.model.nu :] if free else zv[m_out.nx :])
         else:
             z, v = states[k], inputs[k]
         f = m_out.discrete()
@@ -490,12 +510,13 @@ def build_ocp(
                 seg_cost[j] += quadratic_cost(
                     states[k], None, seg.terminal_weight, None, refs[j][0]
                 )
-            src = np.concatenate([x_index[k], u_index[k]])
+            src = np.concatenate([x_index[k], u_index[k][: seg.model.nu]])
             tgt_lo = np.concatenate([m_out.state_lower, m_out.input_lower])
             tgt_hi = np.concatenate([m_out.state_upper, m_out.input_upper])
             if seg_out.ci and k == h.start[j_out + 1] - 1 and m_out.ci_input_zero:
                 tgt_lo[m_out.nx :] = tgt_hi[m_out.nx :] = 0.0
-            for r in range(zv.numel()):
+            # a free v_ks has its bounds as a variable: projected rows for z_ks only
+            for r in range(m_out.nx if free else zv.numel()):
                 if np.isinf(tgt_lo[r]) and np.isinf(tgt_hi[r]):
                     continue
                 if P.linear and _implied(

@@ -165,10 +165,13 @@ class GlobalQCQP:
         finally:
             model.dispose()
 
-    def model(self, lbx, ubx, lbg, ubg, disjunction: Disjunction | None = None) -> PersistentModel:
+    def model(
+        self, lbx, ubx, lbg, ubg, disjunction: Disjunction | None = None, objective: bool = True
+    ) -> PersistentModel:
         """A Gurobi model of the QCQP within these bounds (and ``disjunction``), kept for
-        repeated solves at different parameter values."""
-        return PersistentModel(self, lbx, ubx, lbg, ubg, disjunction)
+        repeated solves at different parameter values; without ``objective`` a feasibility
+        problem (objective zero: any point satisfying the constraints is optimal)."""
+        return PersistentModel(self, lbx, ubx, lbg, ubg, disjunction, objective)
 
     def constraints(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
         """g(w, p) evaluated by CasADi (the records' constraint values)."""
@@ -186,8 +189,9 @@ class PersistentModel:
     rewrites the objective's linear part and the right-hand sides; otherwise it is rebuilt.
     """
 
-    def __init__(self, backend: GlobalQCQP, lbx, ubx, lbg, ubg, disjunction=None):
+    def __init__(self, backend: GlobalQCQP, lbx, ubx, lbg, ubg, disjunction=None, objective=True):
         self.backend = backend
+        self.objective = objective
         self.lbx, self.ubx, self.lbg, self.ubg = (
             np.asarray(b, float).copy() for b in (lbx, ubx, lbg, ubg)
         )
@@ -199,9 +203,10 @@ class PersistentModel:
         H, A, Q = q.structure(p)
         model = gp.Model(env=self.backend.env)
         x = model.addMVar(q.n, lb=_gurobi_bound(self.lbx), ub=_gurobi_bound(self.ubx))
-        model.setMObjective(
-            0.5 * H, np.zeros(q.n), 0.0, xQ_L=x, xQ_R=x, xc=x, sense=gp.GRB.MINIMIZE
-        )
+        if self.objective:
+            model.setMObjective(
+                0.5 * H, np.zeros(q.n), 0.0, xQ_L=x, xQ_R=x, xc=x, sense=gp.GRB.MINIMIZE
+            )
         lbg, ubg = self.lbg, self.ubg
         linear = np.ones(q.m, bool)
         linear[list(Q)] = False
@@ -239,8 +244,9 @@ class PersistentModel:
             self._built = self._build(p)
         model, x, blocks, quadratic = self._built
         c, f0, b = q.offsets(p)
-        x.Obj = c
-        model.ObjCon = f0
+        if self.objective:
+            x.Obj = c
+            model.ObjCon = f0
         for con, idx, bound in blocks:
             con.RHS = bound - b[idx]
         for qc, i, bound in quadratic:
