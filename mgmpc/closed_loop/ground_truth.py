@@ -199,7 +199,9 @@ def _finite_or_none(value) -> float | None:
 
 
 # Figures of the globally optimal loop's summary kept as gt_loop_<figure> (prefixes)
-LOOP_FIGURES = ("certificate_", "next_ocp_", "commitment_step", "detection_step", "iters_mean")
+LOOP_FIGURES = (
+    "certificate_", "next_ocp_", "commitment_step", "detection_step", "iters_mean", "reached"
+)  # fmt: skip
 
 
 def analyse(

@@ -69,7 +69,7 @@ def test_ctrl_c_during_a_global_solve_ends_the_run_instead_of_failing_the_solve(
     err_file = tmp_path.parent / f"{tmp_path.name}.err"
     with open(err_file, "w") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "mgmpc", "controller=proposed_kf16", "solver=global",
+            [sys.executable, "-m", "mgmpc", "controller=proposed_6x04", "solver=global",
              "closed_loop.steps=2000", "logging.rerun=false", f"hydra.run.dir={tmp_path}"],
             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err, text=True,
             env={**os.environ, "MGMPC_PROGRESS": "on"},

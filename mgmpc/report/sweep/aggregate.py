@@ -36,6 +36,7 @@ from mgmpc.config import PAPER_SCENARIO
 from mgmpc.report.stats import bootstrap_ci
 from mgmpc.report.sweep import ground_truth as gt
 from mgmpc.report.sweep.figures import plot_heatmaps, plot_montecarlo, plot_pareto
+from mgmpc.report.sweep.loops import has_exact_feasibility, loop_tables
 from mgmpc.report.sweep.scan import Scan, run_config, run_overrides, sweep_meta_data
 from mgmpc.report.sweep.tables import commit_note
 from mgmpc.store.records import write_parquet
@@ -107,10 +108,42 @@ SCHEMA = [
         "",
         "feasible candidates cheaper than the solve's optimum",
     ),
+    (
+        "certificate_held_{hold_one_step,hold_all}",
+        "int64",
+        "",
+        "steps whose alternative candidate was feasible (the previous input kept one more node, "
+        "or as long as its horizon covers)",
+    ),
+    (
+        "next_ocp_checked",
+        "int64",
+        "",
+        "steps after a successful solve whose OCP was checked "
+        "exactly (`analysis.exact_feasibility`)",
+    ),
+    ("next_ocp_feasible", "int64", "", "of those, OCPs feasible (a point found by Gurobi)"),
+    ("next_ocp_infeasible", "int64", "", "of those, OCPs certified infeasible"),
+    ("next_ocp_undecided", "int64", "", "of those, OCPs neither (a time limit)"),
+    ("next_ocp_infeasible_steps", "list<int64>", "", "steps whose OCP is certified infeasible"),
+    ("next_ocp_max_violation", "double", "", "largest violation of a feasible point found"),
+    (
+        "commitment_step",
+        "int64",
+        "",
+        "first step from which every plan passes the side obstacle on the loop's side",
+    ),
+    ("detection_step", "int64", "", "first step whose plan is level with another obstacle"),
     ("lanes_visited", "list<int64>", "", "lanes the plant drove in, in order (with `lanes`)"),
     ("gt_loop_cost", "double", "", "V* of the globally optimal MPC (`analysis.global_reference`)"),
     ("gt_loop_side", "string", "", "side the globally optimal MPC passes"),
     ("gt_loop_failures", "int64", "", "steps the globally optimal MPC did not solve to optimality"),
+    (
+        "gt_loop_{reached,iters_mean,certificate_*,next_ocp_*,commitment_step,detection_step}",
+        "as above",
+        "",
+        "the same figures of the globally optimal MPC's loop",
+    ),
     ("gt_max_suboptimality_pct", "double", "%", "largest excess of a local solve over the optimum"),
     ("gt_steps_other_side", "int64", "", "steps whose optimal plan passes the other side"),
     ("gt_steps_not_optimal", "int64", "", "steps whose global solve was not certified"),
@@ -654,6 +687,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "",
         ]
     lines += _path_claim_sections(runs, out, result)
+    lines += _feasibility_section(runs, out, result)
     lines += [
         "## Which sweep, and when",
         "",
@@ -722,3 +756,54 @@ def _path_claim_sections(runs: pd.DataFrame, out: Path, result: dict) -> list[st
                 "",
             ]
     return lines
+
+
+def _counts(loops: pd.DataFrame, held: str, checked: str) -> list[str]:
+    """``held/checked`` per run ("–" where the columns or a figure are missing)."""
+    if held not in loops or checked not in loops:
+        return ["–"] * len(loops)
+    return [
+        "–" if pd.isna(c) or pd.isna(h) else f"{int(h)}/{int(c)}"
+        for h, c in zip(loops[held], loops[checked], strict=True)
+    ]
+
+
+def _feasibility_section(runs: pd.DataFrame, out: Path, result: dict) -> list[str]:
+    """``loops.csv`` and ``loop_steps.csv`` (:mod:`mgmpc.report.sweep.loops`) of a sweep with the
+    exact feasibility check, and its counts beside Theorem 1's candidates per run."""
+    if not has_exact_feasibility(runs):
+        return []
+    loops, steps = loop_tables(runs)
+    result["loops"], result["loop_steps"] = loops, steps
+    loops.to_csv(out / "loops.csv", index=False)
+    steps.to_csv(out / "loop_steps.csv", index=False)
+    view = pd.DataFrame({"controller": loops["controller"], "reading": loops["reading"]})
+    if loops["transcription"].nunique() > 1:
+        view["transcription"] = loops["transcription"]
+    for p, name in (("", "loop"), ("gt_loop_", "global loop")):
+        if f"{p}next_ocp_checked" not in loops:
+            continue
+        view[f"{name}: next OCP feasible"] = _counts(
+            loops, f"{p}next_ocp_feasible", f"{p}next_ocp_checked"
+        )
+        view[f"{name}: infeasible"] = loops[f"{p}next_ocp_infeasible"]
+        for cand, key in (("candidate", ""), ("hold_one_step", "_hold_one_step"),
+                          ("hold_all", "_hold_all")):  # fmt: skip
+            view[f"{name}: {cand}"] = _counts(
+                loops, f"{p}certificate_held{key}", f"{p}certificate_checked"
+            )
+    return [
+        "## Recursive feasibility, exactly",
+        "",
+        "After every successful solve: whether the OCP at the next state is feasible at all "
+        "(`next OCP feasible`: steps with a feasible next OCP / steps checked; `infeasible`: "
+        "those certified infeasible; Gurobi on the OCP with a zero objective, its "
+        "FeasibilityTol 1e-6: `mgmpc/closed_loop/feasibility.py`), beside Theorem 1's candidate "
+        "on the same steps (`candidate`: the proof's construction; `hold_one_step`, `hold_all`: "
+        "the previous plan's input kept one more node, or as long as its horizon covers, before "
+        "the CI-keeping inputs: `mgmpc/closed_loop/certificate.py`). Per run in "
+        "[loops.csv](loops.csv), per step in [loop_steps.csv](loop_steps.csv).",
+        "",
+        _md(view, 0),
+        "",
+    ]
