@@ -45,6 +45,9 @@ SOLVER_NAMES = (
 )
 # The Hydra callbacks of conf/config.yaml (classes of mgmpc.callbacks; a test holds them equal)
 CALLBACK_NAMES = ("DirectoryLock", "SweepCheck", "SweepProgress", "Aggregate")
+# Theorem 1's candidates beside the proof's (mgmpc.closed_loop.certificate.ALTERNATIVES; a test
+# holds the two equal): the reports read their counts (summary.json certificate_held_<name>)
+CANDIDATE_ALTERNATIVES = ("brake_at_boundary", "hold_one_step", "hold_all")
 # The scenario of the paper's simulation study: the only one a report compares with the paper
 PAPER_SCENARIO = "paper"
 # mgmpc's model and projection classes, which configs name by their public names
@@ -71,6 +74,7 @@ MAX_HORIZON_STEPS = 1_500
 REPO = Path(__file__).resolve().parent.parent
 CONF = REPO / "conf"
 PAPER_TABLE = CONF / "paper" / "table1.yaml"  # the paper's values: reference columns only
+CLAIMS = CONF / "paper" / "claims.yaml"  # the paper's claims and how each is decided
 
 
 class ConfigError(ValueError):

@@ -147,7 +147,7 @@ claims:
     headline: global
 
   - id: effort_below_gran
-    claim: the proposed scheme takes less computation per step than gran (the paper - 33 %)
+    claim: "the proposed scheme computes less per step than gran (the paper: 33 % less)"
     quotes:
       - {section: V-C, text: "While the costs are equal, the proposed method reduces the computational effort by 33% compared to MPC with models of different granularity (226%)."}
       - {section: VI, text: "The coarse model combined with increased sampling time allows reduced computational effort."}

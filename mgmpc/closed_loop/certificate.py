@@ -21,14 +21,23 @@ With a free boundary input (``controller.boundary_input=free``) the candidate's 
 model's CI-keeping input too (zero for the coarse model), within V.
 
 Theorem 1 covers the rows with X_CI at the end of the first segment. For the others (NUSH, gran)
-the proof's extension is one choice among several; :data:`ALTERNATIVES` are two more, reported
-beside it (:func:`certify_closed_loop`): ``hold_one_step`` keeps, for one more node after the
-shifted first segment, the input the previous plan foresaw at that node's time (zero-order hold,
-mapped into the node's model: NUSH's 0.4 s input u_ks|t one more 0.2 s step, gran's coarse
-velocity as zero force) before the CI-keeping inputs; ``hold_all`` keeps the previous plan's
-inputs so for every node its horizon still covers (the shifted initial guess's inputs, the states
-rolled out from the measured state), CI-keeping inputs only after it. Both need a horizon whose
-projections are matrices (the shift is then a matrix, :func:`mgmpc.mpc.guess.shift_operator`).
+the proof's extension is one choice among several, and its step 3 is a choice too where u_ks does
+enter the later segment: NUSH's projection is the identity, so u_ks = 0 is its first 0.4 s input,
+a coast. :data:`ALTERNATIVES` are reported beside it (:func:`certify_closed_loop`):
+
+- ``brake_at_boundary``: the proof's, but u_ks such that the later segment's first input is that
+  model's CI-keeping input (least squares through the projection's input columns; the same as the
+  proof's wherever u_ks enters nothing, as with the paper's P);
+- ``hold_one_step``: as ``brake_at_boundary``, but for one more node after the shifted first
+  segment the input the previous plan foresaw at that node's time (zero-order hold, mapped into
+  the node's model: NUSH's 0.4 s input u_ks|t one more 0.2 s step, gran's coarse velocity as zero
+  force);
+- ``hold_all``: the previous plan's inputs for every node its horizon still covers (the shifted
+  initial guess's inputs), the CI-keeping inputs only after it.
+
+The alternatives need a horizon whose projections are matrices (the shift is then a matrix,
+:func:`mgmpc.mpc.guess.shift_operator`). In every one the states are rolled out from the
+measured state.
 
 The check is not needed to choose the input, so it runs after the closed loop
 (:func:`certify_closed_loop`), not between its solves. The construction is written once, in
@@ -40,6 +49,7 @@ NumPy took ~1 ms a step, twice the fastest backend's solve).
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -49,15 +59,55 @@ from mgmpc.mpc.guess import shift_operator
 from mgmpc.mpc.ocp import OCP, Plan
 
 DEFAULT_TOL = 1e-6
-# Candidates beside the proof's (module docstring): nodes past the shifted first segment that keep
-# the previous plan's input, None for every node the previous horizon covers
-ALTERNATIVES = {"hold_one_step": 1, "hold_all": None}
 
 
-def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float, hold: int | None = 0) -> ca.SX:
-    """The candidate w as an expression of the previous solution and the measured state; ``hold``
-    more nodes keep the previous plan's input (:data:`ALTERNATIVES`; 0: the proof's)."""
+@dataclass(frozen=True)
+class Construction:
+    """How a candidate extends the shifted first segment: ``hold`` more nodes keep the previous
+    plan's input (None: every node the previous horizon covers), and at a boundary where u_ks
+    enters the later segment, ``brake_at_boundary`` makes it that segment's CI-keeping input
+    (else zero, as the proof's step 3)."""
+
+    hold: int | None = 0
+    brake_at_boundary: bool = False
+
+
+PROOF = Construction()
+# Candidates beside the proof's (module docstring)
+ALTERNATIVES = {
+    "brake_at_boundary": Construction(0, True),
+    "hold_one_step": Construction(1, True),
+    "hold_all": Construction(None, True),
+}
+
+
+def _boundary_input(ocp: OCP, k: int, xk: ca.SX, brake: bool) -> ca.SX:
+    """The candidate's input at boundary node ``k``: u_ks (zero, or with ``brake`` the input that
+    makes the later segment's first input its CI-keeping one), then a free v_ks (the later
+    model's CI-keeping input)."""
     h = ocp.horizon
+    j, j_out = h.segment_of_node(k), h.segment_after_node(k)
+    m, s = h.segments[j].model, h.segments[j_out]
+    P = h.projections[j]
+    u = ca.SX(np.clip(np.zeros(m.nu), m.input_lower, m.input_upper))
+    z = P(ca.vertcat(xk, u))[: s.model.nx]
+    if h.free_input_of(k) is not None:
+        return ca.vertcat(u, s.model.ci_input(z, s.dt))
+    by_u = P.matrix[s.model.nx :, m.nx :] if P.linear else np.zeros(1)
+    if brake and np.any(by_u != 0):  # u_ks is the later segment's first input (NUSH)
+        by_x = P.matrix[s.model.nx :, : m.nx]
+        wanted = s.model.ci_input(z, s.dt) - ca.DM(by_x) @ xk
+        u = ca.fmin(ca.fmax(ca.DM(np.linalg.pinv(by_u)) @ wanted, m.input_lower), m.input_upper)
+    return u
+
+
+def _candidate_expr(
+    ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float, how: Construction = PROOF
+) -> ca.SX:
+    """The candidate w as an expression of the previous solution and the measured state, built
+    as ``how`` says (:data:`PROOF`, or one of :data:`ALTERNATIVES`)."""
+    h = ocp.horizon
+    hold = how.hold
     first_times = h.times[: h.start[1] + 1]  # node times of the previous first segment
     held = ca.mtimes(ca.DM(shift_operator(ocp, delta)), w_prev) if hold != 0 else None
     states, inputs, extra = [x], [], 0
@@ -75,10 +125,7 @@ def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float, hold: int |
             extra += 1
             u = held[ocp.u_index[k].tolist()]
         elif j != j_out:  # step 3: the boundary input u_ks enters nothing but its bounds
-            u = ca.SX(np.clip(np.zeros(m.nu), m.input_lower, m.input_upper))
-            if h.free_input_of(k) is not None:  # a free v_ks: the later model's CI input
-                z = h.projections[j](ca.vertcat(xk, u))[: s.model.nx]
-                u = ca.vertcat(u, s.model.ci_input(z, s.dt))
+            u = _boundary_input(ocp, k, xk, how.brake_at_boundary)
         else:  # steps 2 and 4: keep the state in (or drive it towards) the CI set
             u = m.ci_input(xk, s.dt)
         inputs.append(u)
@@ -106,11 +153,13 @@ def _violation_exprs(ocp: OCP, w: ca.SX, p: ca.SX) -> list[ca.SX]:
     return [viol_g, viol_x, ca.sum1(ocp.cost_terms(w, p))]
 
 
-def _function(ocp: OCP, kind: str, delta: float | None = None, hold: int | None = 0) -> ca.Function:
+def _function(
+    ocp: OCP, kind: str, delta: float | None = None, how: Construction = PROOF
+) -> ca.Function:
     """Built once per OCP: ``candidate`` (w_prev, p) -> w; ``certify`` (w_prev, p) ->
     (g violations, bound violations, cost) of the candidate; ``check`` (w, p) -> the same of w;
-    p the OCP's parameter at the measured state (:meth:`mgmpc.mpc.ocp.OCP.parameter`); ``hold``
-    chooses the candidate (:func:`_candidate_expr`)."""
+    p the OCP's parameter at the measured state (:meth:`mgmpc.mpc.ocp.OCP.parameter`); ``how``
+    is the candidate's :class:`Construction`."""
 
     def build() -> ca.Function:
         w = ca.SX.sym("w", ocp.n_w)
@@ -118,11 +167,11 @@ def _function(ocp: OCP, kind: str, delta: float | None = None, hold: int | None 
         if kind == "check":
             out = _violation_exprs(ocp, w, p)
         else:
-            cand = _candidate_expr(ocp, w, p[: ocp.layout.nx], delta, hold)
+            cand = _candidate_expr(ocp, w, p[: ocp.layout.nx], delta, how)
             out = [cand] if kind == "candidate" else _violation_exprs(ocp, cand, p)
         return ca.Function(kind, [w, p], out)
 
-    key = ("certificate", kind, None if delta is None else round(float(delta), 12), hold)
+    key = ("certificate", kind, None if delta is None else round(float(delta), 12), how)
     return ocp.derived_value(key, build)
 
 
@@ -151,13 +200,13 @@ def candidate(
     alternative : str, optional
         A key of :data:`ALTERNATIVES` (needs a horizon whose projections are matrices).
     """
-    f = _function(ocp, "candidate", delta, _hold(alternative))
+    f = _function(ocp, "candidate", delta, _construction(alternative))
     return np.asarray(f(previous.w, ocp.parameter(x, t))).ravel()
 
 
-def _hold(alternative: str | None) -> int | None:
+def _construction(alternative: str | None) -> Construction:
     if alternative is None:
-        return 0
+        return PROOF
     if alternative not in ALTERNATIVES:
         raise ValueError(f"unknown candidate '{alternative}', expected one of {list(ALTERNATIVES)}")
     return ALTERNATIVES[alternative]
@@ -224,7 +273,7 @@ def certify(
     x = np.atleast_2d(x)
     times = np.broadcast_to(np.asarray(t, float), (x.shape[0],))
     p = np.array([ocp.parameter(xi, ti) for xi, ti in zip(x, times, strict=True)])
-    f = _function(ocp, "certify", delta, _hold(alternative))
+    f = _function(ocp, "certify", delta, _construction(alternative))
     return _certificates(ocp, f, previous, p, tol)
 
 

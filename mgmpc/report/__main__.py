@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.config import CONF, PAPER_SCENARIO, PAPER_TABLE, REPO, register_configs
+from mgmpc.config import CLAIMS, CONF, PAPER_SCENARIO, PAPER_TABLE, REPO, register_configs
 from mgmpc.files import (
     DirLock,
     os_error_line,
@@ -30,6 +30,8 @@ from mgmpc.files import (
 )
 from mgmpc.report.bench.common import DEFAULT_JSON
 from mgmpc.report.bench.effort import table1_effort
+from mgmpc.report.bench.fmincon import class_ratios
+from mgmpc.report.sweep.claims import cells, load_claims, load_evidence
 from mgmpc.report.sweep.figures import guess_paths, trajectories
 from mgmpc.report.sweep.readme import bench_note, render_readme
 from mgmpc.report.sweep.scan import Scan, run_config, scan_sweep
@@ -47,7 +49,8 @@ from mgmpc.report.sweep.tables import (
     to_markdown,
     with_bench_effort,
 )
-from mgmpc.report.sweep.verdict import render as render_verdict
+from mgmpc.report.sweep.verdict import render as render_verdicts
+from mgmpc.report.sweep.verdict import render_paths
 from mgmpc.store.records import dumps, loads
 
 log = logging.getLogger("mgmpc.report")
@@ -184,6 +187,20 @@ def _preset_results(out: Path) -> tuple:
     return gt, shares, sources, by_guess
 
 
+def verdict_sections(
+    paper: dict, reports: Path = REPO / "reports"
+) -> tuple[str, str, pd.DataFrame]:
+    """(first screen, sections below it, every cell) of the verdicts: the claims of
+    ``conf/paper/claims.yaml`` decided from the committed reports of ``experiment=ground_truth``
+    and ``experiment=verdicts`` (``reports/<preset>/loops.csv``), the timed effort from the
+    saved ``make bench`` run."""
+    claims = load_claims(CLAIMS)
+    ev = load_evidence(reports, paper=paper)
+    table = cells(claims, ev)
+    ratio = paper["proposed"]["effort_pct"] / paper["gran"]["effort_pct"]
+    return (*render_verdicts(claims, table, ev, class_ratios(DEFAULT_JSON), ratio), table)
+
+
 def build_report(
     scan: Scan, out: Path, paper_path: Path, guess: str, contended: bool = False
 ) -> dict:
@@ -210,8 +227,12 @@ def build_report(
         t1, sel, obstacles, target, y_bound, out / "trajectories.png", f"initial guess '{guess}'"
     )
     guess_paths(runs, obstacles, target, y_bound, out / "guesses.png")
-    verdict = render_verdict(t1, *_preset_results(REPO / "reports"))
-    text = render_readme(t1, gt, pm, runs, guess, scan.sweep_dir, verdict, bench, contended)
+    paths = render_paths(t1, *_preset_results(REPO / "reports"))
+    screen, below, verdict_cells = verdict_sections(paper)
+    verdict_cells.to_csv(out / "verdicts.csv", index=False)
+    text = render_readme(
+        t1, gt, pm, runs, guess, scan.sweep_dir, paths, bench, contended, (screen, below)
+    )
     title, rest = text.split("\n", 1)
     (out / "README.md").write_text(f"{title}\n\n{scan.header()}\n{rest}")
     return {"table1": t1, "guesses": gt, "patterns": pm, "runs": runs, "bench": bench}

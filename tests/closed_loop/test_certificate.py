@@ -362,3 +362,53 @@ def test_certify_closed_loop_checks_each_step_at_its_own_time():
     assert late.violation == pytest.approx(INSIDE, rel=1e-12)
     certify_closed_loop(ocp, cl, 0.2, tol=INSIDE + 1e-9)  # the loop's tolerance reaches check
     assert records[2].certificate.feasible and records[2].certificate.violation == late.violation
+
+
+def test_worst_names_a_constraint_only_beyond_the_tolerance():
+    ocp = standard_n10()
+
+    def at(p_y):
+        x = np.array([0.0, 0.0, p_y, 0.0])
+        return check(ocp, trajectory(ocp, [x] * 11, [[0, 0]] * 10), x)
+
+    within, beyond = at(5.0 + 5e-7), at(5.0 + 2e-6)
+    assert within.feasible and within.violation > 0 and within.worst == ""
+    assert not beyond.feasible and beyond.worst == "bound x_1[2]"
+
+
+def test_alternative_candidates_are_the_config_names():
+    from mgmpc.closed_loop.certificate import ALTERNATIVES
+    from mgmpc.config import CANDIDATE_ALTERNATIVES
+
+    assert tuple(ALTERNATIVES) == CANDIDATE_ALTERNATIVES
+
+
+def test_nush_candidates_coast_brake_or_hold_the_old_04_s_input():
+    """NUSH (identity projection: u_ks is its first 0.4 s input). The proof's candidate brakes at
+    node 9 and coasts 0.4 s at the boundary (u_ks = 0); brake_at_boundary brakes there with the
+    0.4 s step; hold_one_step first keeps the old 0.4 s input u_10|t one more 0.2 s step."""
+    *_, ocp = make_problem("controller=nush")
+    det = ocp.horizon.segments[0].model
+    prev_u = [np.array([0.1 + 0.05 * k, -0.02 * k]) for k in range(13)]
+    w_prev = trajectory(ocp, [np.zeros(4)] * 14, prev_u)
+    x = np.array([1.0, 1.0, 0.0, 0.2])
+
+    def inputs(alternative=None):
+        xs, us = ocp.node_values(
+            candidate(ocp, ocp.unpack(w_prev), x, 0.2, alternative=alternative)
+        )
+        return xs, us
+
+    xs, us = inputs()
+    np.testing.assert_allclose(us[:9], prev_u[1:10])
+    np.testing.assert_allclose(us[9], det.ci_input(xs[9], 0.2))
+    np.testing.assert_allclose(us[10], 0.0)  # the proof's step 3: a 0.4 s coast here
+    xs, us = inputs("brake_at_boundary")
+    np.testing.assert_allclose(us[10], det.ci_input(xs[10], 0.4))
+    assert np.abs(us[10]).max() > 0.01
+    xs, us = inputs("hold_one_step")
+    np.testing.assert_allclose(us[9], prev_u[10])  # the old 0.4 s input, one more 0.2 s step
+    np.testing.assert_allclose(us[10], det.ci_input(xs[10], 0.4))
+    xs, us = inputs("hold_all")
+    np.testing.assert_allclose(us[9:11], [prev_u[10], prev_u[10]])  # old times 2.0 and 2.2 s
+    np.testing.assert_allclose(us[11:13], prev_u[11:13])  # 2.6 and 3.0 s

@@ -616,3 +616,54 @@ def test_shared_ocp_builds_once_per_key_and_keeps_the_latest_few(monkeypatch):
     assert list(mgmpc.mpc.ocp._SHARED) == ["a", "c"] and mgmpc.mpc.ocp._SHARED["c"] is c
     assert shared_ocp("b", "h7", "s7", build) is not b and len(built) == 4
     assert list(mgmpc.mpc.ocp._SHARED) == ["c", "b"]
+
+
+def test_vks_free_makes_v_ks_a_variable_in_v_with_no_projected_row():
+    """controller.boundary_input=free (reading vks_free): v_ks is a decision variable of its own,
+    bounded by the coarse input bounds V, and no projected row constrains it; z_ks is still P's.
+    gran (no X_CI at k_s) with V tighter than the detailed velocity bounds: projected, v_ks is
+    x_ks's velocity and the projection adds rows bounding it by V."""
+    tight = (
+        "scenario.models.coarse.input_lower=[-2,-2]",
+        "scenario.models.coarse.input_upper=[2,2]",
+    )
+    *_, projected = make_problem("controller=gran", *tight)
+    *_, free = make_problem("controller=gran", "controller.boundary_input=free", *tight)
+    ks = free.horizon.start[1]
+    assert free.n_vars == projected.n_vars + 2
+    v = free.u_index[ks][2:]  # after u_ks
+    assert len(free.u_index[ks]) == 4 and len(projected.u_index[ks]) == 2
+    np.testing.assert_array_equal(free.lbx[v], [-2, -2])
+    np.testing.assert_array_equal(free.ubx[v], [2, 2])
+    rows = lambda ocp: [lab for lab in ocp.g_labels if lab.startswith(f"projected_bound[k={ks},")]  # noqa: E731
+    assert rows(projected) == [f"projected_bound[k={ks},row=2]", f"projected_bound[k={ks},row=3]"]
+    assert rows(free) == []
+    # the first coarse step moves by v_ks, not by the velocities of x_ks: d gap / d v = -dt I
+    import casadi as ca
+
+    gap = [i for i, lab in enumerate(free.g_labels) if lab.startswith(f"gap[k={ks}]")]
+    J = ca.Function(
+        "J", [free.nlp["x"], free.nlp["p"]], [ca.jacobian(free.nlp["g"], free.nlp["x"])]
+    )
+    jac = np.asarray(J(np.zeros(free.n_w), np.zeros(free.layout.size)))[gap]
+    np.testing.assert_allclose(jac[:, v], -0.2 * np.eye(2))
+    np.testing.assert_allclose(jac[:, free.x_index[ks][[1, 3]]], 0.0)  # x_ks's velocities
+    np.testing.assert_allclose(jac[:, free.x_index[ks][[0, 2]]], -np.eye(2))  # z_ks = P x_ks
+
+
+def test_vks_free_plan_takes_v_ks_from_w_and_solves_with_every_transcription():
+    _, scenario, _, ocp = make_problem("controller=proposed", "controller.boundary_input=free")
+    _, _, _, ss = make_problem(
+        "controller=proposed", "controller.boundary_input=free",
+        "controller.transcription=single_shooting",
+    )  # fmt: skip
+    from mgmpc.mpc.guess import hold
+
+    res, res_ss = (o.solve(scenario.x0, hold(o, scenario.x0)) for o in (ocp, ss))
+    assert res.success and res_ss.success and ss.n_vars == 28  # 14 inputs, v_ks the 14th
+    plan = ocp.unpack(res.w)
+    ks = ocp.horizon.start[1]
+    np.testing.assert_allclose(plan.inputs[1][0], res.w[ocp.u_index[ks][2:]])
+    np.testing.assert_allclose(plan.states[0][-1][[1, 3]], 0.0, atol=1e-6)  # X_CI at k_s ...
+    assert abs(plan.inputs[1][0][0]) > 0.5  # ... yet the first coarse step moves
+    assert res_ss.objective == pytest.approx(res.objective, rel=1e-6)

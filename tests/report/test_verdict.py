@@ -1,5 +1,5 @@
-"""The verdict on the paper's path claim and the ground-truth report sections, from hand-made
-tables whose figures are known."""
+"""The path choice per row and the ground-truth report sections, from hand-made tables whose
+figures are known (the claims' verdicts: test_claims.py)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from mgmpc.report.sweep.ground_truth import side_shares
-from mgmpc.report.sweep.verdict import render, verdict_table
+from mgmpc.report.sweep.verdict import render_paths, verdict_table
 
 
 def table1(**global_sides) -> pd.DataFrame:
@@ -37,7 +37,7 @@ def ground_truth() -> pd.DataFrame:
              "cost": 5549.0, "gt_loop_side": "above", "gt_loop_cost": 5549.0,
              "gt_deciding_step": 7, "gt_preferred_at_decision": "above",
              "gt_margin_at_decision_pct": -0.038},
-            {"controller": "proposed_kf16", "reading": "default", "covered_s": 4.4,
+            {"controller": "proposed_6x04", "reading": "default", "covered_s": 4.4,
              "side": "below", "cost": 5201.0, "gt_loop_side": "below", "gt_loop_cost": 5201.0,
              "gt_deciding_step": 0, "gt_preferred_at_decision": "above",
              "gt_margin_at_decision_pct": -0.056},
@@ -45,31 +45,19 @@ def ground_truth() -> pd.DataFrame:
     )  # fmt: skip
 
 
-def test_verdict_table_adds_the_text_horizon_and_the_decision():
+def test_verdict_table_adds_the_tail_row_and_the_decision():
     v = verdict_table(table1(gran="below"), ground_truth(), None).set_index("controller")
-    assert list(v.index) == ["standard_n10", "standard_n16", "gran", "proposed", "proposed_kf16"]
+    assert list(v.index) == ["standard_n10", "standard_n16", "gran", "proposed", "proposed_6x04"]
     assert v.loc["proposed", "covered_s"] == pytest.approx(3.2)
-    assert v.loc["proposed_kf16", "global_side"] == "below"
+    assert v.loc["proposed_6x04", "global_side"] == "below"
     assert v.loc["standard_n10", "deciding_step"] == 7
     assert v.loc["gran", "share_below"] is None  # no robustness sweep given
 
 
-def test_verdict_says_what_the_global_sides_show():
-    text = render(table1(gran="below", standard_n16="below"), ground_truth(), None, {})
-    standard, long = text.split('"The standard MPC')[1], text.split('"Both long-horizon')[1]
-    assert "the claim holds" in standard and "standard_n16" in standard.split("finds the path")[0]
-    assert "The claim holds for gran" in long
-    assert "It does not hold for proposed" in long and "k_f = 16" in long
-    assert "misses the path below for gran" in long
+def test_path_section_names_its_sources_and_what_is_missing():
+    text = render_paths(table1(gran="below"), ground_truth(), None, {"gt": "[gt](gt), code x"})
+    assert "| proposed_6x04 " in text and "[gt](gt), code x" in text
     assert "make sweep EXP=robustness" in text  # the missing source is named
-
-
-def test_verdict_changes_with_the_data():
-    text = render(table1(gran="below", proposed="below"), ground_truth(), None, {})
-    long = text.split('"Both long-horizon')[1]
-    assert "The claim holds for gran, proposed" in long and "does not hold" not in long
-    flipped = render(table1(standard_n10="below"), None, None, {})
-    assert "the claim does not hold here" in flipped
 
 
 def test_side_shares_with_exact_intervals():

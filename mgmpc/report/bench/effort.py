@@ -221,8 +221,11 @@ def ratio_table(ratios: dict) -> list[str]:
     ]
 
 
-def explain(ratios: dict) -> list[str]:
-    """The proposed/gran ratio in words: how much fewer variables and iterations each buy."""
+def explain(ratios: dict, elsewhere: dict | None = None) -> list[str]:
+    """The proposed/gran ratio in words: how much fewer variables and iterations each buy.
+
+    ``elsewhere``: label -> proposed/gran ratio of the backends of the fmincon-class section, so
+    that the largest saving stated here says where a larger one is measured."""
     if not ratios:
         return []
     any_r = next(iter(ratios.values()))
@@ -242,14 +245,22 @@ def explain(ratios: dict) -> list[str]:
         )
     fewer_it = [be for be, r in ratios.items() if r["iter_ratio"] < 1]
     cheaper = [be for be, r in ratios.items() if r["per_iter_ratio"] < 1]
-    best = min(r["ratio"] for r in ratios.values())
+    best = min(ratios, key=lambda be: ratios[be]["ratio"])
+    more = {lab: r for lab, r in (elsewhere or {}).items() if r < ratios[best]["ratio"]}
+    beyond = (
+        "; the fmincon-class section's loops that converged save more: "
+        + ", ".join(f"{lab} {100 * (1 - r):.0f} %" for lab, r in more.items())
+        if more
+        else ""
+    )
     L += [
         "",
         "Measured: the smaller problem makes an iteration cheaper with "
         + (", ".join(cheaper) or "no backend")
         + "; proposed needs fewer iterations than gran with "
         + (", ".join(fewer_it) or "no backend")
-        + f". So the saving here (at most {100 * (1 - best):.0f} %, the paper: 33 %) comes mostly "
+        + f". So the largest saving of these backends ({best}: "
+        f"{100 * (1 - ratios[best]['ratio']):.0f} %, the paper: 33 %{beyond}) comes mostly "
         "from the smaller problem. A hypothesis, not measured: if fmincon's cost per iteration "
         "grew with the cube of the problem size (dense quasi-Newton Hessian, dense factorisation), "
         f"the size alone would give {vr:.2f}³ = {vr**3:.2f}, close to the paper's "

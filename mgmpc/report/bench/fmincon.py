@@ -6,11 +6,13 @@ quality, and what the stand-in shows about the paper's 33 %.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from mgmpc.report.bench.common import (
+    DEFAULT_JSON,
     N_BOOT,
     PAPER_EFFORT,
     PAPER_RATIO,
@@ -19,12 +21,14 @@ from mgmpc.report.bench.common import (
     ci_text,
     fit_exponent,
     in_order,
+    load,
+    loop_stats,
     markdown,
     pct,
     ratio_ci,
     share,
 )
-from mgmpc.report.bench.effort import effort, ratio_table
+from mgmpc.report.bench.effort import effort, effort_inputs, ratio_table
 
 TRANSCRIPTION_SHORT = {"multiple_shooting": "MS", "single_shooting": "SS"}
 
@@ -181,8 +185,13 @@ def against_paper(r: float, ci: tuple[float, float], paper: float) -> str:
     return f"{round(100 * (r / paper - 1)):+d} % from the paper's"
 
 
-def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]:
-    """The paper's 151 % / 226 % / 0.67 against each fmincon-class label, in words."""
+def fmincon_verdict(
+    src: dict, ratios: dict, labels, seed: int = 0, capped: dict | None = None
+) -> list[str]:
+    """The paper's 151 % / 226 % / 0.67 against each fmincon-class label, in words; a label with
+    a loop that did not converge (``capped``: label -> its rows) is flagged and never the
+    closest."""
+    capped = capped or {}
     p151, p226 = PAPER_EFFORT["proposed"] / 100, PAPER_EFFORT["gran"] / 100
     L = ["**Is the paper's effort claim reproduced by this solver class?**", ""]
     closest = None
@@ -200,9 +209,15 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
             f"{100 * rg:.0f} % [{100 * cg[0]:.0f}, {100 * cg[1]:.0f}] (paper {100 * p226:.0f} %: "
             f"{against_paper(rg, cg, p226)}), proposed/gran {r['ratio']:.2f} "
             f"[{r['ci'][0]:.2f}, {r['ci'][1]:.2f}] (paper {PAPER_RATIO:.2f}: "
-            f"{against_paper(r['ratio'], r['ci'], PAPER_RATIO)})."
+            f"{against_paper(r['ratio'], r['ci'], PAPER_RATIO)})"
+            + (
+                f"; **not converged**: {', '.join(capped[lab])}, so these figures are not the "
+                "method's."
+                if lab in capped
+                else "."
+            )
         )
-        if lab.split(" ")[0] != "ipopt":
+        if lab.split(" ")[0] != "ipopt" and lab not in capped:
             dist = abs(math.log(r["ratio"] / PAPER_RATIO)) + abs(math.log(rg / p226))
             if closest is None or dist < closest[0]:
                 closest = (dist, lab, r)
@@ -212,7 +227,8 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
         saving = r["ci"][1] < 1.0
         L += [
             "",
-            f"Closest to the paper's pattern (proposed/gran and gran/standard_n10 together): "
+            "Closest to the paper's pattern (proposed/gran and gran/standard_n10 together; of "
+            "the loops that converged): "
             f"**{lab}**. Its proposed/gran ratio {r['ratio']:.2f} is iterations "
             f"{r['iters'][0]:.1f} / {r['iters'][1]:.1f} per step × time per iteration "
             f"{r['ms_per_iter'][0]:.1f} / {r['ms_per_iter'][1]:.1f} ms"
@@ -226,7 +242,7 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
             ),
         ]
     by_evals = []
-    for lab in labels:
+    for lab in (lab for lab in labels if lab not in capped):
         keys = [(row, lab) for row in ("proposed", "gran", "standard_n10")]
         if all(k in src and math.isfinite(src[k]["fevals"]) for k in keys):
             p, g, s10 = (src[k]["fevals"] for k in keys)
@@ -236,11 +252,47 @@ def fmincon_verdict(src: dict, ratios: dict, labels, seed: int = 0) -> list[str]
         _, lab, rp, rg, rpg = min(by_evals)
         L += [
             "",
-            f"In evaluations per step (below) the closest is **{lab}**: proposed "
+            f"In evaluations per step (below; of the loops that converged) the closest is "
+            f"**{lab}**: proposed "
             f"{100 * rp:.0f} %, gran {100 * rg:.0f} % of standard_n10, proposed/gran {rpg:.2f} "
             f"(paper, in time: {100 * p151:.0f} %, {100 * p226:.0f} %, {PAPER_RATIO:.2f}).",
         ]
     return L
+
+
+def fmincon_ratios(data: dict) -> dict[str, float]:
+    """label -> proposed/gran mean solve time of the fmincon-class section's loops that
+    converged (:func:`unconverged`)."""
+    src, labels = fmincon_inputs(data)
+    capped = unconverged(src, labels, VERDICT_ROWS)
+    return {
+        lab: float(src[("proposed", lab)]["per_round_mean"].mean()
+                   / src[("gran", lab)]["per_round_mean"].mean())
+        for lab in labels
+        if ("proposed", lab) in src and ("gran", lab) in src and lab not in capped
+    }  # fmt: skip
+
+
+STEPS = 50  # closed-loop steps of every benchmark loop
+# A loop that failed on more than this share of its steps beyond IPOPT's loop of the same row
+# (standard_n8_dt04's OCPs without a feasible point fail for every solver) did not converge: its
+# effort is that of a limit (fmincon's MaxFunctionEvaluations), not of the method
+NOT_CONVERGED = 0.1
+REFERENCE = "ipopt MS"
+VERDICT_ROWS = ("proposed", "gran", "standard_n10")  # the rows of the effort verdicts
+
+
+def unconverged(src: dict, labels, rows) -> dict[str, list[str]]:
+    """label -> the rows whose loop failed on more than :data:`NOT_CONVERGED` of its steps
+    beyond :data:`REFERENCE`'s loop of the same row."""
+    out: dict[str, list[str]] = {}
+    for lab in labels:
+        for row in rows:
+            s, ref = src.get((row, lab)), src.get((row, REFERENCE))
+            excess = s["failures"] - (ref["failures"] if ref else 0) if s else 0
+            if excess > NOT_CONVERGED * STEPS:
+                out.setdefault(lab, []).append(f"{row} ({s['failures']} of {STEPS} failed)")
+    return out
 
 
 def fmincon_section(data: dict) -> list[str]:
@@ -251,6 +303,8 @@ def fmincon_section(data: dict) -> list[str]:
     fits = per_iteration_fits(src, labels, rows)
     eval_table, eval_lines = evaluation_effort(src, labels, rows)
     rounds = {lab: src[(rows[0], lab)]["rounds"] for lab in labels}
+    capped = unconverged(src, labels, rows)
+    capped_verdict = unconverged(src, labels, [r for r in rows if r in VERDICT_ROWS])
     L = [
         "## The effort claim with an fmincon-class solver",
         "",
@@ -276,6 +330,22 @@ def fmincon_section(data: dict) -> list[str]:
         "",
         *ratio_table(ratios),
         "",
+        *(
+            [
+                "**Loops that did not converge** (failed solves on more than "
+                f"{100 * NOT_CONVERGED:.0f} % of the steps beyond IPOPT's loop of the same row, "
+                "whose failures on standard_n8_dt04 are OCPs without a feasible point; with "
+                "fmincon_like these stop at "
+                "MaxFunctionEvaluations, fmincon's 3000: `make sweep EXP=verdicts` counts them, "
+                "and runs the same loops with 100000 as the reading `fmincon_budget_1e5`): "
+                + "; ".join(f"{lab}: {', '.join(rs)}" for lab, rs in capped.items())
+                + ". Every ratio above and below that involves such a loop is that of a budget, "
+                "not of a converged solve.",
+                "",
+            ]
+            if capped
+            else []
+        ),
         "Iterations and evaluations of objective and constraints (finite differences included) "
         "per step, every row:",
         "",
@@ -299,7 +369,7 @@ def fmincon_section(data: dict) -> list[str]:
             for name, f in fits.items()
         ],
         "",
-        *fmincon_verdict(src, ratios, labels),
+        *fmincon_verdict(src, ratios, labels, capped=capped_verdict),
         "",
         "The same comparison in evaluations of objective and constraints per step (the finite "
         "differences included, as fmincon's funcCount): machine-independent, and what fmincon's "
@@ -334,3 +404,44 @@ def fmincon_section(data: dict) -> list[str]:
             "",
         ]
     return L
+
+
+def class_ratios(path: Path = DEFAULT_JSON) -> list[dict]:
+    """proposed/gran mean solve time per step of every backend (and transcription) of a saved
+    ``make bench`` run, with its paired 95 % interval and the failed solves of each loop: the
+    timed lines of the verdict table's effort section. Empty without the file.
+
+    Each: ``label`` (``ipopt MS``, ``fmincon_like SS``, ``fatrop``, ...), ``ratio``, ``ci``,
+    ``rounds``, ``failures`` (row -> failed solves of its loop, for proposed, gran and
+    standard_n10).
+    """
+    if not Path(path).is_file():
+        return []
+    data = load(path)
+    src, _ = fmincon_inputs(data)
+    stats = {k: loop_stats(v) for k, v in data["loop"].items()}
+    sparse, paired = effort_inputs(data, stats)
+    out = []
+    for inputs, is_paired, fails, suffix in (
+        (src, True, src, ""),
+        (sparse, paired, stats, " MS (with the structured backends)"),
+    ):
+        for label in dict.fromkeys(lab for _, lab in inputs):
+            p, g = inputs.get(("proposed", label)), inputs.get(("gran", label))
+            if not (p and g):
+                continue
+            ci = ratio_ci(p["per_round_mean"], g["per_round_mean"], is_paired)
+            out.append(
+                {
+                    "label": label + suffix,
+                    "ratio": float(p["per_round_mean"].mean() / g["per_round_mean"].mean()),
+                    "ci": (float(ci[0]), float(ci[1])),
+                    "rounds": len(p["per_round_mean"]),
+                    "failures": {
+                        row: int(fails[(row, label)]["failures"])
+                        for row in ("proposed", "gran", "standard_n10")
+                        if (row, label) in fails
+                    },
+                }
+            )
+    return out

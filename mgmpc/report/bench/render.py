@@ -23,7 +23,7 @@ from mgmpc.report.bench.effort import (
     ratio_table,
     single_solve_table,
 )
-from mgmpc.report.bench.fmincon import fmincon_section
+from mgmpc.report.bench.fmincon import fmincon_ratios, fmincon_section
 from mgmpc.report.bench.overhead import overhead_of
 from mgmpc.report.bench.scaling import scaling_section
 from mgmpc.report.bench.targets import targets_section
@@ -141,7 +141,7 @@ def render(data: dict, json_name: str, out_dir: Path) -> str:
             "",
             *ratio_table(ratios),
             "",
-            *explain(ratios),
+            *explain(ratios, fmincon_ratios(data)),
             "",
         ]
     if data["effort_tr"]:

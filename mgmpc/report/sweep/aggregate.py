@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from mgmpc.config import PAPER_SCENARIO
+from mgmpc.config import CANDIDATE_ALTERNATIVES, PAPER_SCENARIO
 from mgmpc.report.stats import bootstrap_ci
 from mgmpc.report.sweep import ground_truth as gt
 from mgmpc.report.sweep.figures import plot_heatmaps, plot_montecarlo, plot_pareto
@@ -109,11 +109,10 @@ SCHEMA = [
         "feasible candidates cheaper than the solve's optimum",
     ),
     (
-        "certificate_held_{hold_one_step,hold_all}",
+        "certificate_held_{brake_at_boundary,hold_one_step,hold_all}",
         "int64",
         "",
-        "steps whose alternative candidate was feasible (the previous input kept one more node, "
-        "or as long as its horizon covers)",
+        "steps whose alternative candidate was feasible (mgmpc/closed_loop/certificate.py)",
     ),
     (
         "next_ocp_checked",
@@ -787,8 +786,7 @@ def _feasibility_section(runs: pd.DataFrame, out: Path, result: dict) -> list[st
             loops, f"{p}next_ocp_feasible", f"{p}next_ocp_checked"
         )
         view[f"{name}: infeasible"] = loops[f"{p}next_ocp_infeasible"]
-        for cand, key in (("candidate", ""), ("hold_one_step", "_hold_one_step"),
-                          ("hold_all", "_hold_all")):  # fmt: skip
+        for cand, key in (("candidate", ""), *((c, f"_{c}") for c in CANDIDATE_ALTERNATIVES)):
             view[f"{name}: {cand}"] = _counts(
                 loops, f"{p}certificate_held{key}", f"{p}certificate_checked"
             )
@@ -799,9 +797,11 @@ def _feasibility_section(runs: pd.DataFrame, out: Path, result: dict) -> list[st
         "(`next OCP feasible`: steps with a feasible next OCP / steps checked; `infeasible`: "
         "those certified infeasible; Gurobi on the OCP with a zero objective, its "
         "FeasibilityTol 1e-6: `mgmpc/closed_loop/feasibility.py`), beside Theorem 1's candidate "
-        "on the same steps (`candidate`: the proof's construction; `hold_one_step`, `hold_all`: "
-        "the previous plan's input kept one more node, or as long as its horizon covers, before "
-        "the CI-keeping inputs: `mgmpc/closed_loop/certificate.py`). Per run in "
+        "on the same steps (`candidate`: the proof's construction; `brake_at_boundary`: the "
+        "boundary input u_ks braking where it enters the next segment (NUSH) instead of zero; "
+        "`hold_one_step`, `hold_all`: besides, the previous plan's input kept one more node, or "
+        "as long as its horizon covers, before the CI-keeping inputs: "
+        "`mgmpc/closed_loop/certificate.py`). Per run in "
         "[loops.csv](loops.csv), per step in [loop_steps.csv](loop_steps.csv).",
         "",
         _md(view, 0),

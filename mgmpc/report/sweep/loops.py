@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mgmpc.config import CANDIDATE_ALTERNATIVES
 from mgmpc.report.sweep.ground_truth import readings
 from mgmpc.store.records import STEPS
 
@@ -35,8 +36,7 @@ LOOP_FIGURES = [
     "func_count_mean",
     "certificate_held",
     "certificate_checked",
-    "certificate_held_hold_one_step",
-    "certificate_held_hold_all",
+    *(f"certificate_held_{name}" for name in CANDIDATE_ALTERNATIVES),
     "next_ocp_checked",
     "next_ocp_feasible",
     "next_ocp_infeasible",
@@ -53,8 +53,7 @@ GLOBAL_FIGURES = [
     "failures",
     "certificate_held",
     "certificate_checked",
-    "certificate_held_hold_one_step",
-    "certificate_held_hold_all",
+    *(f"certificate_held_{name}" for name in CANDIDATE_ALTERNATIVES),
     "next_ocp_checked",
     "next_ocp_feasible",
     "next_ocp_infeasible",

@@ -117,9 +117,12 @@ def render_readme(
     verdict: str = "",
     bench: dict | None = None,
     contended: bool = False,
+    claims: tuple[str, str] = ("", ""),
 ) -> str:
     """The Markdown text of ``reports/README.md`` (``contended``: the sweep's jobs shared the
-    cores, :func:`mgmpc.report.sweep.aggregate.sweep_meta`).
+    cores, :func:`mgmpc.report.sweep.aggregate.sweep_meta`; ``verdict``: the path choice per row;
+    ``claims``: the verdict table of the first screen and the sections below it,
+    :func:`mgmpc.report.sweep.verdict.render`).
 
     Only reproducible figures and the saved bench run's effort appear in it, so it changes only
     when a result does (the sweep's path and times are in report.json).
@@ -144,6 +147,7 @@ def render_readme(
         "file here. Column meanings: see the main README.",
         "",
         *([dirty, ""] if dirty else []),
+        claims[0],
         f"## Table I (initial guess `{guess}`, the configured default)",
         "",
         to_markdown(results_view(t1, SUMMARY_COLUMNS)),
@@ -173,6 +177,7 @@ def render_readme(
         "inferred from their costs).",
         "",
         verdict,
+        claims[1],
         "## Deviations from the paper",
         "",
         "Each point the paper leaves open, the reading mgmpc uses by default, the config key "

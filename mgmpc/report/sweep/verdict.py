@@ -1,11 +1,12 @@
-"""The section "Does the paper's path claim hold?" of ``reports/README.md``, from the data.
+"""The verdicts of ``reports/README.md``: the first screen (one line per claim of the paper),
+the evidence per claim, recursive feasibility measured exactly, the effort per solver class, and
+the path choice per row.
 
-Inputs: Table I of the reference sweep (local rows with the default guess, and the globally
-optimal MPC of every row: ``global_side``/``global_cost``), the ground-truth table of
-``experiment=ground_truth`` (per row and reading: the local loop, the globally optimal loop,
-the side preferred at the deciding step and the margin there) and the side shares of
-``experiment=robustness``. Every statement is computed from these figures; where a source is
-missing, the section says which preset produces it.
+The cells (claim x reading x solver class) are decided by :mod:`mgmpc.report.sweep.claims` from
+the committed reports of ``experiment=ground_truth`` and ``experiment=verdicts``; the timed
+effort comes from ``make bench`` (:func:`mgmpc.report.bench.effort.class_ratios`, passed in by
+``python -m mgmpc.report``). Every statement here is computed from those figures; where a source
+is missing, the text says which preset produces it.
 """
 
 from __future__ import annotations
@@ -14,12 +15,21 @@ import math
 
 import pandas as pd
 
+from mgmpc.report.sweep.claims import (
+    CLASS_SHORT,
+    CLASSES,
+    DEFAULT,
+    TAIL_ROW,
+    Evidence,
+    effort_ratio,
+    reading_label,
+)
 from mgmpc.report.sweep.ground_truth import DEFAULT_READING
 from mgmpc.report.sweep.tables import to_markdown
 
 STANDARD = ("standard_n10", "standard_n13", "standard_n16", "standard_n8_dt04")
-TEXT_HORIZON = "proposed_kf16"  # the proposed scheme with the text's k_f = 16
 STANDSTILL = "zci_standstill"
+FREE = "vks_free"
 
 
 def _value(x):
@@ -56,9 +66,9 @@ def verdict_table(
     shares: pd.DataFrame | None,
     by_guess: pd.DataFrame | None = None,
 ):
-    """Per row of Table I (and the text's horizon of the proposed scheme when the ground truth
-    holds it): the paper's side, the local default's, the globally optimal MPC's, the share of
-    robustness loops passing below, and the decision (step, preferred side, margin)."""
+    """Per row of Table I (and the proposed row with its tail read as 6 x 0.4 s when the ground
+    truth holds it): the paper's side, the local default's, the globally optimal MPC's, the share
+    of robustness loops passing below, and the decision (step, preferred side, margin)."""
     rows = []
     for _, r in t1.iterrows():
         rows.append(
@@ -72,11 +82,11 @@ def verdict_table(
                 "global_cost": _value(r.get("global_cost")),
             }
         )
-    text = _gt_row(gt, TEXT_HORIZON)
+    text = _gt_row(gt, TAIL_ROW)
     if text:
         rows.append(
             {
-                "controller": TEXT_HORIZON,
+                "controller": TAIL_ROW,
                 "covered_s": text.get("covered_s"),
                 "paper_side": "below",  # the paper's claim for its proposed scheme
                 "local_side": text["side"],
@@ -98,175 +108,348 @@ def verdict_table(
     return pd.DataFrame(rows)
 
 
-def _row(v: pd.DataFrame, name: str) -> dict | None:
-    sel = v[v["controller"] == name]
-    return {k: _value(x) for k, x in sel.iloc[0].items()} if len(sel) else None
-
-
-def _sc(side, cost) -> str:
-    return f"{side} (V* {cost:.0f})" if side is not None and cost is not None else "not run"
-
-
-def _decision(r: dict) -> str:
-    if r.get("preferred_there") is None or r.get("margin_there_pct") is None:
-        return ""
-    return (
-        f"; at step {int(r['deciding_step'])}, where its plan first passes the circle, the best "
-        f"plan {r['preferred_there']} is cheaper by {abs(r['margin_there_pct']):.3f} % of the "
-        "OCP objective"
-    )
-
-
-def _standard_claim(v: pd.DataFrame) -> str:
-    n10 = _row(v, "standard_n10")
-    if n10 is None:
-        return "(standard_n10 is not in this sweep.)"
-    text = (
-        f"standard_n10 (a {n10['covered_s']:.1f} s horizon) passes {n10['local_side']} with the "
-        f"local solver and {_sc(n10['global_side'], n10['global_cost'])} when every OCP is "
-        "solved to its global optimum" + _decision(n10) + ". "
-    )
-    if n10["global_side"] == n10["paper_side"] == "above":
-        text += "The longer path is this horizon's choice, not the solver's: the claim holds. "
-    elif n10["global_side"] is not None:
-        text += f"The paper reports {n10['paper_side']}: the claim does not hold here. "
-    longer = [_row(v, c) for c in STANDARD if c != "standard_n10" and _row(v, c) is not None]
-    if longer:
-        text += "Solved to optimality, the other standard rows pass " + ", ".join(
-            f"{r['controller']} ({r['covered_s']:.1f} s) {_sc(r['global_side'], r['global_cost'])}"
-            for r in longer
-        )
-        below = [r for r in longer if r["global_side"] == "below"]
-        if below:
-            names = ", ".join(r["controller"] for r in below)
-            local_above = all(r["local_side"] == "above" for r in below)
-            text += (
-                f": a standard MPC with a longer horizon ({names}) finds the path below by "
-                "itself, so the horizon's length decides, as the claim's \"due to the shorter "
-                'horizon" says'
-                + (
-                    "; the paper reports these rows above, as the local solver with the default "
-                    "guess passes them, but their optimal plans pass below"
-                    if local_above
-                    else ""
-                )
-            )
-        text += "."
-    return text
-
-
-def _long_claim(v: pd.DataFrame) -> str:
-    parts = []
-    for name in ("gran", "proposed", TEXT_HORIZON, "nush"):
-        r = _row(v, name)
-        if r is None:
-            continue
-        best, local = _sc(r["global_side"], r["global_cost"]), _sc(r["local_side"], r["local_cost"])
-        text = f"{name} ({r['covered_s']:.1f} s): globally optimal {best}, local {local}"
-        if r.get("share_below"):
-            text += f", {r['share_below']} of its robustness loops below"
-            if r.get("below_with_guess") not in (None, "none"):
-                text += f" (those from the initial guesses {r['below_with_guess']})"
-        if r.get("global_side_zci_standstill"):
-            text += f"; with Z_CI as standstill, globally optimal {r['global_side_zci_standstill']}"
-        parts.append(text)
-    out = "Measured: " + "; ".join(parts) + ". " if parts else ""
-    gran, prop, text_h = _row(v, "gran"), _row(v, "proposed"), _row(v, TEXT_HORIZON)
-    holds = [r["controller"] for r in (gran, prop) if r and r["global_side"] == "below"]
-    fails = [r["controller"] for r in (gran, prop) if r and r["global_side"] == "above"]
-    if holds:
-        out += f"The claim holds for {', '.join(holds)}: its optimal plans pass below. "
-    if fails:
-        out += (
-            f"It does not hold for {', '.join(fails)} with Table I's horizon: solved to "
-            "optimality it passes above"
-        )
-        if prop and "proposed" in fails:
-            out += (
-                " (its X_CI at k_s brings every plan to rest at 2 s, and the projection makes the "
-                "first coarse step a standstill, so only n_long − 1 coarse steps look further)"
-            )
-            if text_h and text_h["global_side"] == "below":
-                out += (
-                    "; with the horizon the paper's text states (k_f = 16, 6 × 0.4 s) its optimal "
-                    f"plans pass below (V* {text_h['global_cost']:.0f})"
-                )
-        out += ". "
-    misses = [
-        r["controller"]
-        for r in (gran, prop, text_h)
-        if r and r["global_side"] == "below" and r["local_side"] != "below"
-    ]
-    if misses:
-        out += (
-            f"The local solver with the default guess misses the path below for "
-            f"{', '.join(misses)}: there the paper's result depends on the solver's start, not "
-            "only on the horizon. "
-        )
-    return out.strip()
-
-
-def _cheaper_path(v: pd.DataFrame) -> str:
-    g = v.dropna(subset=["global_side", "global_cost"])
-    g = g[g["controller"] != "standard_n8_dt04"]  # its 0.4 s steps cut into the obstacle
-    above, below = g[g["global_side"] == "above"], g[g["global_side"] == "below"]
-    if above.empty or below.empty:
-        return ""
-    cheaper = below["global_cost"].max() < above["global_cost"].min()
-    return (
-        "Across the globally optimal closed loops (standard_n8_dt04 aside, whose 0.4 s steps "
-        f"cut into the obstacle), those passing below reach V* {below['global_cost'].min():.0f}–"
-        f"{below['global_cost'].max():.0f}, those passing above "
-        f"{above['global_cost'].min():.0f}–{above['global_cost'].max():.0f}: "
-        + (
-            "the path below is the cheaper one in closed loop, as the paper says."
-            if cheaper
-            else "neither side is cheaper for every horizon."
-        )
-    )
-
-
-def render(
+def render_paths(
     t1: pd.DataFrame,
     gt: pd.DataFrame | None,
     shares: pd.DataFrame | None,
     sources: dict,
     by_guess: pd.DataFrame | None = None,
 ) -> str:
-    """Markdown of the verdict section; ``sources`` says where ``gt`` and ``shares`` come from
-    (keys ``gt``, ``shares``; a missing key names the preset that produces it); ``by_guess``:
-    the shares per initial-guess strategy."""
+    """Markdown of the path choice per row (:func:`verdict_table`); ``sources`` says where ``gt``
+    and ``shares`` come from (keys ``gt``, ``shares``; a missing key names the preset)."""
     v = verdict_table(t1, gt, shares, by_guess)
+    return "\n".join(
+        [
+            "## Path choice per row",
+            "",
+            "Which side of the circle a row passes is decided by near-ties in the first steps at "
+            "which the obstacle comes into view, and a local solver settles them by its initial "
+            "guess. The globally optimal MPC (every OCP solved to a certified global optimum, "
+            "`solver=global`) gives the answer of the horizon itself.",
+            "",
+            to_markdown(v),
+            "",
+            "`local_*`: IPOPT with the default guess (Table I above; for proposed_6x04 from the "
+            "ground truth); `global_*`: the globally optimal MPC; `share_below`: closed loops "
+            "passing below over initial guesses × noise seeds × barrier strategies, with an exact "
+            "95 % interval, and `below_with_guess` the strategies most of whose loops pass below: "
+            "the side follows the initial guess, so the loops are not independent draws ("
+            + sources.get("shares", "not available: run `make sweep EXP=robustness`")
+            + "); `deciding_step`, `preferred_there`, `margin_there_pct`: the first step at "
+            "which the local plan passes the circle, the side whose best plan is cheaper there, "
+            "and by how much (% of the OCP objective; > 0: below cheaper); "
+            "`global_side_zci_standstill`: the globally optimal MPC with Z_CI read as standstill ("
+            + sources.get("gt", "not available: run `make sweep EXP=ground_truth`")
+            + "; the margin over every step: "
+            "[ground_truth/margins.png](ground_truth/margins.png)).",
+            "",
+        ]
+    )
+
+
+# --- the claims: first screen and evidence ----------------------------------------------------
+
+
+def _headline(claim: dict, cells: pd.DataFrame) -> pd.Series | None:
+    """The claim's deciding cell: its headline class under the default reading (or the one
+    reading it is decided under), else the first cell it has."""
+    reading = claim.get("readings") or DEFAULT
+    pick = cells[(cells["reading"] == reading) & (cells["class"] == claim["headline"])]
+    if len(pick):
+        return pick.iloc[0]
+    return cells.iloc[0] if len(cells) else None
+
+
+def _where(cells: pd.DataFrame) -> str:
+    """``vks_free (global, IPOPT), tail 6×0.4 s (every class)``: readings and their classes."""
+    parts = []
+    for reading, grp in cells.groupby("reading", sort=False):
+        classes = [CLASS_SHORT[c] for c in CLASSES if c in set(grp["class"])]
+        parts.append(f"{reading_label(reading)} ({', '.join(classes)})")
+    return ", ".join(parts)
+
+
+def claim_summary(claim: dict, cells: pd.DataFrame) -> dict:
+    """The first-screen line of one claim: ``verdict`` (holds, fails, undecided or depends),
+    ``headline`` (its deciding cell's verdict, reading, class and figure) and ``flips`` (the
+    cells whose verdict differs from the headline's, by verdict)."""
+    head = _headline(claim, cells)
+    if head is None:
+        return {"verdict": "not run", "headline": None, "flips": {}}
+    found = set(cells["verdict"])
+    verdict = found.pop() if len(found) == 1 else "depends"
+    others = cells[cells["verdict"] != head["verdict"]]
+    flips = {v: _where(grp) for v, grp in others.groupby("verdict", sort=True)}
+    return {"verdict": verdict, "headline": head, "flips": flips}
+
+
+def _verdict_words(s: dict) -> str:
+    head = s["headline"]
+    if head is None:
+        return "**not run**"
+    where = f"{reading_label(head['reading'])} reading, {CLASS_SHORT[head['class']]}"
+    if s["verdict"] != "depends":
+        return f"**{s['verdict']}** (every cell)"
+    return f"**depends**: {head['verdict']} under the {where}"
+
+
+def first_screen(claims: dict, cells: pd.DataFrame, ev: Evidence) -> str:
+    """The verdict table of the report's first screen: one line per claim, the verdict in words,
+    the deciding figure, the readings under which it flips, a link to its evidence."""
     lines = [
-        "## Does the paper's path claim hold?",
+        "## Does the paper hold? One line per claim",
         "",
-        "Which side of the circle a row passes is decided by near-ties in the first steps at "
-        "which the obstacle comes into view, and a local solver settles them by its initial "
-        "guess. The globally optimal MPC (every OCP solved to a certified global optimum, "
-        "`solver=global`) gives the answer of the horizon itself.",
+        "Each claim of the paper, decided under every reading of its text and every solver class "
+        "(how to read it: [docs/readings-and-verdicts.md](../docs/readings-and-verdicts.md)).",
         "",
-        to_markdown(v),
+        "| claim | verdict | deciding figure | flips under | |",
+        "|:--|:--|:--|:--|:--|",
+    ]
+    for c in claims["claims"]:
+        s = claim_summary(c, cells[cells["claim"] == c["id"]])
+        head = s["headline"]
+        figure = head["figure"] if head is not None else "–"
+        flips = "; ".join(f"{v}: {w}" for v, w in s["flips"].items()) or "–"
+        lines.append(
+            f"| {c['claim']} | {_verdict_words(s)} | {figure} | {flips} | "
+            f"[evidence](#claim-{c['id']}) |"
+        )
+    lines += [
         "",
-        "`local_*`: IPOPT with the default guess (Table I above; for proposed_kf16 from the "
-        "ground truth); `global_*`: the globally optimal MPC; `share_below`: closed loops "
-        "passing below over initial guesses × noise seeds × barrier strategies, with an exact "
-        "95 % interval, and `below_with_guess` the strategies most of whose loops pass below: "
-        "the side follows the initial guess, so the loops are not independent draws ("
-        + sources.get("shares", "not available: run `make sweep EXP=robustness`")
-        + "); `deciding_step`, `preferred_there`, `margin_there_pct`: the first step at which "
-        "the local plan passes the circle, the side whose best plan is cheaper there, and by how "
-        "much (% of the OCP objective; > 0: below cheaper); `global_side_zci_standstill`: the "
-        "globally optimal MPC with Z_CI read as standstill ("
-        + sources.get("gt", "not available: run `make sweep EXP=ground_truth`")
-        + "; the margin over every step: [ground_truth/margins.png](ground_truth/margins.png)).",
-        "",
-        '**"The standard MPC chooses the longer path due to the shorter horizon."** '
-        + _standard_claim(v),
-        "",
-        '**"Both long-horizon methods find the shorter path."** ' + _long_claim(v),
+        "The claims of the abstract, Sections IV–V and the conclusion, their quotes and how each "
+        "is decided: [conf/paper/claims.yaml](../conf/paper/claims.yaml). Readings: "
+        "`conf/reading/` (each file opens with the paper's sentences for and against it) and the "
+        "proposed row's tail read as 6 × 0.4 s (`proposed_6x04`). Solver classes: IPOPT with the "
+        "default guess; global: every OCP solved to its certified global optimum "
+        "(`solver=global`); fmincon SS/MS: the fmincon-class stand-in `solver=fmincon_like`, "
+        "single/multiple shooting, not fmincon. The deciding figure is the headline cell's "
+        "(default reading, the claim's class); *flips under* lists the readings (classes) whose "
+        "verdict differs from it; *undecided*: the data cannot decide (an interval containing "
+        "1, no counterexample to a missing guarantee, a loop that never settles on a side). "
+        "Every cell: [verdicts.csv](verdicts.csv). Sources: "
+        + "; ".join(f"{k}: {v}" for k, v in ev.sources.items())
+        + ".",
         "",
     ]
-    cheaper = _cheaper_path(v)
-    if cheaper:
-        lines += [cheaper, ""]
     return "\n".join(lines)
+
+
+def _cell_table(cells: pd.DataFrame) -> str:
+    """Readings x classes of one claim, each cell ``verdict: figure``."""
+    classes = [c for c in CLASSES if c in set(cells["class"])]
+    rows = []
+    for reading, grp in cells.groupby("reading", sort=False):
+        by = dict(zip(grp["class"], grp["verdict"] + ": " + grp["figure"], strict=True))
+        rows.append({"reading": reading_label(reading), **{CLASS_SHORT[c]: by.get(c, "–")
+                                                            for c in classes}})  # fmt: skip
+    return pd.DataFrame(rows).to_markdown(index=False)
+
+
+def evidence(claims: dict, cells: pd.DataFrame) -> str:
+    """One section per claim: its quotes, what confirms and refutes it, and every cell."""
+    lines = ["## Evidence per claim", ""]
+    for c in claims["claims"]:
+        own = cells[cells["claim"] == c["id"]]
+        lines += [
+            f'<a id="claim-{c["id"]}"></a>',
+            f"### {c['claim']}",
+            "",
+            "\n>\n".join(f"> {q['text']} ({q['section']})" for q in c["quotes"]),
+            "",
+            f"Confirmed if {c['confirm']}; refuted if {c['refute']}. Decided by: "
+            f"{', '.join(c['quantities'])}.",
+            "",
+            _cell_table(own) if len(own) else "No runs: `make sweep EXP=ground_truth JOBS=2`.",
+            "",
+        ]
+    lines += ["Not decided by any run here:", ""]
+    lines += [f'- "{n["text"]}" ({n["section"]}): {n["why"]}.' for n in claims["not_decided"]]
+    return "\n".join([*lines, ""])
+
+
+# --- Theorem 1, measured exactly ----------------------------------------------------------------
+
+
+def _counts(loop: dict | None, held: str, checked: str = "certificate_checked") -> str:
+    if loop is None or pd.isna(loop.get(checked)) or pd.isna(loop.get(held)):
+        return "–"
+    return f"{int(loop[held])}/{int(loop[checked])}"
+
+
+def feasibility_table(ev: Evidence, reading: str = DEFAULT) -> pd.DataFrame:
+    """Per row and loop (IPOPT's, the globally optimal MPC's): steps checked after a successful
+    solve, those whose next OCP is feasible, certified infeasible, and Theorem 1's candidate and
+    its alternatives on the same steps."""
+    rows = []
+    for row in [*dict.fromkeys(ev.loops["controller"])]:
+        for cls in ("local", "global"):
+            lp = (
+                ev.loop(row, reading, cls)
+                if row != TAIL_ROW
+                else ev.loop("proposed", f"{reading}+tail_6x04", cls)
+            )
+            if lp is None or pd.isna(lp.get("next_ocp_checked")):
+                continue
+            rows.append(
+                {
+                    "row": row,
+                    "loop": CLASS_SHORT[cls],
+                    "failed solves": int(lp["failures"]),
+                    "next OCP feasible": _counts(lp, "next_ocp_feasible", "next_ocp_checked"),
+                    "certified infeasible": ", ".join(
+                        f"step {s}" for s in lp["next_ocp_infeasible_steps"]
+                    )
+                    or "none",
+                    "candidate": _counts(lp, "certificate_held"),
+                    "hold_one_step": _counts(lp, "certificate_held_hold_one_step"),
+                    "hold_all": _counts(lp, "certificate_held_hold_all"),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def theorem1(ev: Evidence) -> str:
+    """Recursive feasibility per row, exactly, beside the proof's candidate and its alternatives;
+    what Theorem 1 guarantees and what the data show for the rows it does not cover."""
+    table = feasibility_table(ev)
+    if table.empty:
+        return ""
+    infeasible = table[table["certified infeasible"] != "none"]
+    covered = table[table["row"].isin(["proposed", TAIL_ROW])]
+    held = all(a.split("/")[0] == a.split("/")[1] for a in covered["next OCP feasible"])
+    return "\n".join(
+        [
+            "## Theorem 1, measured exactly",
+            "",
+            "After every successful solve at step t, is the OCP at the next state x_{t+1} "
+            "feasible at all? Gurobi answers it for these QCQPs with certainty "
+            "(`analysis.exact_feasibility`, `mgmpc/closed_loop/feasibility.py`: the OCP with a "
+            "zero objective; *feasible*: a point violating no constraint by more than Gurobi's "
+            "FeasibilityTol 1e-6; *certified infeasible*: no point satisfies the constraints "
+            "even relaxed by 1e-6). Beside it, on the same steps, Theorem 1's candidate: the "
+            "previous detailed inputs shifted one plant step, then inputs that keep or drive the "
+            "state into the CI set (the model's braking input), u_{k_s} = 0, coarse inputs that "
+            "stay in Z_CI (zero), the states rolled out from the measured state "
+            "(`mgmpc/closed_loop/certificate.py`). For the rows whose CI set is not at k_s (NUSH, "
+            "gran) that extension is one choice of several; two alternatives are counted too: "
+            "`hold_one_step` keeps, for one more node after the shifted first segment, the input "
+            "the previous plan foresaw at that time (NUSH: its 0.4 s input u_{k_s|t} one more "
+            "0.2 s step; gran: its coarse velocity, as zero force) before the braking input, "
+            "`hold_all` keeps the previous plan's inputs for as long as its horizon covers. "
+            "Default reading; every reading in "
+            "[ground_truth/sweep.md](ground_truth/sweep.md#recursive-feasibility-exactly).",
+            "",
+            table.to_markdown(index=False),
+            "",
+            "What Theorem 1 guarantees: with X_CI at the end of the first segment (the proposed "
+            "scheme) and Assumptions 1–3 (a surjective projection, an initially feasible OCP, "
+            "P(X_CI) ⊆ Z_CI: checked when the scenario is built), every OCP after a feasible one "
+            "is feasible. Measured: the proposed rows' next OCPs were "
+            + ("feasible after every successful solve." if held else "NOT always feasible.")
+            + " For the rows it does not cover: "
+            + (
+                "certified infeasible next OCPs in "
+                + ", ".join(
+                    f"{r['row']} ({r['loop']} loop: {r['certified infeasible']})"
+                    for _, r in infeasible.iterrows()
+                )
+                + "; every other row's next OCP was feasible after every successful solve"
+                if len(infeasible)
+                else "every next OCP of every row was feasible after every successful solve"
+            )
+            + ". Where the candidate fails but the next OCP is feasible, the count describes "
+            "the candidate, not the scheme.",
+            "",
+        ]
+    )
+
+
+# --- the effort per solver class ----------------------------------------------------------------
+
+
+def _evaluation_line(ev: Evidence, cls: str, reading: str) -> str | None:
+    found = effort_ratio(ev, "proposed", "gran", reading, cls)
+    if found is None:
+        return None
+    r, lo, hi, name, loops = found
+    limited = [lp for lp in loops if lp.get("limited_solves")]
+    verdict = "saving" if hi < 1 else "no saving" if lo > 1 else "undecided"
+    text = f"{name} per step proposed/gran {r:.2f} [{lo:.2f}, {hi:.2f}] ({verdict}"
+    text += f", reading {reading_label(reading)})" if reading != DEFAULT else ")"
+    if limited:
+        text += "; budget-capped: " + ", ".join(
+            f"{lp['controller']} ({int(lp['limited_solves'])} of 50 solves stopped by "
+            f"{lp['limited_status']})"
+            for lp in limited
+        )
+    return text
+
+
+def effort_section(ev: Evidence, bench: list[dict] | None, paper_ratio: float) -> str:
+    """One verdict line per solver class: the machine-independent effort (iterations or
+    evaluations per step, :mod:`mgmpc.report.sweep.claims`) and the bench's time, with intervals;
+    budget-capped loops named."""
+    lines = [
+        "## The effort claim per solver class",
+        "",
+        f"proposed/gran effort per step (the paper: {paper_ratio:.2f}, fmincon's time). "
+        "Machine-independent counts from the presets' loops (IPOPT: iterations per step, the "
+        "fmincon-class stand-in: evaluations of objective and constraints per step, as fmincon's "
+        "funcCount; 95 % percentile bootstrap over each loop's 50 steps) decide the cells above; "
+        "the time per step from `make bench` (paired bootstrap over rounds; its machine and load "
+        "in [bench.md](bench.md)) is given beside them. A loop whose solves stopped at a limit "
+        "did not converge: its figures are those of a budget, not of the method.",
+        "",
+    ]
+    timed = {b["label"]: b for b in bench or []}
+    for cls, labels in (("local", ("ipopt MS", "ipopt SS")),
+                        ("fmincon_like SS", ("fmincon_like SS",)),
+                        ("fmincon_like MS", ("fmincon_like MS",))):  # fmt: skip
+        parts = [
+            t
+            for t in (_evaluation_line(ev, cls, r) for r in ev.readings() if "+" not in r)
+            if t is not None
+        ]
+        for lab in labels:
+            if lab in timed:
+                parts.append(_timed(timed.pop(lab)))
+        if parts:
+            lines.append(f"- **{CLASS_SHORT[cls]}**: " + "; ".join(parts) + ".")
+    for b in timed.values():  # the other backends of make bench
+        lines.append(f"- **{b['label']}** (make bench only): {_timed(b)}.")
+    lines += [
+        "",
+        "What the stand-in shows, a hypothesis and not a fact about fmincon: the proposed "
+        "scheme's saving over gran appears with the fmincon-class stand-in (dense quasi-Newton "
+        "Hessian, forward-difference derivatives, fmincon's limits) and not with IPOPT (exact "
+        "sparse Hessian), so the paper's 33 % may come from its solver class rather than from "
+        "the method alone. `solver=fmincon_like` is not fmincon: MATLAB's own figures could "
+        "differ.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _timed(b: dict) -> str:
+    text = (
+        f"time per step proposed/gran {b['ratio']:.2f} [{b['ci'][0]:.2f}, {b['ci'][1]:.2f}] "
+        f"(make bench, {b['rounds']} rounds)"
+    )
+    failed = {row: n for row, n in b.get("failures", {}).items() if n}
+    if failed:
+        text += " with failed solves in " + ", ".join(f"{r} ({n} of 50)" for r, n in failed.items())
+    return text
+
+
+def render(
+    claims: dict,
+    cells: pd.DataFrame,
+    ev: Evidence,
+    bench: list[dict] | None,
+    paper_ratio: float,
+) -> tuple[str, str]:
+    """(first screen, the sections below it) of the verdicts in ``reports/README.md``."""
+    below = "\n".join(
+        [evidence(claims, cells), theorem1(ev), effort_section(ev, bench, paper_ratio)]
+    )
+    return first_screen(claims, cells, ev), below
