@@ -17,6 +17,7 @@ moved by 3 %.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -212,6 +213,8 @@ def loop_round(ocp, scenario, steps: int = STEPS, first_guess: str = "hold") -> 
         "iterations": [int(r.iterations) for r in res],
         "func_count": [float(r.info.get("func_count", np.nan)) for r in res],
         "failures": int(sum(not r.success for r in res)),
+        # solves stopped by a limit (fmincon_like: MaxFunctionEvaluations), by status
+        "limited": dict(Counter(r.status for r in res if r.return_code == "SOLVER_RET_LIMITED")),
         "cost": float(
             stage_costs(cl.X, cl.U, scenario.plant, scenario.x_ref, scenario.u_ref)[0].sum()
         ),
@@ -242,6 +245,7 @@ def interleaved_effort(benchmark, built: dict, n_rounds: int, valid_as: str | No
                 "iterations_mean": float(np.mean(r["iterations"])),
                 "func_count_mean": float(np.mean(r["func_count"])),
                 "failures": r["failures"],
+                "limited": r["limited"],
                 "cost": r["cost"],
                 "side": r["side"],
             }

@@ -195,20 +195,21 @@ def _run_locked(
         write_run(run_dir, {**info, "provenance": provenance()}, config_text, steps, complete=False)
         raise
     steps_bar.close()
-    certify_closed_loop(ocp, cl, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol)
+    exact = cfg.analysis.exact_feasibility
+    certify_closed_loop(ocp, cl, cfg.closed_loop.dt, cfg.closed_loop.certificate_tol, exact)
     t0 = time.perf_counter()
-    if cfg.analysis.exact_feasibility:  # before the frame: steps.parquet records the answers
+    if exact:  # before the frame: steps.parquet records the answers
         check_closed_loop(ocp, cl, cfg.analysis.solver.options)
     steps = steps_frame(cl, scenario)
     analysis = {}
     if cfg.analysis.global_reference:
         gt, analysis = ground_truth.analyse(
             ocp, horizon, scenario, cl, cfg.analysis.solver, cfg.closed_loop.dt,
-            cfg.closed_loop.certificate_tol, cfg.analysis.exact_feasibility,
+            cfg.closed_loop.certificate_tol, exact,
             fallback=cfg.closed_loop.fallback, stop=interrupt.requested,
         )  # fmt: skip
         steps = pd.concat([steps, gt], axis=1)
-    if cfg.analysis.global_reference or cfg.analysis.exact_feasibility:
+    if cfg.analysis.global_reference or exact:
         analysis["analysis_s"] = time.perf_counter() - t0
     written = rlog.finish()  # run.rrd before summary.json, which marks the record complete
     figures = summarize(cl, scenario, horizon, cfg.closed_loop.dt)

@@ -109,3 +109,30 @@ def test_config_hash_changes_with_results_not_with_logging():
     base = config_hash(make_cfg())
     assert config_hash(make_cfg("logging.rerun=true")) == base
     assert config_hash(make_cfg("controller.segments.0.steps=11")) != base
+
+
+def test_new_defaults_keep_every_config_hash():
+    """boundary_input=projected and exact_feasibility=false are dropped from the hash: a config
+    hashes as it did before the keys existed (test_layers pins one such hash)."""
+    from omegaconf import OmegaConf
+
+    def without(cfg, *keys):
+        data = OmegaConf.to_container(cfg, resolve=True)
+        for section, key in keys:
+            data[section].pop(key)
+        return data
+
+    for row in ("proposed", "gran"):
+        cfg = make_cfg(f"controller={row}")
+        old = without(cfg, ("controller", "boundary_input"), ("analysis", "exact_feasibility"))
+        assert config_hash(cfg) == config_hash(old)
+        assert config_hash(make_cfg(f"controller={row}", "reading=vks_free")) != config_hash(cfg)
+        exact = make_cfg(f"controller={row}", "analysis.exact_feasibility=true")
+        assert config_hash(exact) != config_hash(cfg)
+    gt = make_cfg("controller=gran", "analysis.global_reference=true")
+    assert config_hash(gt) == config_hash(without(gt, ("analysis", "exact_feasibility")))
+
+
+def test_unknown_boundary_input_is_one_line():
+    with pytest.raises(ConfigError, match=r"^controller.boundary_input: unknown 'fixed'"):
+        validate(make_cfg("controller.boundary_input=fixed"))

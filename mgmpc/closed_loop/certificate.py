@@ -277,9 +277,12 @@ def certify(
     return _certificates(ocp, f, previous, p, tol)
 
 
-def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAULT_TOL) -> None:
-    """Fill in ``certificate`` of every step of ``cl`` that follows a successful solve, and
-    ``alternatives`` (:data:`ALTERNATIVES`, where the horizon's projections are matrices).
+def certify_closed_loop(
+    ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAULT_TOL, alternatives: bool = False
+) -> None:
+    """Fill in ``certificate`` of every step of ``cl`` that follows a successful solve, and with
+    ``alternatives`` also ``alternatives`` (:data:`ALTERNATIVES`, where the horizon's projections
+    are matrices).
 
     Parameters
     ----------
@@ -289,6 +292,9 @@ def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAUL
         A closed loop of plant step ``dt`` (also a partial one).
     tol : float
         Constraint violation up to which the candidate counts as feasible.
+    alternatives : bool
+        Check the alternative candidates too (the exact feasibility analysis does: three more
+        functions to build per OCP, ~0.3 s).
     """
     checked = [(prev, r) for prev, r in itertools.pairwise(cl.records) if prev.result.success]
     if not checked:
@@ -297,7 +303,7 @@ def certify_closed_loop(ocp: OCP, cl: ClosedLoop, dt: float, tol: float = DEFAUL
     x = np.array([r.x for _, r in checked])
     t = np.array([r.t for _, r in checked])
     certs = certify(ocp, previous, x, dt, tol, t=t)
-    names = list(ALTERNATIVES) if ocp.horizon.linear else []
+    names = list(ALTERNATIVES) if alternatives and ocp.horizon.linear else []
     others = [certify(ocp, previous, x, dt, tol, t=t, alternative=name) for name in names]
     for i, ((_, r), c) in enumerate(zip(checked, certs, strict=True)):
         r.certificate = c

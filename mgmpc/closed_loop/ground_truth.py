@@ -229,7 +229,8 @@ def analyse(
         The certificate's tolerance (``closed_loop.certificate_tol``).
     exact_feasibility : bool
         Also check the exact feasibility along the optimal loop
-        (:func:`~mgmpc.closed_loop.feasibility.check_closed_loop`).
+        (:func:`~mgmpc.closed_loop.feasibility.check_closed_loop`), and the alternative
+        candidates.
     **loop
         Further arguments of :func:`~mgmpc.closed_loop.loop.run_closed_loop` for the globally
         optimal loop (fallback).
@@ -252,7 +253,7 @@ def analyse(
     steps["gt_loop_p_x"], steps["gt_loop_p_y"] = positions[1:, 0], positions[1:, 1]
     printed, _ = stage_costs(best.X, best.U, plant, scenario.x_ref, scenario.u_ref)
     # Theorem 1's candidates, the exact feasibility and the decision along the optimal loop too
-    certify_closed_loop(global_ocp, best, dt, tol)
+    certify_closed_loop(global_ocp, best, dt, tol, alternatives=exact_feasibility)
     if exact_feasibility:
         check_closed_loop(global_ocp, best, solver_cfg.get("options"))
     figures = summarize_loop(best, scenario, horizon, dt)

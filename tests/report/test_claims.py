@@ -63,8 +63,9 @@ def make_evidence(reading: str = "default", circle_only: bool = True) -> Evidenc
 
 
 def changed(ev: Evidence, row: str, cls: str, **figures) -> Evidence:
-    """``ev`` with ``row``'s loop of class ``cls`` (every reading) given other figures."""
-    out = copy.deepcopy(ev)
+    """``ev`` with ``row``'s loop of class ``cls`` (every reading) given other figures (a new
+    Evidence: none of its effort ratios computed yet)."""
+    out = Evidence(copy.deepcopy(ev.loops), copy.deepcopy(ev.steps), ev.sources, ev.paper)
     pick = (out.loops["controller"] == row) & (out.loops["class"] == cls)
     for key, value in figures.items():
         if key == "effort":  # scale the per-step counts

@@ -54,6 +54,7 @@ def fmincon_inputs(data: dict) -> tuple[dict, list[str]]:
                 "cost": float(rs[0]["cost"]),
                 "side": rs[0]["side"],
                 "failures": int(rs[0]["failures"]),
+                "limited": rs[0].get("limited") or {},  # runs of make bench since 2026-12-23
                 "rounds": len(rs),
             }
     order = [f"{be} {t}" for be in DENSE_ORDER for t in ("MS", "SS")]
@@ -291,7 +292,10 @@ def unconverged(src: dict, labels, rows) -> dict[str, list[str]]:
             s, ref = src.get((row, lab)), src.get((row, REFERENCE))
             excess = s["failures"] - (ref["failures"] if ref else 0) if s else 0
             if excess > NOT_CONVERGED * STEPS:
-                out.setdefault(lab, []).append(f"{row} ({s['failures']} of {STEPS} failed)")
+                why = ", ".join(f"{n} stopped by {st}" for st, n in s.get("limited", {}).items())
+                out.setdefault(lab, []).append(
+                    f"{row} ({s['failures']} of {STEPS} failed{': ' + why if why else ''})"
+                )
     return out
 
 

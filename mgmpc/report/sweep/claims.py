@@ -60,6 +60,9 @@ class Evidence:
     steps: dict = field(default_factory=dict)
     sources: dict = field(default_factory=dict)
     paper: dict = field(default_factory=dict)
+    # effort ratios computed so far, by the two loops' (source, job): a tail reading and several
+    # claims ask for the same pair (the per-step counts never change once loaded)
+    ratios: dict = field(default_factory=dict, repr=False)
 
     def loop(self, row: str, reading: str, cls: str) -> dict | None:
         """The loop of ``row`` under ``reading`` in solver class ``cls``, or None."""
@@ -341,10 +344,17 @@ def effort_ratio(ev: Evidence, row: str, than: str, reading: str, cls: str):
     a, b = ev.loop(row, reading, cls), ev.loop(than, reading, cls)
     if a is None or b is None:
         return None
-    xa, xb = ev.effort_steps(a), ev.effort_steps(b)
-    if xa is None or xb is None:
+    key = ((a["source"], a["job"]), (b["source"], b["job"]), cls)
+    if key not in ev.ratios:
+        xa, xb = ev.effort_steps(a), ev.effort_steps(b)
+        ev.ratios[key] = (
+            None
+            if xa is None or xb is None
+            else bootstrap_ci((xa, xb), ratio_of_means, n_resamples=N_BOOT, seed=0)
+        )
+    if ev.ratios[key] is None:
         return None
-    r, lo, hi = bootstrap_ci((xa, xb), ratio_of_means, n_resamples=N_BOOT, seed=0)
+    r, lo, hi = ev.ratios[key]
     return r, lo, hi, EFFORT_NAME[EFFORT_COUNT[cls]], (a, b)
 
 

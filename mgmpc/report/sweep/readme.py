@@ -62,7 +62,9 @@ def _certificate_finding(t1) -> str:
         "Measured: " + ", ".join(held) + ". The theory expects the proposed scheme (X_CI at "
         "k_s) to hold at every checked step and gives no guarantee for the rows whose CI set "
         "sits elsewhere (NUSH, gran); standard rows with Δt equal to the plant step hold by the "
-        "textbook shifted-sequence argument, standard_n8_dt04 does not (its step is 0.4 s)."
+        "textbook shifted-sequence argument, standard_n8_dt04 does not (its step is 0.4 s). The "
+        "candidate describes itself, not the scheme: whether the next OCP is feasible at all is "
+        "in [Theorem 1, measured exactly](#theorem-1-measured-exactly)."
     )
 
 
@@ -189,7 +191,8 @@ def render_readme(
         "of a state set for z. It adds nothing beyond Z, so gran has no CI constraint at all. "
         "The *standstill* reading (last coarse input v_{k_f−1} = 0) is `ci_input_zero=true`; "
         "both readings are compared by `make sweep EXP=weights` "
-        "([weights/sweep.md](weights/sweep.md)).",
+        "([weights/sweep.md](weights/sweep.md)), and the verdict table's reading "
+        "`zci_standstill` is the second.",
         "2. **A prediction step other than the plant's** (standard_n8_dt04, NUSH's second "
         "segment): the first input is applied for one 0.2 s plant step and the loop always has "
         "50 steps. " + _dt04_finding(t1),
@@ -233,7 +236,9 @@ def render_readme(
         "- **Projection at k_s.** (z, v)_{k_s} = P (x, u)_{k_s} takes v_{k_s} from the velocities "
         "of x_{k_s}. With X_CI at k_s (proposed) those are zero, so the first coarse step is a "
         "standstill and only n_long − 1 coarse steps move. u_{k_s} enters nothing but its bounds "
-        "and is kept as a decision variable, as in the paper.",
+        "and is kept as a decision variable, as in the paper. The other reading, v_{k_s} a "
+        "decision variable of its own in V (the paper's decision vector lists it), is "
+        "`reading=vks_free`; the verdict table above says which claims it flips.",
         "- **NUSH** is one non-uniform horizon of the detailed model: no terminal cost at k_s, "
         "V_s at k_f, weights of the 0.4 s steps doubled (eq. qadapt).",
         "- **Terminal weights** are the models' base Q_s, Q_f, unscaled, as printed; stage "
@@ -250,7 +255,9 @@ def render_readme(
             if ratio
             else "proposed/gran: no saved bench run with both."
         )
-        + " Whether the paper's effort figures come from its solver class: [bench.md, "
+        + " The verdict per solver class: [The effort claim per solver class]"
+        "(#the-effort-claim-per-solver-class). Whether the paper's effort figures come from its "
+        "solver class: [bench.md, "
         "The effort claim with an fmincon-class solver](bench.md#the-effort-claim-with-an-"
         "fmincon-class-solver) (`solver=fmincon_like`, a dense quasi-Newton interior point on "
         "forward-difference gradients: a stand-in of fmincon, not fmincon; with the paper's "

@@ -15,6 +15,7 @@ import math
 
 import pandas as pd
 
+from mgmpc.config import CANDIDATE_ALTERNATIVES
 from mgmpc.report.sweep.claims import (
     CLASS_SHORT,
     CLASSES,
@@ -301,8 +302,10 @@ def feasibility_table(ev: Evidence, reading: str = DEFAULT) -> pd.DataFrame:
                     )
                     or "none",
                     "candidate": _counts(lp, "certificate_held"),
-                    "hold_one_step": _counts(lp, "certificate_held_hold_one_step"),
-                    "hold_all": _counts(lp, "certificate_held_hold_all"),
+                    **{
+                        name: _counts(lp, f"certificate_held_{name}")
+                        for name in CANDIDATE_ALTERNATIVES
+                    },
                 }
             )
     return pd.DataFrame(rows)
@@ -331,11 +334,13 @@ def theorem1(ev: Evidence) -> str:
             "state into the CI set (the model's braking input), u_{k_s} = 0, coarse inputs that "
             "stay in Z_CI (zero), the states rolled out from the measured state "
             "(`mgmpc/closed_loop/certificate.py`). For the rows whose CI set is not at k_s (NUSH, "
-            "gran) that extension is one choice of several; two alternatives are counted too: "
-            "`hold_one_step` keeps, for one more node after the shifted first segment, the input "
-            "the previous plan foresaw at that time (NUSH: its 0.4 s input u_{k_s|t} one more "
-            "0.2 s step; gran: its coarse velocity, as zero force) before the braking input, "
-            "`hold_all` keeps the previous plan's inputs for as long as its horizon covers. "
+            "gran) that extension is one choice of several, and for NUSH, whose projection is the "
+            "identity, u_{k_s} = 0 is its first 0.4 s input: a coast. Three alternatives are "
+            "counted too: `brake_at_boundary` makes that input the braking one; `hold_one_step` "
+            "besides keeps, for one more node after the shifted first segment, the input the "
+            "previous plan foresaw at that time (NUSH: its 0.4 s input u_{k_s|t} one more 0.2 s "
+            "step; gran: its coarse velocity, as zero force); `hold_all` keeps the previous "
+            "plan's inputs for as long as its horizon covers. "
             "Default reading; every reading in "
             "[ground_truth/sweep.md](ground_truth/sweep.md#recursive-feasibility-exactly).",
             "",
