@@ -88,13 +88,33 @@ def test_section_says_whether_the_paper_is_reproduced(bench_json, tmp_path):
     assert "proposed/gran 0.67" in line and "the paper's value lies in the interval" in line
     # all of the saving from the cheaper iteration: same iterations per step
     assert (
-        "Closest to the paper's pattern (proposed/gran and gran/standard_n10 together): "
-        "**fmincon_like SS**" in text
+        "Closest to the paper's pattern (proposed/gran and gran/standard_n10 together; of the "
+        "loops that converged): **fmincon_like SS**" in text
     )
     assert "100 % of the log-ratio comes from the cheaper iteration" in text
     # evaluations: 10 iterations of n_vars + 1 each
     assert "| fmincon_like SS | 1.57 | 1.48 | 1.06 |" in text
-    assert "In evaluations per step (below) the closest is" in text
+    assert "In evaluations per step (below; of the loops that converged) the closest is" in text
+    assert "did not converge" not in text  # no loop failed
+
+
+def test_a_loop_that_did_not_converge_is_flagged_and_never_the_closest(bench_json, tmp_path):
+    """fmincon_like's gran loop failing on 40 of 50 steps (IPOPT's on none): its label is
+    flagged in the verdict lines and in the note, and no longer the closest to the paper."""
+    data = json.loads(bench_json.read_text())
+    for r in data["benchmarks"][0]["extra_info"]["rounds"]:
+        r["gran"]["failures"] = 40
+        r["gran"]["limited"] = {"MaxFunctionEvaluations": 40}
+    bench_json.write_text(json.dumps(data))
+    text = render(load(bench_json), "bench.json", tmp_path)
+    line = next(ln for ln in text.splitlines() if ln.startswith("- fmincon_like SS:"))
+    assert line.endswith(
+        "**not converged**: gran (40 of 50 failed: 40 stopped by MaxFunctionEvaluations), so "
+        "these figures are not the method's."
+    )
+    assert "**Loops that did not converge**" in text
+    assert "Closest to the paper's pattern" not in text  # no other fmincon-class loop left
+    assert "the closest is **fmincon_like SS**" not in text
 
 
 def vehicle_benchmark(scenario, step_s, rounds=6):

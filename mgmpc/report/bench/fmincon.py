@@ -428,7 +428,7 @@ def class_ratios(path: Path = DEFAULT_JSON) -> list[dict]:
     out = []
     for inputs, is_paired, fails, suffix in (
         (src, True, src, ""),
-        (sparse, paired, stats, " MS (with the structured backends)"),
+        (sparse, paired, stats, " MS (effort benchmark)"),
     ):
         for label in dict.fromkeys(lab for _, lab in inputs):
             p, g = inputs.get(("proposed", label)), inputs.get(("gran", label))

@@ -244,7 +244,7 @@ def cost_equal(d: dict, ev: Evidence, reading: str, cls: str):
     a, b = (loops[r]["cost"] for r in d["rows"])
     ok = abs(a - b) <= d["tolerance"]
     return ("holds" if ok else "fails"), (
-        f"V* {d['rows'][0]} {a:.0f}, {d['rows'][1]} {b:.0f}: |Δ| = {abs(a - b):.0f} "
+        f"V* {d['rows'][0]} {a:.0f}, {d['rows'][1]} {b:.0f}: {abs(a - b):.0f} apart "
         f"({'≤' if ok else '>'} {d['tolerance']:g})"
     )
 
@@ -325,7 +325,9 @@ def always_feasible(d: dict, ev: Evidence, reading: str, cls: str):
             verdicts.append("fails")
         else:
             verdicts.append("undecided" if lp["next_ocp_undecided"] else "holds")
-    return _all(verdicts), "; ".join(f"{r}: {_feasibility(lp)}" for r, lp in loops.items())
+    verdict = _all(verdicts)
+    text = "; ".join(f"{r}: {_feasibility(lp)}" for r, lp in loops.items())
+    return verdict, text + ("; no counterexample" if verdict == "holds" else "")
 
 
 def infeasible_once(d: dict, ev: Evidence, reading: str, cls: str):

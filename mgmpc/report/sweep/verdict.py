@@ -161,13 +161,26 @@ def _headline(claim: dict, cells: pd.DataFrame) -> pd.Series | None:
     return cells.iloc[0] if len(cells) else None
 
 
-def _where(cells: pd.DataFrame) -> str:
-    """``vks_free (global, IPOPT), tail 6×0.4 s (every class)``: readings and their classes."""
-    parts = []
+def _classes(grp: pd.DataFrame) -> str:
+    return ", ".join(CLASS_SHORT[c] for c in CLASSES if c in set(grp["class"]))
+
+
+def _where(cells: pd.DataFrame, tails: set[str]) -> str:
+    """``vks_free (global, IPOPT); tail 6×0.4 s with every reading (global)``: the readings of
+    ``cells`` and their classes; the tail readings (``tails``: every one the claim has) grouped
+    by the classes they flip."""
+    parts, tail = [], {}
     for reading, grp in cells.groupby("reading", sort=False):
-        classes = [CLASS_SHORT[c] for c in CLASSES if c in set(grp["class"])]
-        parts.append(f"{reading_label(reading)} ({', '.join(classes)})")
-    return ", ".join(parts)
+        base, _, rest = reading.partition("+")
+        if rest:
+            tail.setdefault(_classes(grp), []).append(base)
+        else:
+            parts.append(f"{reading_label(reading)} ({_classes(grp)})")
+    for classes, bases in tail.items():
+        every = set(bases) == {t.partition("+")[0] for t in tails}
+        with_ = "with every reading" if every else "with " + ", ".join(bases)
+        parts.append(f"tail 6×0.4 s {with_} ({classes})")
+    return "; ".join(parts)
 
 
 def claim_summary(claim: dict, cells: pd.DataFrame) -> dict:
@@ -180,7 +193,8 @@ def claim_summary(claim: dict, cells: pd.DataFrame) -> dict:
     found = set(cells["verdict"])
     verdict = found.pop() if len(found) == 1 else "depends"
     others = cells[cells["verdict"] != head["verdict"]]
-    flips = {v: _where(grp) for v, grp in others.groupby("verdict", sort=True)}
+    tails = {r for r in cells["reading"] if "+" in r}
+    flips = {v: _where(grp, tails) for v, grp in others.groupby("verdict", sort=True)}
     return {"verdict": verdict, "headline": head, "flips": flips}
 
 
@@ -210,7 +224,7 @@ def first_screen(claims: dict, cells: pd.DataFrame, ev: Evidence) -> str:
         s = claim_summary(c, cells[cells["claim"] == c["id"]])
         head = s["headline"]
         figure = head["figure"] if head is not None else "–"
-        flips = "; ".join(f"{v}: {w}" for v, w in s["flips"].items()) or "–"
+        flips = " — ".join(f"{v}: {w}" for v, w in s["flips"].items()) or "–"
         lines.append(
             f"| {c['claim']} | {_verdict_words(s)} | {figure} | {flips} | "
             f"[evidence](#claim-{c['id']}) |"
@@ -372,78 +386,98 @@ def theorem1(ev: Evidence) -> str:
 # --- the effort per solver class ----------------------------------------------------------------
 
 
-def _evaluation_line(ev: Evidence, cls: str, reading: str) -> str | None:
+def _count_ratio(ev: Evidence, cls: str, reading: str) -> tuple[str, str] | None:
+    """(verdict word, text) of proposed/gran's per-step count in class ``cls``: "saving" when
+    the interval lies below 1, "no saving" above, else "undecided"; budget-capped loops named."""
     found = effort_ratio(ev, "proposed", "gran", reading, cls)
     if found is None:
         return None
     r, lo, hi, name, loops = found
-    limited = [lp for lp in loops if lp.get("limited_solves")]
-    verdict = "saving" if hi < 1 else "no saving" if lo > 1 else "undecided"
-    text = f"{name} per step proposed/gran {r:.2f} [{lo:.2f}, {hi:.2f}] ({verdict}"
-    text += f", reading {reading_label(reading)})" if reading != DEFAULT else ")"
-    if limited:
-        text += "; budget-capped: " + ", ".join(
-            f"{lp['controller']} ({int(lp['limited_solves'])} of 50 solves stopped by "
-            f"{lp['limited_status']})"
-            for lp in limited
+    word = "saving" if hi < 1 else "no saving" if lo > 1 else "undecided"
+    text = f"{name} per step {r:.2f} [{lo:.2f}, {hi:.2f}], {word}"
+    capped = [lp for lp in loops if lp.get("limited_solves")]
+    if capped:
+        text += (
+            " (budget-capped: "
+            + ", ".join(
+                f"{lp['controller']}'s loop, {int(lp['limited_solves'])} of 50 solves stopped by "
+                f"{lp['limited_status']}"
+                for lp in capped
+            )
+            + ")"
         )
+    return word, text
+
+
+def _timed(b: dict) -> str:
+    failed = {row: n for row, n in b.get("failures", {}).items() if n}
+    text = f"{b['ratio']:.2f} [{b['ci'][0]:.2f}, {b['ci'][1]:.2f}]"
+    if failed:
+        text += " (failed solves: " + ", ".join(f"{r} {n} of 50" for r, n in failed.items()) + ")"
     return text
+
+
+CLASS_LABELS = {"local": ("ipopt MS", "ipopt SS"), "fmincon_like SS": ("fmincon_like SS",),
+                "fmincon_like MS": ("fmincon_like MS",)}  # fmt: skip
 
 
 def effort_section(ev: Evidence, bench: list[dict] | None, paper_ratio: float) -> str:
     """One verdict line per solver class: the machine-independent effort (iterations or
-    evaluations per step, :mod:`mgmpc.report.sweep.claims`) and the bench's time, with intervals;
-    budget-capped loops named."""
+    evaluations per step, :mod:`mgmpc.report.sweep.claims`) under every reading, and the bench's
+    time, with intervals; budget-capped loops named."""
     lines = [
         "## The effort claim per solver class",
         "",
-        f"proposed/gran effort per step (the paper: {paper_ratio:.2f}, fmincon's time). "
-        "Machine-independent counts from the presets' loops (IPOPT: iterations per step, the "
-        "fmincon-class stand-in: evaluations of objective and constraints per step, as fmincon's "
-        "funcCount; 95 % percentile bootstrap over each loop's 50 steps) decide the cells above; "
-        "the time per step from `make bench` (paired bootstrap over rounds; its machine and load "
-        "in [bench.md](bench.md)) is given beside them. A loop whose solves stopped at a limit "
-        "did not converge: its figures are those of a budget, not of the method.",
+        f"proposed/gran per step (the paper: {paper_ratio:.2f}, fmincon's time on MATLAB). The "
+        "machine-independent counts of the presets' loops decide (IPOPT: iterations per step; "
+        "the fmincon-class stand-in: evaluations of objective and constraints per step, as "
+        "fmincon's funcCount; 95 % percentile bootstrap over each loop's 50 steps); the time per "
+        "step from `make bench` (paired bootstrap over rounds; machine and load in "
+        "[bench.md](bench.md)) stands beside them. A budget-capped loop did not converge: its "
+        "figures are those of the budget, not of the method.",
         "",
     ]
     timed = {b["label"]: b for b in bench or []}
-    for cls, labels in (("local", ("ipopt MS", "ipopt SS")),
-                        ("fmincon_like SS", ("fmincon_like SS",)),
-                        ("fmincon_like MS", ("fmincon_like MS",))):  # fmt: skip
-        parts = [
-            t
-            for t in (_evaluation_line(ev, cls, r) for r in ev.readings() if "+" not in r)
-            if t is not None
-        ]
-        for lab in labels:
-            if lab in timed:
-                parts.append(_timed(timed.pop(lab)))
+    words = {}
+    for cls, labels in CLASS_LABELS.items():
+        found = {r: _count_ratio(ev, cls, r) for r in ev.readings() if "+" not in r}
+        found = {r: f for r, f in found.items() if f is not None}
+        parts = [f"{reading_label(r)}: {text}" for r, (_, text) in found.items()]
+        if DEFAULT in found:
+            words[cls] = found[DEFAULT][0]
+        times = [f"{lab} {_timed(timed.pop(lab))}" for lab in labels if lab in timed]
+        if times:
+            parts.append("time per step (make bench) " + ", ".join(times))
         if parts:
             lines.append(f"- **{CLASS_SHORT[cls]}**: " + "; ".join(parts) + ".")
-    for b in timed.values():  # the other backends of make bench
-        lines.append(f"- **{b['label']}** (make bench only): {_timed(b)}.")
-    lines += [
-        "",
-        "What the stand-in shows, a hypothesis and not a fact about fmincon: the proposed "
-        "scheme's saving over gran appears with the fmincon-class stand-in (dense quasi-Newton "
-        "Hessian, forward-difference derivatives, fmincon's limits) and not with IPOPT (exact "
-        "sparse Hessian), so the paper's 33 % may come from its solver class rather than from "
-        "the method alone. `solver=fmincon_like` is not fmincon: MATLAB's own figures could "
-        "differ.",
-        "",
-    ]
+    if timed:  # the other backends of make bench
+        lines.append(
+            "- Other backends, time per step (make bench only): "
+            + "; ".join(f"{lab} {_timed(b)}" for lab, b in timed.items())
+            + "."
+        )
+    lines += ["", _stand_in(words), ""]
     return "\n".join(lines)
 
 
-def _timed(b: dict) -> str:
-    text = (
-        f"time per step proposed/gran {b['ratio']:.2f} [{b['ci'][0]:.2f}, {b['ci'][1]:.2f}] "
-        f"(make bench, {b['rounds']} rounds)"
+def _stand_in(words: dict) -> str:
+    """What the fmincon-class stand-in shows against IPOPT, worded as a hypothesis."""
+    stand, ipopt = words.get("fmincon_like SS"), words.get("local")
+    if stand is None or ipopt is None:
+        return "No fmincon-class loops yet: `make sweep EXP=verdicts JOBS=2`."
+    if stand == "saving" and ipopt != "saving":
+        return (
+            "What the stand-in shows, a hypothesis and not a fact about fmincon: under the "
+            "default reading the proposed scheme's saving over gran appears with the "
+            "fmincon-class stand-in (dense quasi-Newton Hessian, forward-difference derivatives, "
+            "fmincon's limits, the paper's single shooting) and not with IPOPT (exact sparse "
+            "Hessian), so the paper's 33 % may come from its solver class rather than from the "
+            "method alone. `solver=fmincon_like` is not fmincon: MATLAB's own counts could differ."
+        )
+    return (
+        f"Under the default reading: fmincon SS {stand}, IPOPT {ipopt}: the stand-in does not "
+        "single out its solver class here. `solver=fmincon_like` is not fmincon."
     )
-    failed = {row: n for row, n in b.get("failures", {}).items() if n}
-    if failed:
-        text += " with failed solves in " + ", ".join(f"{r} ({n} of 50)" for r, n in failed.items())
-    return text
 
 
 def render(
