@@ -65,17 +65,15 @@ def make_evidence(reading: str = "default", circle_only: bool = True) -> Evidenc
 def changed(ev: Evidence, row: str, cls: str, **figures) -> Evidence:
     """``ev`` with ``row``'s loop of class ``cls`` (every reading) given other figures (a new
     Evidence: none of its effort ratios computed yet)."""
-    out = Evidence(copy.deepcopy(ev.loops), copy.deepcopy(ev.steps), ev.sources, ev.paper)
-    pick = (out.loops["controller"] == row) & (out.loops["class"] == cls)
+    loops, steps = copy.deepcopy(ev.loops), copy.deepcopy(ev.steps)
+    pick = (loops["controller"] == row) & (loops["class"] == cls)
     for key, value in figures.items():
         if key == "effort":  # scale the per-step counts
-            for job in out.loops.loc[pick, "job"]:
-                out.steps[(SOURCE[cls], job)] *= value
+            for job in loops.loc[pick, "job"]:
+                steps[(SOURCE[cls], job)] *= value
         else:
-            out.loops.loc[pick, key] = pd.Series(
-                [value] * int(pick.sum()), index=out.loops.index[pick]
-            )
-    return out
+            loops.loc[pick, key] = pd.Series([value] * int(pick.sum()), index=loops.index[pick])
+    return Evidence(loops, steps, ev.sources, ev.paper)
 
 
 def cell(table: pd.DataFrame, claim: str, cls: str, reading: str = "default") -> str:

@@ -64,16 +64,17 @@ class Evidence:
     # claims ask for the same pair (the per-step counts never change once loaded)
     ratios: dict = field(default_factory=dict, repr=False)
 
+    def __post_init__(self) -> None:
+        # (controller, reading, class) -> the loop's figures, the last of duplicates
+        self.index = {
+            (r["controller"], r["reading"], r["class"]): r for r in self.loops.to_dict("records")
+        }
+
     def loop(self, row: str, reading: str, cls: str) -> dict | None:
         """The loop of ``row`` under ``reading`` in solver class ``cls``, or None."""
         base, _, tail = reading.partition("+")
         controller = TAIL_ROW if (tail == TAIL and row == "proposed") else row
-        sel = self.loops[
-            (self.loops["controller"] == controller)
-            & (self.loops["reading"] == base)
-            & (self.loops["class"] == cls)
-        ]
-        return sel.iloc[-1].to_dict() if len(sel) else None
+        return self.index.get((controller, base, cls))
 
     def effort_steps(self, loop: dict) -> np.ndarray | None:
         """The per-step effort count of ``loop`` (:data:`EFFORT_COUNT` of its class)."""
