@@ -122,6 +122,8 @@ def test_every_claim_has_a_verdict_cell_from_the_committed_reports():
         ("fewer_variables", "proposed", "global", {"covered_s": 4.4}, "holds", "fails"),
         ("all_reach", "gran", "local", {"reached": False}, "holds", "fails"),
         ("effort_below_gran", "proposed", "fmincon_like SS", {"effort": 2.0}, "holds", "fails"),
+        ("effort_below_gran", "gran", "fmincon_like MS",
+         {"limited_solves": 40, "limited_status": "MaxFunctionEvaluations"}, "holds", "undecided"),
         ("effort_below_same_span_standard", "proposed", "local", {"effort": 0.5},
          "fails", "holds"),
         ("standard_least_effort", "standard_n10", "fmincon_like MS", {"effort": 2.0},

@@ -180,8 +180,19 @@ def load_evidence(reports: Path, presets=("ground_truth", "verdicts"), paper=Non
 # --- the kinds: (claim's decide, evidence, reading, class) -> (verdict, figure) or None ---------
 
 
+# A loop with more solves stopped at a limit than this share of its steps did not converge: its
+# effort is the budget's, and its path and V* are flagged (as in reports/bench.md)
+NOT_CONVERGED = 0.1
+STEPS = 50
+
+
+def _capped(loop: dict) -> bool:
+    return bool(loop.get("limited_solves")) and loop["limited_solves"] > NOT_CONVERGED * STEPS
+
+
 def _sc(loop: dict) -> str:
-    return f"{loop['side']} (V* {loop['cost']:.0f})"
+    capped = f", {int(loop['limited_solves'])} solves budget-capped" if _capped(loop) else ""
+    return f"{loop['side']} (V* {loop['cost']:.0f}{capped})"
 
 
 def _loops(ev: Evidence, rows, reading: str, cls: str) -> dict | None:
@@ -376,8 +387,16 @@ def _interval(r: float, lo: float, hi: float) -> str:
     return f"{r:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
-def _below_one(lo: float, hi: float) -> str:
+def _below_one(lo: float, hi: float, loops=()) -> str:
+    """holds below 1, fails above, undecided across 1 or when a loop did not converge."""
+    if any(_capped(lp) for lp in loops):
+        return "undecided"
     return "holds" if hi < 1 else "fails" if lo > 1 else "undecided"
+
+
+def _not_converged(*loops: dict) -> str:
+    capped = [lp["controller"] for lp in loops if _capped(lp)]
+    return f"; {', '.join(capped)} did not converge: no verdict" if capped else ""
 
 
 def effort_below(d: dict, ev: Evidence, reading: str, cls: str):
@@ -386,8 +405,9 @@ def effort_below(d: dict, ev: Evidence, reading: str, cls: str):
     if found is None:
         return None
     r, lo, hi, name, loops = found
-    return _below_one(lo, hi), (
+    return _below_one(lo, hi, loops), (
         f"{row}/{than} {name} per step {_interval(r, lo, hi)}{_limited(*loops)}"
+        f"{_not_converged(*loops)}"
     )
 
 
@@ -402,12 +422,17 @@ def effort_lowest(d: dict, ev: Evidence, reading: str, cls: str):
     if not ratios:
         return None
     lowest = min(ratios, key=lambda k: ratios[k][0])
-    verdicts = [("holds" if lo > 1 else "fails" if hi < 1 else "undecided")
-                for _, lo, hi, _, _ in ratios.values()]  # fmt: skip
+    verdicts = [
+        "undecided" if any(_capped(lp) for lp in lps) else
+        "holds" if lo > 1 else "fails" if hi < 1 else "undecided"
+        for _, lo, hi, _, lps in ratios.values()
+    ]  # fmt: skip
+    capped = sorted({lp["controller"] for *_, lps in ratios.values() for lp in lps if _capped(lp)})
     r, lo, hi, name, loops = ratios[lowest]
     return _all(verdicts), (
         f"the least of the other rows: {lowest}/{than} {name} per step "
         f"{_interval(r, lo, hi)}{_limited(*loops)}"
+        + (f"; {', '.join(capped)} did not converge: no verdict for them" if capped else "")
     )
 
 

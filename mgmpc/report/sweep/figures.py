@@ -410,7 +410,12 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
         for ax, (c, (a, b)), grid in zip(axes.ravel(), panels, grids, strict=False):
             data = grid.to_numpy(float)
             ax.imshow(data, cmap=cmap, norm=norm, aspect="auto")
-            ax.set_xticks(range(grid.shape[1]), [_cell(v) for v in grid.columns], fontsize=7)
+            ticks = [_cell(v) for v in grid.columns]
+            crowded = sum(len(t) for t in ticks) > 30  # long names (readings) would overlap
+            ax.set_xticks(
+                range(grid.shape[1]), ticks, fontsize=7,
+                rotation=25 if crowded else 0, ha="right" if crowded else "center",
+            )  # fmt: skip
             ax.set_yticks(range(grid.shape[0]), [_cell(v) for v in grid.index], fontsize=7)
             ax.set_xlabel(labels[b], fontsize=8)
             ax.set_ylabel(labels[a], fontsize=8)

@@ -20,6 +20,8 @@ from mgmpc.report.sweep.claims import (
     CLASS_SHORT,
     CLASSES,
     DEFAULT,
+    NOT_CONVERGED,
+    STEPS,
     TAIL_ROW,
     Evidence,
     effort_ratio,
@@ -394,6 +396,8 @@ def _count_ratio(ev: Evidence, cls: str, reading: str) -> tuple[str, str] | None
         return None
     r, lo, hi, name, loops = found
     word = "saving" if hi < 1 else "no saving" if lo > 1 else "undecided"
+    if any(lp.get("limited_solves", 0) > NOT_CONVERGED * STEPS for lp in loops):
+        word = "no verdict: a loop did not converge"
     text = f"{name} per step {r:.2f} [{lo:.2f}, {hi:.2f}], {word}"
     capped = [lp for lp in loops if lp.get("limited_solves")]
     if capped:
