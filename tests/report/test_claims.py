@@ -179,6 +179,6 @@ def test_first_screen_one_line_per_claim_with_its_flips_and_evidence():
     line = next(r for r in rows if r.startswith("| gran and the proposed scheme pass the circle"))
     # fails for the global loops under the default reading, holds with the 6 x 0.4 s tail
     assert "**depends**: fails under the default reading, global" in line
-    assert "holds: tail 6×0.4 s with every reading (IPOPT, global, fmincon SS, fmincon MS)" in line
+    assert "holds: tail 6×0.4 s with every reading (every class it was run with)" in line
     s = claim_summary(claims["claims"][0], table[table["claim"] == "standard_above"])
     assert s["verdict"] == "holds" and s["flips"] == {}

@@ -167,20 +167,24 @@ def _classes(grp: pd.DataFrame) -> str:
     return ", ".join(CLASS_SHORT[c] for c in CLASSES if c in set(grp["class"]))
 
 
-def _where(cells: pd.DataFrame, tails: set[str]) -> str:
-    """``vks_free (global, IPOPT); tail 6×0.4 s with every reading (global)``: the readings of
-    ``cells`` and their classes; the tail readings (``tails``: every one the claim has) grouped
-    by the classes they flip."""
+def _where(cells: pd.DataFrame, every: pd.DataFrame) -> str:
+    """``vks_free (global, IPOPT); tail 6×0.4 s with every reading``: the readings of ``cells``
+    and their classes. The tail readings are grouped: "with every reading" when every cell the
+    claim has under a tail reading (``every``: all its cells) is among ``cells``."""
     parts, tail = [], {}
+    have = every.groupby("reading")["class"].agg(set).to_dict()
     for reading, grp in cells.groupby("reading", sort=False):
         base, _, rest = reading.partition("+")
         if rest:
-            tail.setdefault(_classes(grp), []).append(base)
+            full = set(grp["class"]) == have[reading]
+            tail.setdefault("every class it was run with" if full else _classes(grp), []).append(
+                base
+            )
         else:
             parts.append(f"{reading_label(reading)} ({_classes(grp)})")
-    for classes, bases in tail.items():
-        every = set(bases) == {t.partition("+")[0] for t in tails}
-        with_ = "with every reading" if every else "with " + ", ".join(bases)
+    bases = {r.partition("+")[0] for r in have if "+" in r}
+    for classes, found in tail.items():
+        with_ = "with every reading" if set(found) == bases else "with " + ", ".join(found)
         parts.append(f"tail 6×0.4 s {with_} ({classes})")
     return "; ".join(parts)
 
@@ -195,8 +199,7 @@ def claim_summary(claim: dict, cells: pd.DataFrame) -> dict:
     found = set(cells["verdict"])
     verdict = found.pop() if len(found) == 1 else "depends"
     others = cells[cells["verdict"] != head["verdict"]]
-    tails = {r for r in cells["reading"] if "+" in r}
-    flips = {v: _where(grp, tails) for v, grp in others.groupby("verdict", sort=True)}
+    flips = {v: _where(grp, cells) for v, grp in others.groupby("verdict", sort=True)}
     return {"verdict": verdict, "headline": head, "flips": flips}
 
 
