@@ -18,7 +18,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from mgmpc import batch, interrupt
+from mgmpc import batch, interrupt, search
 from mgmpc.callbacks import EMPTY_SWEEPS, FAILED_REPORTS, SWEEP
 from mgmpc.config import (
     ConfigError,
@@ -227,6 +227,11 @@ def main(cfg: DictConfig) -> None:
         with task_signals():  # in a SLURM/submitit task: its time limit ends the run like Ctrl-C
             if multirun and hc.sweeper.get("_target_") == batch.SWEEPER_TARGET:
                 batch.run_task(cfg, hc, sweep_dir, run)  # many closed loops, each its own record
+                return
+            if multirun and hc.sweeper.get("_target_") == search.SWEEPER_TARGET:
+                from mgmpc.search.trials import run_task  # Optuna: imported by searches only
+
+                run_task(cfg, hc, sweep_dir, run)  # trials of a horizon search, each a record
                 return
             s = run(cfg, run_dir, not multirun, list(hc.overrides.task), sweep_dir)
     except (ConfigError, OSError) as exc:

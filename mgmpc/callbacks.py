@@ -110,7 +110,10 @@ class SweepCheck(Callback):
 
 
 def sweep_size(config: DictConfig) -> int | None:
-    """Number of jobs of the multirun described by ``config`` (basic sweeper), or ``None``."""
+    """Number of jobs of the multirun described by ``config`` (basic sweeper), or ``None``
+    (a search: its trials are asked as it goes)."""
+    if "n_trials" in config.hydra.sweeper:
+        return None
     params = config.hydra.sweeper.get("params")
     params = {} if params is None else OmegaConf.to_container(params, resolve=False)
     return count_jobs(params, OmegaConf.to_container(config.hydra.overrides.task, resolve=False))

@@ -495,6 +495,7 @@ PLUGIN_TARGETS = (
     "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher",
     "hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher",
     "hydra_plugins.mgmpc_batch.batch_sweeper.BatchSweeper",
+    "hydra_plugins.mgmpc_optuna.optuna_sweeper.OptunaSweeper",
 )
 # Subtrees whose ``_target_`` mgmpc.scenario instantiates itself, restricted to subclasses of
 # mgmpc.models.Model and mgmpc.projection.Projection (a user's own model is one of those)

@@ -32,6 +32,7 @@ from mgmpc.report.bench import DEFAULT_JSON, table1_effort
 from mgmpc.report.figures import guess_paths, trajectories
 from mgmpc.report.readme import bench_note, render_readme
 from mgmpc.report.scan import Scan, run_config, scan_sweep
+from mgmpc.report.search import build_search_report, is_search, search_refusal
 from mgmpc.report.tables import (
     ReportError,
     collect,
@@ -255,9 +256,10 @@ def report_sweep(
     paper_path = paper_path or ROOT / "conf" / "paper" / "table1.yaml"
     paper = load_paper(paper_path)
     scan = scan_sweep(sweep_dir)
+    search = is_search(sweep_dir)
     target = out
     if reference is not None:
-        why = reference_refusal(scan)
+        why = search_refusal(scan, sweep_dir) if search else reference_refusal(scan)
         if why is None:
             target = reference
         elif strict:
@@ -269,7 +271,9 @@ def report_sweep(
 
     def build(stage: Path) -> dict:
         result.update(aggregate(scan, stage, paper))
-        if table1_shaped(result["runs"], paper, guess):
+        if search:  # front.csv, front.png, search.md (mgmpc.report.search)
+            result.update(build_search_report(scan, stage, ROOT))
+        elif table1_shaped(result["runs"], paper, guess):
             contended = result["meta"]["contended"]
             result.update(build_report(scan, stage, paper_path, guess, contended))
         else:

@@ -139,7 +139,12 @@ SCHEMA = [
     ("prov.pkg.<package>", "string", "", "version of each pinned package"),
     ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
     ("prov.cpu_count", "int64", "", "cores of the host"),
-    ("ov.<key>", "as parsed", "", "the run's override `<key>=<value>`, typed as Hydra parses it"),
+    (
+        "ov.<key>",
+        "as parsed",
+        "",
+        "the run's override `<key>=<value>`, as Hydra parses it (a list or dict: JSON text)",
+    ),
     ("cfg.<key>", "as in the config", "", "the whole resolved config, dotted keys; vectors lists"),
     ("job", "string", "", "the run's directory name"),
     ("job_num", "int64", "", "the job number of the sweep (-1: none)"),
@@ -244,8 +249,8 @@ def load_runs(scan: Scan) -> pd.DataFrame:
                     row[f"prov.pkg.{pkg}"] = ver
             else:
                 row[f"prov.{k}"] = v
-        for k, v in _overrides(run_dir, summary).items():
-            row[f"ov.{k}"] = v
+        for k, v in _overrides(run_dir, summary).items():  # a list or dict value as JSON text
+            row[f"ov.{k}"] = json.dumps(v) if isinstance(v, dict | list) else v
         config = run_config(run_dir)
         row["segments"] = _segments(config)
         flat: dict = {}

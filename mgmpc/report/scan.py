@@ -197,8 +197,10 @@ def _parts_meta(sweep_dir: Path, count_jobs) -> dict:
         if not hydra:
             return None
         task = list((hydra.get("overrides") or {}).get("task") or [])
-        params = (hydra.get("sweeper") or {}).get("params") or {}
-        return {"task": task, "expected": count_jobs(params, task)}
+        sweeper = hydra.get("sweeper") or {}
+        if "n_trials" in sweeper:  # a search (mgmpc.search): its runs are not known beforehand
+            return {"task": task, "expected": None}
+        return {"task": task, "expected": count_jobs(sweeper.get("params") or {}, task)}
 
     meta = one(sweep_dir)
     if meta is not None:

@@ -1,0 +1,1 @@
+"""mgmpc's horizon-search sweeper (``hydra/sweeper=optuna``); see :mod:`mgmpc.search`."""
