@@ -22,7 +22,7 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare mutation clean
+.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep search resume lint bench bench-compare mutation clean
 
 install: $(STAMP)
 
@@ -163,6 +163,14 @@ $(PY) -m mgmpc -m "experiment=$$EXP" "hydra.sweep.dir=$$d" \
 endef
 sweep: $(STAMP)
 	@d="$${SWEEP_DIR:-runs/$$EXP/$$(date +%Y-%m-%d_%H-%M-%S)}"; $(run_sweep)
+
+## Horizon search (docs/horizon-search.md): make search [SCENARIO=vehicle] [SWEEP_DIR=...]; the
+## report goes to reports/horizon_search[_vehicle]/ for the whole preset, as with make sweep.
+## An interrupted search resumes with make resume EXP=horizon_search[_vehicle].
+SCENARIO ?= paper
+search: $(STAMP)
+	@EXP=horizon_search$(if $(filter-out paper,$(SCENARIO)),_$(SCENARIO)); \
+	d="$${SWEEP_DIR:-runs/$$EXP/$$(date +%Y-%m-%d_%H-%M-%S)}"; $(run_sweep)
 
 ## Resume the latest sweep of a preset: make resume EXP=montecarlo
 resume: $(STAMP)

@@ -5,8 +5,10 @@
 # step), among those with no failed solve, no obstacle entered and the target reached. Trials are
 # ordinary runs in <sweep>/trials/<design>; the study in <sweep>/study.db; the front's designs
 # again with solver=global in <sweep>/global/. The report: <sweep>/report/front.csv, pareto.png.
-#   python -m mgmpc -m experiment=horizon_search hydra.sweeper.n_trials=80   |   make search
+#   python -m mgmpc -m experiment=horizon_search hydra.sweeper.n_trials=40   |   make search
 # Resume: the same command with hydra.sweep.dir=<sweep dir> (same storage and study name).
+# Parallel: hydra.sweeper.n_jobs trials at a time, with as many joblib workers
+# (hydra.launcher.n_jobs, 2 here and in conf/hydra/launcher/joblib.yaml).
 defaults:
   - override /hydra/sweeper: optuna
   - override /hydra/launcher: joblib
@@ -17,6 +19,7 @@ logging:
 hydra:
   mode: MULTIRUN
   sweeper:
+    n_trials: 100
     study_name: horizon_search_${scenario.name}
   sweep:
     dir: runs/horizon_search/${now:%Y-%m-%d_%H-%M-%S}

@@ -11,5 +11,7 @@ closed_loop:
   steps: 60
 
 hydra:
+  sweeper:
+    n_trials: 60
   sweep:
     dir: runs/horizon_search_vehicle/${now:%Y-%m-%d_%H-%M-%S}
