@@ -156,7 +156,7 @@ def front_table(trials: pd.DataFrame, front_numbers: list[int], glob: dict) -> p
     for col in ("global_status", "global_cost", "global_side"):
         front[col] = [glob.get(d, {}).get(col) for d in front["design"]]
     front["certificate"] = [
-        f"{h}/{c}" if pd.notna(c) else None
+        f"{int(h)}/{int(c)}" if pd.notna(c) else None
         for h, c in zip(front["certificate_held"], front["certificate_checked"], strict=True)
     ]
     cols = ["design", "n_segments", "segments", "V*", "compute", "n_vars", "iters_mean",
@@ -168,7 +168,7 @@ def front_table(trials: pd.DataFrame, front_numbers: list[int], glob: dict) -> p
 
 def plot_front(trials, front, ref, info, path: Path) -> None:
     """V* against the compute measure: trials (hollow: infeasible), the front, reference rows."""
-    fig, ax = plt.subplots(figsize=(9, 5.5), layout="constrained")
+    fig, ax = plt.subplots(figsize=(10.5, 5.5), layout="constrained")
     done = trials[trials["state"] == "complete"]
     for feasible, style in ((False, {"facecolors": "none"}), (True, {})):
         sel = done[done["feasible"] == feasible]
@@ -185,12 +185,26 @@ def plot_front(trials, front, ref, info, path: Path) -> None:
         label = f"{r.controller}{'' if r.feasible else ' (infeasible)'}"
         ax.scatter([r.compute], [r.cost], marker="*" if r.feasible else "x", s=110,
                    color=row_color(r.controller), zorder=5, label=label)  # fmt: skip
+    # framed on the feasible trials and the reference rows: far-off infeasible trials are
+    # counted in the title, not drawn as a squashed plot
+    xs = [*done.loc[done["feasible"] == True, "told_compute"], *ref.get("compute", [])]  # noqa: E712
+    ys = [*done.loc[done["feasible"] == True, "told_cost"], *ref.get("cost", [])]  # noqa: E712
+    outside = 0
+    if xs:
+        x_hi, y_lo, y_hi = 1.15 * max(xs), min(ys), max(ys)
+        pad = 0.08 * (y_hi - y_lo or abs(y_hi) or 1.0)
+        ax.set_xlim(0, x_hi)
+        ax.set_ylim(y_lo - pad, y_hi + 2 * pad)
+        outside = int(((done["told_compute"] > x_hi) | (done["told_cost"] > y_hi + 2 * pad)
+                       | (done["told_cost"] < y_lo - pad)).sum())  # fmt: skip
     ax.set_xlabel(COMPUTE_LABEL[info["compute"]])
     ax.set_ylabel("closed-loop cost V*")
     plain_numbers(ax.yaxis)
     where = f"{info['scenario']} scenario, {info['solver']}, guess '{info['guess']}'"
-    ax.set_title(f"Horizon search: {len(trials)} trials, {where}\nnumbers: front.csv rows")
-    ax.legend(fontsize=7, loc="upper right", ncol=2)
+    beyond = f", {outside} infeasible trials beyond the frame" if outside else ""
+    ax.set_title(f"Horizon search: {len(trials)} trials, {where}\nnumbers: the front's rows in "
+                 f"front.csv{beyond}")  # fmt: skip
+    fig.legend(fontsize=7, loc="outside right upper")
     fig.savefig(path)
     plt.close(fig)
 
@@ -210,21 +224,25 @@ def findings(trials, front, ref, info) -> list[str]:
         under = [d for c, x, d in points if dominates(row, (c, x))]
         what = "the paper's proposed row" if r.controller == proposed else f"row {r.controller}"
         broken = [why for why, bad in (
-            (f"{r.failures} failed solves", r.failures > 0),
+            (f"{r.failures} failed solve{'s' if r.failures != 1 else ''}", r.failures > 0),
             ("a sample inside an obstacle", 1.0 - r.min_clearance > info["obstacle_tol"]),
             ("target missed", not r.reached),
         ) if bad]  # fmt: skip
         state = f", infeasible: {', '.join(broken)}" if broken else ""
         text = f"- {what} (V* {_fmt(r.cost)}, compute {_fmt(r.compute)}{state}): "
-        text += (f"dominated by {len(over)} front design(s): " + ", ".join(f"`{d}`" for d in over)
-                 if over else "no front design dominates it")  # fmt: skip
         same = [d for c, x, d in points if (c, x) == row]
-        if same:
-            text += "; the same figures as " + ", ".join(f"`{d}`" for d in same)
+        if over:
+            text += f"dominated by {len(over)} front design(s): " + ", ".join(
+                f"`{d}`" for d in over
+            )
+        elif same:
+            text += "on the front, the same figures as " + ", ".join(f"`{d}`" for d in same)
+        elif r.feasible:
+            text += "dominated by no front design: the search did not find this design"
+        else:
+            text += "no front design dominates it"
         if under:
-            text += "; it dominates " + ", ".join(f"`{d}`" for d in under)
-        elif r.feasible and not over and not same:
-            text += "; feasible and dominated by no front design: the search did not find it"
+            text += "; it dominates front design(s) " + ", ".join(f"`{d}`" for d in under)
         lines.append(text + ".")
     feasible = trials[(trials["state"] == "complete") & (trials["feasible"] == True)]  # noqa: E712
     below = feasible[feasible["side"] == "below"].sort_values("told_compute")
@@ -232,7 +250,7 @@ def findings(trials, front, ref, info) -> list[str]:
         b = below.iloc[0]
         lines.append(
             f"- The cheapest feasible design that passes below: `{b['design']}` (compute "
-            f"{_fmt(b['told_compute'])}, V* {_fmt(b['told_cost'])}, {b['n_vars']} variables)."
+            f"{_fmt(b['told_compute'])}, V* {_fmt(b['told_cost'])}, {int(b['n_vars'])} variables)."
         )
     else:
         lines.append("- No feasible design passes below the side obstacle.")
@@ -247,8 +265,30 @@ def findings(trials, front, ref, info) -> list[str]:
                 f"{_fmt(cheap['told_compute'])} (`{cheap['design']}`, "
                 f"V* {_fmt(cheap['told_cost'])})."
             )
-    n_coarse = int(front["segments"].str.contains('"coarse"').sum())
-    lines.append(f"- {n_coarse} of the {len(front)} front designs use a coarse segment.")
+    uses = front["segments"].str.contains('"coarse"').to_numpy()
+    for name, pick in (("with a coarse segment", uses), ("detailed-only", ~uses)):
+        sel = front[pick]
+        if len(sel):
+            rows = ", ".join(f"#{i + 1}" for i in front.index[pick])
+            lines.append(
+                f"- Front designs {name}: {rows} (V* {_fmt(sel['V*'].min())}-"
+                f"{_fmt(sel['V*'].max())}, compute {_fmt(sel['compute'].min())}-"
+                f"{_fmt(sel['compute'].max())}, sides: {', '.join(sorted(set(sel['side'])))})."
+            )
+    detailed = feasible[~coarse]
+    for i, r in front[uses].iterrows():  # what the same V* costs without a coarse model
+        match = detailed[detailed["told_cost"] <= r["V*"]]
+        if len(match):
+            best = match.loc[match["told_compute"].idxmin()]
+            what = (
+                f"the cheapest detailed-only design as good, `{best['design']}`, takes compute "
+                f"{_fmt(best['told_compute'])} ({best['told_compute'] / r['compute']:.2f}x)"
+            )
+        else:
+            what = "no detailed-only design of the search reaches its V*"
+        lines.append(
+            f"- Front #{i + 1} (V* {_fmt(r['V*'])}, compute {_fmt(r['compute'])}): {what}."
+        )
     return lines
 
 

@@ -31,7 +31,7 @@ import math
 import os
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 
 import optuna
@@ -89,7 +89,8 @@ class Settings:
         ConfigError
             One line naming the key.
         """
-        data = {k: v for k, v in dict(node).items() if k != "_target_"}
+        defaults = {f.name: f.default for f in fields(cls) if f.default is not MISSING}
+        data = {**defaults, **{k: v for k, v in dict(node).items() if k != "_target_"}}
         for key in ("n_trials", "n_jobs", "heartbeat_s"):
             v = data.get(key)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -98,15 +99,15 @@ class Settings:
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)
                                    or budget < 1):  # fmt: skip
             raise ConfigError(f"{KEY}.budget: must be an integer >= 1 or null, got {budget!r}")
-        tol = data.get("obstacle_tol", 1e-6)
+        tol = data["obstacle_tol"]
         if (
             isinstance(tol, bool)
             or not isinstance(tol, int | float)
             or not (math.isfinite(tol) and tol >= 0)
         ):
             raise ConfigError(f"{KEY}.obstacle_tol: must be finite and >= 0, got {tol!r}")
-        check_compute(str(data.get("compute", "n_vars_iters")))
-        if data.get("workers", "auto") not in MODES:
+        check_compute(str(data["compute"]))
+        if data["workers"] not in MODES:
             raise ConfigError(
                 f"{KEY}.workers: unknown '{data.get('workers')}', expected one of {MODES}"
             )
