@@ -30,12 +30,12 @@ from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict
 from optuna.trial import TrialState
 
-from mgmpc.config import ConfigError, validate
+from mgmpc.config import ConfigError
 from mgmpc.files import write_atomic
 from mgmpc.report.search import INFO
 from mgmpc.search import study as st
 from mgmpc.search.space import SearchSpace
-from mgmpc.search.trials import ask_design, write_task
+from mgmpc.search.trials import ask_design, validate_base, write_task
 
 log = logging.getLogger("mgmpc")
 
@@ -94,7 +94,7 @@ class OptunaSweeper(Sweeper):
         job_cfg = copy.deepcopy(self.config)
         with open_dict(job_cfg):
             del job_cfg["hydra"]
-        scenario = validate(job_cfg)  # the whole run config, before any work
+        scenario = validate_base(job_cfg)  # the run config but its segments, before any work
         space = SearchSpace.from_config(settings.space, scenario)
         transcription = str(job_cfg.controller.transcription)
         study = st.open_study(settings, create=True)

@@ -25,6 +25,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from mgmpc.config import ConfigError
+from mgmpc.report.scan import run_config
 from mgmpc.report.style import NEUTRAL, plain_numbers, row_color
 from mgmpc.report.tables import ReportError, to_markdown
 from mgmpc.search import study as st
@@ -213,6 +214,11 @@ def _fmt(x) -> str:
     return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.0f}"
 
 
+def coarser(segments_json: str, plant_model: str) -> bool:
+    """Whether a design (its ``segments`` as JSON) uses a model other than the plant's."""
+    return any(s["model"] != plant_model for s in json.loads(segments_json))
+
+
 def findings(trials, front, ref, info) -> list[str]:
     """What the front shows, in sentences built from the figures."""
     lines = []
@@ -245,18 +251,20 @@ def findings(trials, front, ref, info) -> list[str]:
             text += "; it dominates front design(s) " + ", ".join(f"`{d}`" for d in under)
         lines.append(text + ".")
     feasible = trials[(trials["state"] == "complete") & (trials["feasible"] == True)]  # noqa: E712
-    below = feasible[feasible["side"] == "below"].sort_values("told_compute")
-    if len(below):
-        b = below.iloc[0]
-        lines.append(
-            f"- The cheapest feasible design that passes below: `{b['design']}` (compute "
-            f"{_fmt(b['told_compute'])}, V* {_fmt(b['told_cost'])}, {int(b['n_vars'])} variables)."
-        )
-    else:
-        lines.append("- No feasible design passes below the side obstacle.")
-    coarse = feasible["segments"].str.contains('"coarse"')
-    for name, sel in (("with a coarse segment", feasible[coarse]),
-                      ("with the detailed model only", feasible[~coarse])):  # fmt: skip
+    for side in ("below", "above", "none"):  # the paper's Fig. 2: gran and proposed pass below
+        sel = feasible[feasible["side"] == side].sort_values("told_compute")
+        if len(sel):
+            b = sel.iloc[0]
+            lines.append(
+                f"- The cheapest feasible design that passes {side}: `{b['design']}` (compute "
+                f"{_fmt(b['told_compute'])}, V* {_fmt(b['told_cost'])}, {int(b['n_vars'])} "
+                f"variables; {len(sel)} feasible designs pass {side})."
+            )
+        elif side != "none":
+            lines.append(f"- No feasible design passes {side} the side obstacle.")
+    coarse = feasible["segments"].map(lambda text: coarser(text, info["plant_model"])).astype(bool)
+    for name, sel in (("with a coarser segment", feasible[coarse]),
+                      ("with the plant's model only", feasible[~coarse])):  # fmt: skip
         if len(sel):
             best, cheap = sel.loc[sel["told_cost"].idxmin()], sel.loc[sel["told_compute"].idxmin()]
             lines.append(
@@ -265,8 +273,8 @@ def findings(trials, front, ref, info) -> list[str]:
                 f"{_fmt(cheap['told_compute'])} (`{cheap['design']}`, "
                 f"V* {_fmt(cheap['told_cost'])})."
             )
-    uses = front["segments"].str.contains('"coarse"').to_numpy()
-    for name, pick in (("with a coarse segment", uses), ("detailed-only", ~uses)):
+    uses = front["segments"].map(lambda text: coarser(text, info["plant_model"])).to_numpy(bool)
+    for name, pick in (("with a coarser segment", uses), ("with the plant's model only", ~uses)):
         sel = front[pick]
         if len(sel):
             rows = ", ".join(f"#{i + 1}" for i in front.index[pick])
@@ -276,16 +284,17 @@ def findings(trials, front, ref, info) -> list[str]:
                 f"{_fmt(sel['compute'].max())}, sides: {', '.join(sorted(set(sel['side'])))})."
             )
     detailed = feasible[~coarse]
-    for i, r in front[uses].iterrows():  # what the same V* costs without a coarse model
+    for i, r in front[uses].iterrows():  # what the same V* costs without a coarser model
         match = detailed[detailed["told_cost"] <= r["V*"]]
         if len(match):
             best = match.loc[match["told_compute"].idxmin()]
             what = (
-                f"the cheapest detailed-only design as good, `{best['design']}`, takes compute "
+                f"the cheapest design as good with the plant's model only, `{best['design']}`, "
+                "takes compute "
                 f"{_fmt(best['told_compute'])} ({best['told_compute'] / r['compute']:.2f}x)"
             )
         else:
-            what = "no detailed-only design of the search reaches its V*"
+            what = "no design of the plant's model only reaches its V* in the search"
         lines.append(
             f"- Front #{i + 1} (V* {_fmt(r['V*'])}, compute {_fmt(r['compute'])}): {what}."
         )
@@ -297,6 +306,7 @@ def build_search_report(scan, out: Path, root: Path) -> dict:
     info = read_info(scan.sweep_dir)
     study = load_study(scan.sweep_dir, info)
     records = {scan.rel(d): s for d, s in scan.records}
+    info["plant_model"] = run_config(scan.records[0][0])["scenario"]["plant_model"]
     trials = trials_table(study, records)
     glob = global_results(study, records)
     front_trials = [t for t in st.front(study) if records.get(t.user_attrs.get(st.RUN_DIR))]

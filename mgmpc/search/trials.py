@@ -72,6 +72,19 @@ def read_task(sweep_dir: Path, num: int) -> dict:
     return spec
 
 
+def validate_base(cfg: DictConfig):
+    """Validate the search's base config (all but the controller's segments, which every design
+    replaces): the scenario, solver, guess, loop; return the built scenario. Checked with one
+    segment of the plant's model, so that the default controller need not fit the scenario."""
+    cfg = copy.deepcopy(cfg)
+    with open_dict(cfg):
+        if "hydra" in cfg:
+            del cfg["hydra"]
+    plant = str(cfg.scenario.plant_model)
+    cfg.controller.segments = [{"model": plant, "dt": float(cfg.closed_loop.dt), "steps": 1}]
+    return validate(cfg)
+
+
 def ask_design(study: optuna.Study, space: SearchSpace, scenario, settings: st.Settings,
                transcription: str) -> tuple[optuna.Trial, Design] | None:  # fmt: skip
     """Ask one trial: its design, or ``None`` if it was pruned (told, with its reason)."""
@@ -278,7 +291,7 @@ def work(runner: Runner, settings: st.Settings, index: int) -> int:
     """A worker: ask the study for trials and run them until ``n_trials`` count; return how many
     this worker ran or pruned."""
     study = st.open_study(settings, worker=index)
-    scenario = validate(runner.cfg)
+    scenario = validate_base(runner.cfg)
     space = SearchSpace.from_config(settings.space, scenario)
     transcription = str(runner.master.controller.transcription)
     done = 0
