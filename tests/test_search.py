@@ -10,6 +10,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -405,8 +406,13 @@ def search(sweep_dir: Path, *args: str, env: dict | None = None, timeout: float 
 
 def stored(sweep_dir: Path, url: str | None = None) -> list:
     url = url or f"sqlite:///{sweep_dir / 'study.db'}"
-    study = optuna.load_study(study_name="horizon_search_paper", storage=st.open_storage(url))
-    return study.get_trials()
+    storage = st.open_storage(url)
+    try:
+        return optuna.load_study(study_name="horizon_search_paper", storage=storage).get_trials()
+    finally:
+        if hasattr(storage, "engine"):  # close the database connections now, not at exit
+            storage.remove_session()
+            storage.engine.dispose()
 
 
 def record_sha(sweep_dir: Path, trial) -> str:
@@ -465,6 +471,7 @@ def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
         if t.state == TrialState.COMPLETE
     }
     cut = [t.number for t in before if t.state == TrialState.RUNNING]
+    assert cut  # killed with a closed loop under way
     search(tmp_path, "hydra.sweeper.n_trials=8")
     after = stored(tmp_path)
     assert st.counted(after) == 8
@@ -494,14 +501,19 @@ def test_two_workers_share_one_sqlite_storage(tmp_path):
 
 
 @pytest.fixture
-def postgres(tmp_path_factory):
+def postgres():
     """A throwaway PostgreSQL cluster on a Unix socket in a tmp dir (initdb + pg_ctl, as the
-    ``postgres`` user when run as root); skipped without PostgreSQL or psycopg."""
+    ``postgres`` user when run as root: pytest's own tmp tree is root's alone); skipped without
+    PostgreSQL or psycopg."""
     pytest.importorskip("psycopg")
     initdb, pg_ctl = shutil.which("initdb"), shutil.which("pg_ctl")
     if not initdb or not pg_ctl:
         pytest.skip("no PostgreSQL server programs (initdb, pg_ctl) on PATH")
-    base = tmp_path_factory.mktemp("pg")
+    with tempfile.TemporaryDirectory(prefix="mgmpc-pg-") as tmp:
+        yield from _cluster(Path(tmp), initdb, pg_ctl)
+
+
+def _cluster(base: Path, initdb: str, pg_ctl: str):
     as_user = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
     if as_user:
         shutil.chown(base, "postgres")
@@ -542,7 +554,7 @@ def postgres(tmp_path_factory):
 def test_a_search_on_postgresql_with_two_workers(tmp_path, postgres):
     search(
         tmp_path,
-        f"hydra.sweeper.storage={postgres}",
+        f"hydra.sweeper.storage='{postgres}'",
         "hydra.sweeper.workers=workers",
         "hydra.sweeper.n_trials=4",
         "closed_loop.steps=5",
@@ -569,3 +581,17 @@ def test_slurm_array_tasks_share_one_storage(tmp_path):
     assert st.counted(trials) >= 4 and not any(t.state == TrialState.RUNNING for t in trials)
     assert len({t.user_attrs[st.WORKER] for t in trials}) == 2  # two array tasks asked
     assert list((tmp_path / "sweep" / ".submitit").glob("*_0"))  # ran as a SLURM job array
+
+
+def test_the_base_config_is_checked_without_its_controller_segments():
+    from mgmpc.config import ConfigError
+    from mgmpc.search.trials import validate_base
+
+    cfg = make_cfg()
+    cfg.controller.segments[0].model = "fine"  # a model of another scenario
+    with pytest.raises(ConfigError, match="unknown model 'fine'"):
+        validate(cfg)
+    assert validate_base(cfg).name == "paper"
+    cfg.closed_loop.steps = 0  # the rest is checked as for any run
+    with pytest.raises(ConfigError, match=r"^closed_loop\.steps"):
+        validate_base(cfg)

@@ -31,7 +31,7 @@ import optuna
 from omegaconf import DictConfig, OmegaConf, open_dict
 from optuna.trial import TrialState
 
-from mgmpc.config import ConfigError, validate
+from mgmpc.config import ConfigError, SegmentConf, validate
 from mgmpc.files import write_atomic
 from mgmpc.search import study as st
 from mgmpc.search.objectives import CONSTRAINTS, constraints, objectives
@@ -81,7 +81,7 @@ def validate_base(cfg: DictConfig):
         if "hydra" in cfg:
             del cfg["hydra"]
     plant = str(cfg.scenario.plant_model)
-    cfg.controller.segments = [{"model": plant, "dt": float(cfg.closed_loop.dt), "steps": 1}]
+    cfg.controller.segments = [SegmentConf(model=plant, dt=float(cfg.closed_loop.dt), steps=1)]
     return validate(cfg)
 
 
