@@ -32,7 +32,6 @@ from optuna.trial import TrialState
 
 from mgmpc.config import ConfigError
 from mgmpc.files import write_atomic
-from mgmpc.report.search import INFO
 from mgmpc.search import study as st
 from mgmpc.search.space import SearchSpace
 from mgmpc.search.trials import ask_design, validate_base, write_task
@@ -105,14 +104,14 @@ class OptunaSweeper(Sweeper):
             "solver": str(job_cfg.solver.name), "guess": str(job_cfg.guess.strategy),
             "steps": int(job_cfg.closed_loop.steps),
         }  # fmt: skip
-        write_atomic(sweep_dir / INFO, json.dumps(info, indent=1).encode())  # for the report
+        write_atomic(sweep_dir / st.INFO, json.dumps(info, indent=1).encode())  # for the report
         self._check_identity(study, settings, str(job_cfg.scenario.name))
         stale = st.fail_stale(study)
         before = st.counted(study.get_trials(deepcopy=False))
         mode = settings.mode(str(self.config.hydra.launcher._target_))
         log.info(
             "horizon search: study '%s' in %s, %d of %d trials done%s; %s mode, %d jobs",
-            settings.study_name, st._safe(settings.storage), before, settings.n_trials,
+            settings.study_name, st.redacted(settings.storage), before, settings.n_trials,
             f", {len(stale)} interrupted trials enqueued again" if stale else "", mode,
             settings.n_jobs,
         )  # fmt: skip
@@ -141,11 +140,21 @@ class OptunaSweeper(Sweeper):
                     batch.append(asked[0].number)
             if not batch:
                 return job
-            job = self._launch([{"kind": "trials", "trials": [n]} for n in batch], arguments, job)
-            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-                if t.number in batch:  # its job ended without telling it (killed, a bug)
-                    st.end_interrupted(study, t, "its job ended without telling it")
+            specs = [{"kind": "trials", "trials": [n]} for n in batch]
+            try:
+                job = self._launch(specs, arguments, job)
+            except KeyboardInterrupt:  # Ctrl-C: the batch's untold trials are redone on resume
+                self._end_untold(study, batch, "the search was interrupted")
+                raise
+            self._end_untold(study, batch, "its job ended without telling it")
             self._log_progress(study, settings)
+
+    @staticmethod
+    def _end_untold(study, batch: list[int], why: str) -> None:
+        """End the trials of ``batch`` that are still running as interrupted (enqueued again)."""
+        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            if t.number in batch:
+                st.end_interrupted(study, t, why)
 
     def _global(self, study, settings, arguments, job: int) -> None:
         """Run the front's designs not yet run with the global backend, in up to n_jobs jobs."""

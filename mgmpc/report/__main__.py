@@ -270,7 +270,7 @@ def report_sweep(
     result: dict = {}
 
     def build(stage: Path) -> dict:
-        result.update(aggregate(scan, stage, paper))
+        result.update(aggregate(scan, stage, paper, figures=not search))
         if search:  # front.csv, front.png, search.md (mgmpc.report.search)
             result.update(build_search_report(scan, stage, ROOT))
         elif table1_shaped(result["runs"], paper, guess):

@@ -544,7 +544,7 @@ def _span(runs: pd.DataFrame) -> float | None:
     return span if math.isfinite(span) else None
 
 
-def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
+def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = True) -> dict:
     """Write ``results.parquet``, tables and plots of a sweep's verified records into ``out``.
 
     Parameters
@@ -555,6 +555,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         Report directory (created).
     paper : dict, optional
         The paper's Table I rows (:func:`tables.load_paper`), for the init statement.
+    figures : bool
+        The Pareto plot and heatmaps over the swept keys (a horizon search has its own,
+        :mod:`mgmpc.report.search`: its keys are one design each).
 
     Returns
     -------
@@ -575,11 +578,15 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     table.to_csv(out / "summary.csv", index=False)
     note = "contended cores" if meta["contended"] else ""
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
     # the preset of a directory of several sweeps (make reproduce: table1 and table1_global)
     # partitions the runs; it is no axis of a heatmap
-    heat = plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+    heat = (
+        plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+        if figures
+        else []
+    )
     wall = _span(runs)
     commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [
@@ -614,7 +621,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "loop at a time.**",
             "",
         ]
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         lines += ["![pareto](pareto.png)", ""]
     for p in heat:
         lines += [f"![{p.stem}]({p.name})", ""]

@@ -33,7 +33,6 @@ from mgmpc.search.objectives import COMPUTE
 
 log = logging.getLogger("mgmpc.report")
 
-INFO = "search.json"  # written by the sweeper: storage, study name, what the runs share
 # Committed records of the reference rows, by scenario (the same solver and guess are taken)
 REFERENCE_ROWS = {"paper": "reports/results.parquet", "vehicle": "reports/vehicle/results.parquet"}
 PROPOSED = {"paper": "proposed", "vehicle": "v_proposed"}  # the paper's proposed scheme's row
@@ -45,14 +44,14 @@ COMPUTE_LABEL = {
 
 
 def is_search(sweep_dir: Path) -> bool:
-    return (Path(sweep_dir) / INFO).is_file()
+    return (Path(sweep_dir) / st.INFO).is_file()
 
 
 def read_info(sweep_dir: Path) -> dict:
     try:
-        return json.loads((Path(sweep_dir) / INFO).read_text())
+        return json.loads((Path(sweep_dir) / st.INFO).read_text())
     except (OSError, ValueError) as exc:
-        raise ReportError(f"{sweep_dir / INFO}: unreadable ({exc})") from None
+        raise ReportError(f"{sweep_dir / st.INFO}: unreadable ({exc})") from None
 
 
 def load_study(sweep_dir: Path, info: dict):

@@ -45,6 +45,7 @@ log = logging.getLogger("mgmpc")
 optuna.logging.set_verbosity(optuna.logging.WARNING)  # a line per trial from mgmpc instead
 
 KEY = "hydra.sweeper"
+INFO = "search.json"  # in the sweep dir: storage, study name, what the runs share (the report)
 JOURNAL = "journal:"
 SAMPLERS = ("nsga2", "tpe")
 MODES = ("auto", "batch", "workers")
@@ -172,10 +173,10 @@ def open_storage(url: str, heartbeat_s: int | None = None):
             return optuna.storages.RDBStorage(url, **kwargs)
         except Exception as exc:  # SQLAlchemy's ArgumentError, OperationalError, a missing driver
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise ConfigError(f"{KEY}.storage: cannot open '{_safe(url)}' ({first})") from None
+            raise ConfigError(f"{KEY}.storage: cannot open '{redacted(url)}' ({first})") from None
 
 
-def _safe(url: str) -> str:
+def redacted(url: str) -> str:
     """``url`` without a password (user:secret@host -> user:***@host)."""
     head, sep, rest = url.partition("://")
     if sep and "@" in rest:

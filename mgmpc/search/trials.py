@@ -22,6 +22,7 @@ import contextlib
 import copy
 import json
 import logging
+import sys
 import threading
 import warnings
 from collections.abc import Callable, Iterator
@@ -219,10 +220,13 @@ def run_trial(study: optuna.Study, trial: optuna.Trial, design: Design, runner: 
     with heartbeat(study, trial._trial_id, settings.heartbeat_s):
         try:
             run_dir, summary, error = runner.run(design)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             frozen = study._storage.get_trial(trial._trial_id)
             st.end_interrupted(study, frozen, "its run was interrupted")
-            raise
+            if str(exc):  # mgmpc.loop.Interrupted: name the run, not the task (as batch mode)
+                where = runner.sweep_dir / key
+                print(f"mgmpc: {where}: {exc}; its record is marked incomplete", file=sys.stderr)
+            raise KeyboardInterrupt from None
         except BaseException as exc:  # a bug: the trial must not stay RUNNING
             trial.set_user_attr(st.FAILURE, f"error: {type(exc).__name__}: {exc}")
             study.tell(trial, state=TrialState.FAIL)
