@@ -595,3 +595,30 @@ def test_the_base_config_is_checked_without_its_controller_segments():
     cfg.closed_loop.steps = 0  # the rest is checked as for any run
     with pytest.raises(ConfigError, match=r"^closed_loop\.steps"):
         validate_base(cfg)
+
+
+@pytest.mark.filterwarnings(
+    "ignore:\\s*'hydra/launcher/\\w+' is validated against ConfigStore schema"
+)
+@pytest.mark.parametrize(
+    ("preset", "scenario", "trials", "steps"),
+    [("horizon_search", "paper", 100, 50), ("horizon_search_vehicle", "vehicle", 60, 60)],
+)
+def test_the_search_presets_compose(preset, scenario, trials, steps):
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from mgmpc.callbacks import sweep_size
+    from mgmpc.config import check_targets
+    from mgmpc.search import SWEEPER_TARGET
+
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose("config", overrides=[f"experiment={preset}"], return_hydra_config=True)
+    check_targets(cfg)  # the sweeper is one mgmpc may instantiate
+    sweeper = OmegaConf.to_container(cfg.hydra.sweeper, resolve=True)
+    assert sweeper["_target_"] == SWEEPER_TARGET and sweeper["n_trials"] == trials
+    assert sweeper["study_name"] == f"horizon_search_{scenario}"
+    assert cfg.scenario.name == scenario and cfg.closed_loop.steps == steps
+    assert str(cfg.hydra.sweep.dir).startswith(f"runs/{preset}/")
+    assert sweep_size(cfg) is None  # trials are asked as the search goes: no run count
+    st.Settings.from_config(sweeper, Path("/tmp/unused"))  # every value valid

@@ -104,8 +104,8 @@ class OptunaSweeper(Sweeper):
             "solver": str(job_cfg.solver.name), "guess": str(job_cfg.guess.strategy),
             "steps": int(job_cfg.closed_loop.steps),
         }  # fmt: skip
-        write_atomic(sweep_dir / st.INFO, json.dumps(info, indent=1).encode())  # for the report
         self._check_identity(study, settings, str(job_cfg.scenario.name))
+        write_atomic(sweep_dir / st.INFO, json.dumps(info, indent=1).encode())  # for the report
         stale = st.fail_stale(study)
         before = st.counted(study.get_trials(deepcopy=False))
         mode = settings.mode(str(self.config.hydra.launcher._target_))

@@ -181,10 +181,11 @@ def plot_front(trials, front, ref, info, path: Path) -> None:
                label=f"front ({len(order)} designs)")  # fmt: skip
     for i, (x, y) in enumerate(zip(order["compute"], order["V*"], strict=True)):
         ax.annotate(str(i + 1), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    others: list[str] = []  # distinct colours for rows that are not Table I's
     for r in ref.itertuples():
         label = f"{r.controller}{'' if r.feasible else ' (infeasible)'}"
         ax.scatter([r.compute], [r.cost], marker="*" if r.feasible else "x", s=110,
-                   color=row_color(r.controller), zorder=5, label=label)  # fmt: skip
+                   color=row_color(r.controller, others), zorder=5, label=label)  # fmt: skip
     # framed on the feasible trials and the reference rows: far-off infeasible trials are
     # counted in the title, not drawn as a squashed plot
     xs = [*done.loc[done["feasible"] == True, "told_compute"], *ref.get("compute", [])]  # noqa: E712
@@ -259,8 +260,8 @@ def findings(trials, front, ref, info) -> list[str]:
                 f"{_fmt(b['told_compute'])}, V* {_fmt(b['told_cost'])}, {int(b['n_vars'])} "
                 f"variables; {len(sel)} feasible designs pass {side})."
             )
-        elif side != "none":
-            lines.append(f"- No feasible design passes {side} the side obstacle.")
+        elif side == "below" and info["scenario"] == "paper":  # the paper's shorter path
+            lines.append("- No feasible design passes below the side obstacle.")
     coarse = feasible["segments"].map(lambda text: coarser(text, info["plant_model"])).astype(bool)
     for name, sel in (("with a coarser segment", feasible[coarse]),
                       ("with the plant's model only", feasible[~coarse])):  # fmt: skip
