@@ -450,20 +450,24 @@ def test_a_search_is_deterministic_and_resumes_without_repeating_a_trial(tmp_pat
 @pytest.mark.slow
 def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
     cmd = [sys.executable, *SMALL, f"hydra.sweep.dir={tmp_path}", "hydra.sweeper.n_trials=8"]
-    with open(tmp_path.parent / f"{tmp_path.name}.log", "w") as log:
+    log_path = tmp_path.parent / f"{tmp_path.name}.log"
+    with open(log_path, "w") as log:
         proc = subprocess.Popen(
             cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
         )
-    deadline = time.monotonic() + 300
-    while True:  # until a trial is complete and another one's closed loop is under way
-        assert proc.poll() is None and time.monotonic() < deadline
-        trials = stored(tmp_path) if (tmp_path / "study.db").exists() else []
-        states = [t.state for t in trials]
-        if TrialState.COMPLETE in states and TrialState.RUNNING in states:
-            break
-        time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGKILL)  # the sweeper and its workers, as a node lost
-    proc.wait()
+    try:
+        deadline = time.monotonic() + 300
+        while True:  # until a trial is complete and another one's closed loop is under way
+            assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
+            # the study is read once the sweeper has made it (its first line), not while it does
+            trials = stored(tmp_path) if "horizon search: study" in log_path.read_text() else []
+            states = [t.state for t in trials]
+            if TrialState.COMPLETE in states and TrialState.RUNNING in states:
+                break
+            time.sleep(0.1)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweeper and its workers, as a node lost
+        proc.wait()
     before = stored(tmp_path)
     done = {
         t.number: (t.values, record_sha(tmp_path, t))
