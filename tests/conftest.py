@@ -27,10 +27,13 @@ ROWS = list(TABLE1_ROWS)
 
 register_configs()
 
-# A handful of examples by default; `pytest --hypothesis-profile=thorough` for hundreds.
+# A handful of examples by default, the same ones in every run (derandomized, no example
+# database: a run cannot fail on an example another run stored); `pytest
+# --hypothesis-profile=thorough` for hundreds, random.
 settings.register_profile(
-    "default", max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
-)
+    "default", max_examples=6, deadline=None, derandomize=True, database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)  # fmt: skip
 settings.register_profile(
     "thorough", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )

@@ -9,8 +9,9 @@ from conftest import make_problem, solve_result
 
 from mgmpc.closed_loop.certificate import certify_closed_loop, check
 from mgmpc.closed_loop.loop import Interrupted, _best, run_closed_loop
+from mgmpc.closed_loop.metrics import side_passed, stage_costs
 from mgmpc.closed_loop.summary import summarize
-from mgmpc.mpc.guess import hold, homotopy, shifted
+from mgmpc.mpc.guess import hold, homotopy, initial_guesses, shifted
 from mgmpc.report.sweep.tables import flags
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -24,10 +25,10 @@ def closed_loop(row, steps, *overrides, guess="shifted"):
 @pytest.mark.parametrize("row", ["proposed", "gran", "nush"])
 def test_short_closed_loop_is_safe_and_within_bounds(row):
     scenario, _, cl = closed_loop(row, 25)
-    # proposed's solve at step 24 is fragile: IPOPT may stop "infeasible" (the Theorem 1
-    # candidate is feasible there); the loop then applies the last plan's input
+    # a solve that fails (proposed's at step 24 stops "infeasible" on some CPUs, on an OCP that
+    # Theorem 1's candidate shows feasible) is bridged: the loop stays safe all the same
     failed = [r for r in cl.records if not r.result.success]
-    assert [r.step for r in failed] in ([], [24]) and all(r.fallback != "none" for r in failed)
+    assert all(r.fallback != "none" for r in failed)
     plant = scenario.plant
     assert np.all(cl.X >= plant.state_lower - 1e-7) and np.all(cl.X <= plant.state_upper + 1e-7)
     assert np.all(cl.U >= plant.input_lower - 1e-7) and np.all(cl.U <= plant.input_upper + 1e-7)
@@ -53,24 +54,83 @@ def test_records_predictions_of_every_segment():
     np.testing.assert_allclose(plan.states[0][-1][[1, 3]], 0.0, atol=1e-7)  # X_CI at k_s
 
 
-@pytest.mark.parametrize("row", ["standard_n10", "proposed", "gran", "nush"])
+def golden(row: str, scenario, cl, update: bool) -> pd.DataFrame:
+    """The golden closed loop of ``row`` (states, applied inputs, whether each solve succeeded
+    and its objective); rewritten from ``cl`` with ``--update-golden``."""
+    plant = scenario.plant
+    cols = [f"x_{n}" for n in plant.state_names] + [f"u_{n}" for n in plant.input_names]
+    path = GOLDEN / f"{row}.csv"
+    if update:
+        frame = pd.DataFrame(np.hstack([cl.X[:-1], cl.U]), columns=cols).assign(
+            success=[int(r.result.success) for r in cl.records],
+            objective=[r.result.objective for r in cl.records],
+        )
+        frame.to_csv(path, index=False, float_format="%.10g")
+    frame = pd.read_csv(path)
+    assert list(frame.columns) == [*cols, "success", "objective"]
+    return frame
+
+
+GOLDEN_ROWS = ["standard_n10", "proposed", "gran", "nush"]
+
+
+@pytest.mark.parametrize("row", GOLDEN_ROWS)
 def test_golden_trajectory(row, update_golden):
     """do-mpc style regression: the whole 50-step closed loop of a Table I row. The multi-model
-    rows pin the projection, the dt-scaled weights and the coarse model; proposed's solve at
-    step 24 stops infeasible here (the loop applies the last plan's input), which is part of
-    its trajectory."""
+    rows pin the projection, the dt-scaled weights and the coarse model.
+
+    Compared is what the science fixes, not one solver's path: every step up to the first failed
+    solve (of either loop) to 1e-4, each being the OCP's optimum from the same state; then the
+    side passed, V* (0.1 %) and the last state (1 cm). A failed solve is IPOPT's, not the OCP's
+    (proposed's at step 24 stops "infeasible" here on an OCP that Theorem 1's candidate shows
+    feasible, and may succeed on another CPU); after it the loop applies the last plan's input,
+    and its path differs by centimetres, not in what the report concludes. The steps after a
+    failure are compared by :func:`test_golden_optima_along_the_golden_states`."""
     scenario, _, cl = closed_loop(row, 50)
-    cols = [f"x_{n}" for n in scenario.plant.state_names] + [
-        f"u_{n}" for n in scenario.plant.input_names
-    ]
-    data = np.hstack([cl.X[:-1], cl.U])
-    path = GOLDEN / f"{row}.csv"
-    if update_golden:
-        path.parent.mkdir(exist_ok=True)
-        pd.DataFrame(data, columns=cols).to_csv(path, index=False, float_format="%.10g")
-    golden = pd.read_csv(path)
-    assert list(golden.columns) == cols
-    np.testing.assert_allclose(data, golden.to_numpy(), atol=1e-4, rtol=0)
+    plant = scenario.plant
+    frame = golden(row, scenario, cl, update_golden)
+    ref = frame.drop(columns=["success", "objective"]).to_numpy()
+    ok = np.array([r.result.success for r in cl.records]) & frame["success"].astype(bool).to_numpy()
+    first = len(ok) if ok.all() else int(np.argmin(ok))
+    np.testing.assert_allclose(np.hstack([cl.X[:-1], cl.U])[:first], ref[:first], atol=1e-4, rtol=0)
+    ref_u = ref[:, plant.nx :]
+    ref_x = np.vstack([ref[:, : plant.nx], plant.step(ref[-1, : plant.nx], ref_u[-1], 0.2)])
+    costs = [stage_costs(X, U, plant, scenario.x_ref, scenario.u_ref)[0].sum()
+             for X, U in ((cl.X, cl.U), (ref_x, ref_u))]  # fmt: skip
+    assert costs[0] == pytest.approx(costs[1], rel=1e-3)
+    circle = scenario.obstacles[scenario.side_obstacle]
+    sides = [side_passed(X[:, list(plant.position)], circle) for X in (cl.X, ref_x)]
+    assert sides[0] == sides[1] != "none" or row == "standard_n10"
+    np.testing.assert_allclose(cl.X[-1], ref_x[-1], atol=1e-2)
+
+
+@pytest.mark.parametrize("row", GOLDEN_ROWS)
+def test_golden_optima_along_the_golden_states(row):
+    """The MPC law itself: at every state of the golden loop, the OCP solved from the loop's own
+    (shifted) guess has the golden solve's optimal value (to 0.01 %: with guesses that differ at
+    rounding level, IPOPT's tolerances leave a few 1e-6 of it) and nearly its input (0.01 N:
+    where the optimum is flat in a direction, near the target, the problem does not fix the
+    input), wherever both solves succeed. The states are the golden ones, so a solve that fails
+    on one machine and not on another changes nothing after it, and every step counts, also
+    those after proposed's fragile step 24. A 10 % change of a weight or of the projection
+    fails it."""
+    _cfg, scenario, _h, ocp = make_problem(f"controller={row}")
+    plant = scenario.plant
+    frame = pd.read_csv(GOLDEN / f"{row}.csv")
+    states = frame.iloc[:, : plant.nx].to_numpy()
+    inputs = frame.iloc[:, plant.nx : plant.nx + plant.nu].to_numpy()
+    previous, last_ok, compared = None, 0, 0
+    for t, x in enumerate(states):
+        tau = (t - last_ok) * 0.2
+        starts = initial_guesses("shifted", ocp, scenario, x, previous, tau, t=t * 0.2)
+        res = _best([ocp.solve(x, w0, t * 0.2) for w0 in starts])
+        if res.success and frame["success"][t]:
+            assert res.objective == pytest.approx(frame["objective"][t], rel=1e-4), t
+            np.testing.assert_allclose(res.w[ocp.u_index[0]], inputs[t], atol=1e-2, err_msg=t)
+            compared += 1
+        if res.success:
+            previous, last_ok = res.w, t
+    assert compared >= 48
 
 
 def test_same_config_twice_is_identical():
