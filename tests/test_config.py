@@ -3,6 +3,7 @@
 import pytest
 from conftest import ROWS, make_cfg
 from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf
 
 from mgmpc.config import ConfigError, config_hash
 from mgmpc.pipeline import validate
@@ -105,7 +106,48 @@ def test_composition_rejects_unknown_names_keys_and_types(override, fragment):
     assert fragment in str(info.value) + str(info.value.__cause__)
 
 
-def test_config_hash_changes_with_results_not_with_logging():
-    base = config_hash(make_cfg())
-    assert config_hash(make_cfg("logging.rerun=true")) == base
-    assert config_hash(make_cfg("controller.segments.0.steps=11")) != base
+# Every kind of value that can change a result: each must change the hash
+RESULT_CHANGES = [
+    "controller.segments.0.steps=11",
+    "controller.segments.0.dt=0.25",
+    "controller.scale_weights=false",
+    "controller.boundary_stage_cost=false",
+    "controller.transcription=single_shooting",
+    "scenario.obstacles.0.x=10.5",
+    "scenario.x0=[0.5,0,0,0]",
+    "scenario.models.coarse.ci_input_zero=true",
+    "+scenario.plant_overrides.mass=0.6",
+    "scenario.perturbation.enabled=true",
+    "solver=fatrop",
+    "solver.options.tol=1e-7",
+    "guess.strategy=hold",
+    "guess.jitter=1e-3",
+    "closed_loop.steps=49",
+    "closed_loop.fallback=solver_output",
+    "analysis.global_reference=true",
+]
+# ... and what cannot: logging, and defaults written out that older records left implicit
+NO_RESULT_CHANGES = [
+    "logging.rerun=false",
+    "controller.transcription=multiple_shooting",
+    "scenario.perturbation.index=5",  # the perturbation is off: its settings change nothing
+    "analysis.solver.options.polish=false",  # the ground truth is off
+    "hydra.run.dir=elsewhere",
+]
+
+
+@pytest.mark.parametrize("override", RESULT_CHANGES)
+def test_config_hash_changes_with_every_value_that_changes_a_result(override):
+    assert config_hash(make_cfg(override)) != config_hash(make_cfg())
+
+
+@pytest.mark.parametrize("override", NO_RESULT_CHANGES)
+def test_config_hash_ignores_what_cannot_change_a_result(override):
+    assert config_hash(make_cfg(override)) == config_hash(make_cfg())
+
+
+def test_config_hash_is_independent_of_key_order_and_of_the_composed_form():
+    cfg = make_cfg("controller=proposed")
+    data = OmegaConf.to_container(cfg, resolve=True)
+    shuffled = {k: data[k] for k in reversed(list(data))}
+    assert config_hash(shuffled) == config_hash(cfg) == config_hash(data)

@@ -124,7 +124,8 @@ def test_perturbation_is_deterministic_per_index_and_off_by_default():
     a, info_a = perturb(make_cfg(*on, "scenario.perturbation.index=3"))
     _, info_b = perturb(make_cfg(*on, "scenario.perturbation.index=3"))
     _, info_c = perturb(make_cfg(*on, "scenario.perturbation.index=4"))
-    assert info_a == info_b and info_a != info_c
+    drawn = ("obstacles", "x0")  # what a draw sets (the record also names its index)
+    assert info_a == info_b and all(info_a[k] != info_c[k] for k in drawn)
     circle = info_a["obstacles"][0]
     assert -0.6 <= circle["y"] <= 0.4 and 9.0 <= circle["x"] <= 11.0
     assert 1.2 <= circle["a"] == circle["b"] <= 1.8

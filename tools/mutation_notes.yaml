@@ -206,9 +206,6 @@ equivalent:
   mgmpc.closed_loop.certificate.x__function__mutmut_63:
     line: "key = (\"certificate\", kind, None if delta is None else round(float(delta), 13))"
     why: "keys differ only for plant steps equal to 12 digits but not to 13, for which the cached function was built with a step 1e-12 s off; no config gives two such steps"
-  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_20:
-    line: "if j_out == 0 and t_old <= first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs"
-    why: "differs only when a node time plus the plant step equals the first segment's end minus 1e-12 exactly; the margin is there to absorb rounding of sums that hit the end itself"
   mgmpc.closed_loop.certificate.x_candidate__mutmut_1:
     line: "def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 1.0) -> np.ndarray:"
     why: "the candidate is built from the previous solution and the measured state (p[:nx]) only: the time enters the constraints, which candidate does not evaluate"

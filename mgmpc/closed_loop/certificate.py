@@ -35,6 +35,7 @@ from mgmpc.closed_loop.loop import Certificate, ClosedLoop
 from mgmpc.mpc.ocp import OCP, Plan
 
 DEFAULT_TOL = 1e-6
+TIME_TOL = 1e-9  # s: node times are sums of steps, equal to a node's time up to rounding
 
 
 def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
@@ -46,9 +47,11 @@ def _candidate_expr(ocp: OCP, w_prev: ca.SX, x: ca.SX, delta: float) -> ca.SX:
         j, j_out = h.segment_of_node(k), h.segment_after_node(k)
         m, s = h.segments[j].model, h.segments[j_out]
         xk = states[k]
+        # the previous first-segment input in force at t_old (zero-order hold): node n's; a time
+        # within rounding of a node (sums of steps) is that node's time
         t_old = h.times[k] + delta
-        if j_out == 0 and t_old < first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs
-            n = int(np.searchsorted(first_times, t_old, side="right") - 1)
+        n = int(np.searchsorted(first_times, t_old + TIME_TOL, side="right")) - 1
+        if j_out == 0 and n < len(first_times) - 1:  # step 1: the shifted detailed inputs
             u = w_prev[ocp.u_index[n]]
         elif j != j_out:  # step 3: the boundary input u_ks enters nothing but its bounds
             u = ca.SX(np.clip(np.zeros(m.nu), m.input_lower, m.input_upper))

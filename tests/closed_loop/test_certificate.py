@@ -225,11 +225,15 @@ def test_certificate_tolerance_is_pinned():
         ("standard_n10", 0.4, 2),
         ("standard_n8_dt04", 0.2, 0),
         ("standard_n8_dt04", 0.4, 1),
+        ("standard_n10", 0.4 - 1e-12, 2),  # a sum of steps a rounding below a node: that node
+        ("standard_n10", 2.0 - 1e-6, 9),  # just before the segment's end: its last input
+        ("standard_n10", 1.9999999999989997, 10),  # the end, up to rounding: none kept
     ],
 )
 def test_candidate_shifts_the_first_segment_by_time(row, delta, shift):
     """A first step of 0.4 s shifted by a 0.2 s plant step keeps every input (zero-order hold);
-    after 0.4 s it moves by one."""
+    after 0.4 s it moves by one. A plant step within rounding (1e-9 s) of a node's time counts
+    as that time, so the shift does not depend on how the sums of steps round."""
     *_, ocp = make_problem(f"controller={row}")
     n = ocp.horizon.segments[0].steps
     prev_u = [np.array([0.1 * k, -0.01 * k]) for k in range(n)]
@@ -238,8 +242,9 @@ def test_candidate_shifts_the_first_segment_by_time(row, delta, shift):
     kept = n - shift
     np.testing.assert_allclose(us[:kept], prev_u[shift:])
     seg = ocp.horizon.segments[0]
+    if 0 < kept < n:  # not vacuous: the state the shifted inputs left moves, the brake acts
+        assert np.abs(us[kept]).max() > 0.01
     for k in range(kept, n):  # then the brake, from the rolled-out state, with the segment's step
-        assert np.abs(us[k]).max() > 0.01
         np.testing.assert_allclose(us[k], seg.model.ci_input(xs[k], seg.dt))
         np.testing.assert_allclose(xs[k + 1], seg.model.step(xs[k], us[k], seg.dt))
 

@@ -167,9 +167,10 @@ def test_stage_costs_with_an_input_reference_by_hand():
     _, scenario, _, _ = make_problem("controller=standard_n10")
     X = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.5, 0.2, 0.0]])
     U = np.array([[2.0, -1.0]])
-    u_ref = np.array([1.0, 1.0])
+    u_ref = np.array([1.5, 0.5])
     printed, alternative = stage_costs(X, U, scenario.plant, scenario.x_ref, u_ref)
-    u_cost = 0.1 * 1.0**2 + 0.1 * 2.0**2  # (U - u_ref) = (1, -2)
+    # (U - u_ref) = (0.5, -1.5): 0.25, where U alone (u_ref ignored) gives 0.5 and U + u_ref 1.25
+    u_cost = 0.1 * 0.5**2 + 0.1 * 1.5**2
     assert printed[0] == pytest.approx(19.0**2 + 5 * 0.2**2 + u_cost, rel=1e-15)
     assert alternative[0] == pytest.approx(20.0**2 + u_cost, rel=1e-15)
 

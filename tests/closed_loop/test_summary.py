@@ -17,7 +17,7 @@ import pytest
 from conftest import ROOT, make_problem, solve_result
 
 from mgmpc.closed_loop.certificate import Certificate
-from mgmpc.closed_loop.loop import ClosedLoop, StepRecord
+from mgmpc.closed_loop.loop import ClosedLoop, StepRecord, run_closed_loop
 from mgmpc.closed_loop.summary import predictions_frame, steps_frame, summarize
 from mgmpc.store.records import provenance, summary_line
 
@@ -141,8 +141,6 @@ def test_steps_frame_has_one_row_per_step(problem):
 
 
 def test_predictions_frame_holds_every_node_of_every_segment():
-    from mgmpc.closed_loop.loop import run_closed_loop
-
     _, scenario, horizon, ocp = make_problem("controller=proposed")
     cl = run_closed_loop(ocp, scenario, 2, 0.2)
     df = predictions_frame(cl, horizon)
@@ -343,3 +341,19 @@ def test_steps_frame_stage_costs_use_the_input_reference():
     e = np.array([8.0, 1.0, -0.7, 0.0]) - [20, 0, 0, 0]
     hand = e @ (np.array([1.0, 0.0, 5.0, 0.0]) * e) + 0.1 * 0.2**2  # U - u_ref = (0, -0.2)
     assert df["stage_cost"].tolist() == [pytest.approx(hand, rel=1e-15)]
+
+
+@pytest.mark.parametrize("side_obstacle, side", [(1, "above"), (0, "below")])
+def test_the_side_is_judged_at_the_side_obstacle(side_obstacle, side):
+    """A small obstacle far above the path listed first: ``side_obstacle=1`` is the circle, which
+    the proposed loop passes above as in the paper's order; the marker (0) it passes below. A
+    summary that judged the first obstacle whatever side_obstacle says fails one of the two."""
+    obstacles = (
+        "scenario.obstacles=[{name:marker,a:0.1,b:0.1,x:5.0,y:4.5},"
+        "{name:circle,a:1.5,b:1.5,x:10.0,y:-0.1},{name:ellipse,a:5.0,b:1.4,x:15.2,y:1.3}]"
+    )
+    _, scenario, horizon, ocp = make_problem(
+        "controller=proposed", obstacles, f"scenario.side_obstacle={side_obstacle}"
+    )
+    cl = run_closed_loop(ocp, scenario, 50, 0.2)
+    assert summarize(cl, scenario, horizon, 0.2)["side"] == side

@@ -34,7 +34,7 @@ def run(controller, method="shifted", **kw):
     row = {
         "controller": controller, "method": method, "k_s": 10, "dt1": 0.2, "n_long": 3,
         "dt2": 0.4, "long_model": "coarse", "n_vars": 76, "cost": 5000.0, "cost_alt": 5000.0,
-        "solve_ms_mean": 4.0, "solve_ms_median": 4.0, "solve_ms_p95": 5.0, "iters_mean": 10.0,
+        "solve_ms_mean": 4.0, "solve_ms_median": 3.0, "solve_ms_p95": 5.0, "iters_mean": 10.0,
         "failures": 0, "fallbacks": 0, "failed_steps": [], "failures_feasible": 0,
         "side": "above", "reached": True, "final_distance": 0.1, "min_clearance": 1.2,
         "max_penetration_m": 0.0, "time_inside_s": 0.0, "certificate_held": 48,
