@@ -48,9 +48,11 @@ MODULE_TESTS = {
     "closed_loop/loop": ("test_loop.py",),
     "closed_loop/certificate": ("test_certificate.py",),
     "closed_loop/metrics": ("test_metrics.py", "test_summary.py"),
+    "closed_loop/summary": ("test_summary.py", "test_loop.py"),  # the frames, summarize
     "store/records": ("test_summary.py", "test_records.py"),
     "store/resume": ("test_records.py", "test_resume.py"),
-    "report/sweep/tables": ("test_tables.py",),
+    # the tables are caught by the report's end-to-end tests too (Table I, LaTeX, flags)
+    "report/sweep/tables": ("test_tables.py", "test_cli_report.py"),
 }
 MODULES = tuple(MODULE_TESTS)
 STATUS = {1: "killed", 3: "killed", 0: "survived", 33: "no tests", 5: "no tests", None: "not run"}
