@@ -376,31 +376,31 @@ equivalent:
     line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, strict=True)])).reshape(n, -2).T
     why: 'NumPy (2.4.6, pinned) infers a reshape dimension given as any negative number, as for -1: the
       same (n, 2^n) corners'
-  mgmpc.store.records.x_steps_frame__mutmut_24:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_24:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_27:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_27:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_28:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_28:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_33:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_33:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_36:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_36:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_37:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_37:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_42:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_42:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_45:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_45:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_46:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_46:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
   mgmpc.store.records.x_dumps__mutmut_4:
