@@ -14,11 +14,12 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hypothesis import HealthCheck, settings
 
-from mgmpc.config import register_configs, validate
-from mgmpc.horizon import build_horizon
-from mgmpc.ocp import SolveResult, build_ocp
-from mgmpc.report.tables import TABLE1_ROWS
-from mgmpc.scenario import build_scenario
+from mgmpc.config import register_configs
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.mpc.ocp import SolveResult, build_ocp
+from mgmpc.pipeline import validate
+from mgmpc.problem.scenario import build_scenario
+from mgmpc.report.sweep.tables import TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
@@ -26,10 +27,13 @@ ROWS = list(TABLE1_ROWS)
 
 register_configs()
 
-# A handful of examples by default; `pytest --hypothesis-profile=thorough` for hundreds.
+# A handful of examples by default, the same ones in every run (derandomized, no example
+# database: a run cannot fail on an example another run stored); `pytest
+# --hypothesis-profile=thorough` for hundreds, random.
 settings.register_profile(
-    "default", max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow]
-)
+    "default", max_examples=6, deadline=None, derandomize=True, database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)  # fmt: skip
 settings.register_profile(
     "thorough", max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
@@ -67,6 +71,27 @@ def run_python(*args: str, env: dict | None = None, timeout: float = 300):
         timeout=timeout,
         env={**os.environ, **(env or {})},
     )
+
+
+# What the pipeline logs once a run's first closed-loop step is done (mgmpc.__main__): the marker
+# that signal tests wait for, instead of a sleep that a loaded machine can outlast
+UNDER_WAY = "closed loop under way"
+
+
+def wait_under_way(where: Path, proc, runs: int = 1, timeout: float = 300) -> None:
+    """Wait until ``runs`` runs have logged :data:`UNDER_WAY` in ``where`` (a log file, or every
+    ``*.log`` below a directory), while ``proc`` is alive."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        files = [where] if where.is_file() else list(where.rglob("*.log")) if where.is_dir() else []
+        text = "".join(f.read_text(errors="replace") for f in files)
+        if text.count(UNDER_WAY) >= runs:
+            return
+        assert proc.poll() is None, f"exit {proc.returncode} before {runs} runs got under way"
+        assert time.monotonic() < deadline, f"not {runs} runs under way in {timeout} s: {where}"
+        time.sleep(0.1)
 
 
 def local_slurm_env() -> dict:
@@ -117,7 +142,7 @@ def resign(run_dir: Path, edit=None) -> None:
     import json
 
     from mgmpc.files import sha256_file
-    from mgmpc.records import write_summary
+    from mgmpc.store.records import write_summary
 
     data = json.loads((run_dir / "summary.json").read_text())
     listed = list(data["files"])

@@ -1,5 +1,5 @@
 """Your own system: nonlinear models, function projections, moving obstacles, plant-model
-mismatch, the vehicle scenario and the Python API (including the README's example, verbatim)."""
+mismatch, the vehicle scenario and the Python API (including the docs' example, verbatim)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ import pytest
 from conftest import ROOT, make_cfg, make_problem
 
 import mgmpc
-from mgmpc.config import ConfigError, validate
-from mgmpc.guess import hold
-from mgmpc.horizon import build_horizon
-from mgmpc.models import DoubleIntegrator, NonlinearModel, SingleIntegrator
-from mgmpc.ocp import build_ocp
-from mgmpc.projection import LinearProjection, check_assumption3
-from mgmpc.scenario import Obstacle, Scenario, build_scenario
+from mgmpc.config import ConfigError
+from mgmpc.mpc.guess import hold
+from mgmpc.mpc.horizon import build_horizon
+from mgmpc.mpc.ocp import build_ocp
+from mgmpc.pipeline import validate
+from mgmpc.problem.models import DoubleIntegrator, NonlinearModel, SingleIntegrator
+from mgmpc.problem.projection import LinearProjection, check_assumption3
+from mgmpc.problem.scenario import Obstacle, Scenario, build_scenario
 
 INF = float("inf")
 PAPER_P = [[1, 0, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 1, 0, 0, 0, 0], [0, 0, 0, 1, 0, 0]]
@@ -131,7 +132,7 @@ def test_plant_model_mismatch_is_one_config_line():
 
 
 def test_obstacle_metrics_follow_a_moving_obstacle():
-    from mgmpc.metrics import min_clearance, side_passed
+    from mgmpc.closed_loop.metrics import min_clearance, side_passed
 
     ob = Obstacle(a=1.0, b=1.0, x=5.0, y=0.0, vx=1.0)  # at x = 5 + t
     times = np.arange(0, 6.0, 1.0)
@@ -157,14 +158,17 @@ def test_global_backend_refuses_the_nonlinear_vehicle_in_one_line():
     assert "\n" not in str(err.value)
 
 
-def test_readme_python_example_runs_verbatim():
-    text = (ROOT / "README.md").read_text()
+def test_the_docs_python_example_runs_verbatim(capsys):
+    text = (ROOT / "docs" / "own-system.md").read_text()
     block = re.search(r"<!-- example:python -->\s*```python\n(.*?)```", text, re.S)
-    assert block, "README has no '<!-- example:python -->' block"
+    assert block, "docs/own-system.md has no '<!-- example:python -->' block"
     code = block.group(1)
-    assert len(code.strip().splitlines()) < 30
+    assert len(code.strip().splitlines()) < 35
     namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
+    exec(compile(code, "docs/own-system.md", "exec"), namespace)
+    assert re.search(
+        r"V\* = \d+\.\d, side (above|below|none), \d+ failed solves", capsys.readouterr().out
+    )
     steps = namespace["steps"]
     assert len(steps) == 50 and steps["success"].all()
     assert abs(steps["x_next_p_x"].iloc[-1] - 20.0) < 0.5  # it reached the target

@@ -30,17 +30,32 @@ from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict
 from optuna.trial import TrialState
 
-from mgmpc.config import ConfigError
+from mgmpc.config import ConfigError, SegmentConf
 from mgmpc.files import write_atomic
 from mgmpc.search import study as st
 from mgmpc.search.space import SearchSpace
-from mgmpc.search.trials import ask_design, validate_base, write_task
+from mgmpc.search.trials import ask_design, write_task
 
 log = logging.getLogger("mgmpc")
 
 TASK_DIRS = ".mgmpc/tasks/search-"  # + job number: the Hydra jobs' own directories (.hydra/, log)
 # What the study remembers of the search that made it: a resumed search must be the same one.
 IDENTITY = ("space", "compute", "budget", "obstacle_tol", "sampler")
+
+
+def validate_base(cfg: DictConfig):
+    """Validate the search's base config (all but the controller's segments, which every design
+    replaces): the scenario, solver, guess, loop; return the built scenario. Checked with one
+    segment of the plant's model, so that the default controller need not fit the scenario."""
+    from mgmpc.pipeline import validate
+
+    cfg = copy.deepcopy(cfg)
+    with open_dict(cfg):
+        if "hydra" in cfg:
+            del cfg["hydra"]
+    plant = str(cfg.scenario.plant_model)
+    cfg.controller.segments = [SegmentConf(model=plant, dt=float(cfg.closed_loop.dt), steps=1)]
+    return validate(cfg)
 
 
 class OptunaSweeper(Sweeper):

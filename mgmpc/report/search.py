@@ -1,6 +1,6 @@
 """The report of a horizon search: its Pareto front, against the reference rows, certified.
 
-Reads the sweep's verified records (:func:`mgmpc.report.scan.scan_sweep`) and its Optuna study
+Reads the sweep's verified records (:func:`mgmpc.report.sweep.scan.scan_sweep`) and its Optuna study
 (``<sweep>/search.json`` names the storage and study), nothing else of the run side. Writes
 into the report directory:
 
@@ -25,9 +25,9 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from mgmpc.config import ConfigError
-from mgmpc.report.scan import run_config
 from mgmpc.report.style import NEUTRAL, plain_numbers, row_color
-from mgmpc.report.tables import ReportError, to_markdown
+from mgmpc.report.sweep.scan import run_config
+from mgmpc.report.sweep.tables import ReportError, to_markdown
 from mgmpc.search import study as st
 from mgmpc.search.objectives import COMPUTE
 

@@ -2,10 +2,10 @@
 
 :func:`prune_reason` checks, in this order:
 
-1. the design as a controller (:func:`mgmpc.config.validate_controller`): every model known,
+1. the design as a controller (:func:`mgmpc.mpc.horizon.validate_controller`): every model known,
    the first one the plant's, and a projection for every change of model in
    ``scenario.projections`` (an order of models they do not allow is refused here);
-2. Assumption 3 at every change of model (:func:`mgmpc.projection.check_assumption3`: the
+2. Assumption 3 at every change of model (:func:`mgmpc.problem.projection.check_assumption3`: the
    projection maps the source's control-invariant set, inputs within bounds, into the target's);
    a scenario built from config has already passed it for each of its projections, a scenario
    object built otherwise (the Python API) may not have;
@@ -19,15 +19,16 @@ import itertools
 
 from omegaconf import OmegaConf
 
-from mgmpc.config import TRANSCRIPTIONS, ConfigError, ControllerConf, validate_controller
-from mgmpc.projection import check_assumption3
-from mgmpc.scenario import Scenario
+from mgmpc.config import TRANSCRIPTIONS, ConfigError, ControllerConf
+from mgmpc.mpc.horizon import validate_controller
+from mgmpc.problem.projection import check_assumption3
+from mgmpc.problem.scenario import Scenario
 from mgmpc.search.space import Design
 
 
 def node_segments(design: Design) -> list[int]:
     """The segment whose variables each node k = 0 .. K carries (a boundary node belongs to the
-    earlier segment, as in :class:`mgmpc.horizon.Horizon`)."""
+    earlier segment, as in :class:`mgmpc.mpc.horizon.Horizon`)."""
     nodes = [0]
     for j, seg in enumerate(design):
         nodes += [j] * seg.steps

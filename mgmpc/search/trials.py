@@ -10,7 +10,7 @@ The sweeper (``hydra_plugins/mgmpc_optuna``) writes one task file per Hydra job 
   each run, or the backend's one-line refusal, as a study attribute.
 
 Each design is composed from the job's config with Hydra (the sweep's own overrides and the
-design's, :func:`mgmpc.search.space.design_overrides`) and run by :func:`mgmpc.__main__.run`
+design's, :func:`mgmpc.search.space.design_overrides`) and run by :func:`mgmpc.pipeline.run`
 into ``<sweep>/<design key>``: its own lock, resume check and verified record, as any
 job of a sweep. A trial is told what its record says (:func:`tell_record`), never what the run
 returned, so a trial whose run happened in another process or on another node is told the same.
@@ -32,8 +32,9 @@ import optuna
 from omegaconf import DictConfig, OmegaConf, open_dict
 from optuna.trial import TrialState
 
-from mgmpc.config import ConfigError, SegmentConf, validate
+from mgmpc.config import ConfigError
 from mgmpc.files import write_atomic
+from mgmpc.problem.scenario import build_scenario
 from mgmpc.search import study as st
 from mgmpc.search.objectives import CONSTRAINTS, constraints, objectives
 from mgmpc.search.prune import prune_reason
@@ -62,7 +63,7 @@ def write_task(sweep_dir: Path, num: int, spec: dict) -> None:
 
 
 def read_task(sweep_dir: Path, num: int) -> dict:
-    from mgmpc.records import read_json
+    from mgmpc.store.records import read_json
 
     try:
         spec = read_json(task_path(sweep_dir, num))
@@ -71,19 +72,6 @@ def read_task(sweep_dir: Path, num: int) -> dict:
     if spec.get("kind") not in ("trials", "worker", "global"):
         raise ConfigError(f"search task {num}: {task_path(sweep_dir, num)} is not a task file")
     return spec
-
-
-def validate_base(cfg: DictConfig):
-    """Validate the search's base config (all but the controller's segments, which every design
-    replaces): the scenario, solver, guess, loop; return the built scenario. Checked with one
-    segment of the plant's model, so that the default controller need not fit the scenario."""
-    cfg = copy.deepcopy(cfg)
-    with open_dict(cfg):
-        if "hydra" in cfg:
-            del cfg["hydra"]
-    plant = str(cfg.scenario.plant_model)
-    cfg.controller.segments = [SegmentConf(model=plant, dt=float(cfg.closed_loop.dt), steps=1)]
-    return validate(cfg)
 
 
 def ask_design(study: optuna.Study, space: SearchSpace, scenario, settings: st.Settings,
@@ -158,7 +146,7 @@ class Runner:
     sweep_dir : Path
         The sweep directory (absolute).
     run : callable
-        :func:`mgmpc.__main__.run`.
+        :func:`mgmpc.pipeline.run`.
     overrides : list of str
         The sweep's own overrides (the command line's), applied before a design's.
     """
@@ -194,7 +182,7 @@ class Runner:
             The one-line :class:`ConfigError` that stopped it (e.g. a backend refusing the
             problem), else ``None``.
         """
-        from mgmpc.records import verify_record
+        from mgmpc.store.records import verify_record
 
         overrides = [*design_overrides(design), *extra]
         run_dir = self.sweep_dir / where / design_key(design)
@@ -223,7 +211,7 @@ def run_trial(study: optuna.Study, trial: optuna.Trial, design: Design, runner: 
         except KeyboardInterrupt as exc:
             frozen = study._storage.get_trial(trial._trial_id)
             st.end_interrupted(study, frozen, "its run was interrupted")
-            if str(exc):  # mgmpc.loop.Interrupted: name the run, not the task (as batch mode)
+            if str(exc):  # closed_loop.loop.Interrupted: name the run, not the task (as batch)
                 where = runner.sweep_dir / key
                 print(f"mgmpc: {where}: {exc}; its record is marked incomplete", file=sys.stderr)
             raise KeyboardInterrupt from None
@@ -295,7 +283,7 @@ def work(runner: Runner, settings: st.Settings, index: int) -> int:
     """A worker: ask the study for trials and run them until ``n_trials`` count; return how many
     this worker ran or pruned."""
     study = st.open_study(settings, worker=index)
-    scenario = validate_base(runner.cfg)
+    scenario = build_scenario(runner.cfg.scenario)  # the config was validated by the sweeper
     space = SearchSpace.from_config(settings.space, scenario)
     transcription = str(runner.master.controller.transcription)
     done = 0
