@@ -21,6 +21,7 @@ import pytest
 from conftest import ROOT, local_slurm_env, make_cfg, run_python
 from optuna.trial import TrialState
 
+from mgmpc.config import ConfigError
 from mgmpc.files import HOST
 from mgmpc.mpc.horizon import build_horizon
 from mgmpc.mpc.ocp import build_ocp
@@ -205,6 +206,10 @@ def test_the_first_segment_is_drawn_from_the_plant_models_only(paper):
 
 def test_objectives_and_constraints_of_a_record():
     assert objectives(summary(cost=5000.0, n_vars=76, iters=11.0), "n_vars_iters") == (5000, 836)
+    assert objectives(summary(cost=5000.0), "solve_ms") == (5000, 5.0)
+    assert objectives({**summary(), "func_count_mean": 321.0}, "evaluations")[1] == 321.0
+    with pytest.raises(ConfigError, match="'evaluations' needs a backend that reports"):
+        objectives({**summary(), "solver": "ipopt"}, "evaluations")
     assert objectives({**summary(), "status": "failed"}, "n_vars_iters") is None
     ok = constraints(summary(), reach_tol=0.5, obstacle_tol=1e-6)
     assert all(v <= 0 for v in ok)
@@ -324,6 +329,18 @@ def fake_search(scenario, n: int, seed: int) -> list:
                 "x",
             )
     return [(t.number, t.state, t.params, t.values) for t in study.trials]
+
+
+def test_the_tpe_sampler_takes_the_same_constrained_trials(paper):
+    sampler = st.make_sampler({"name": "tpe", "seed": 1, "n_startup_trials": 3})
+    assert isinstance(sampler, optuna.samplers.TPESampler)
+    study = optuna.create_study(directions=["minimize", "minimize"], sampler=sampler)
+    space = SearchSpace.from_config(SPACE, paper)
+    for _ in range(6):  # past its start-up trials: the multivariate model asks with constraints
+        asked = ask_design(study, space, paper, settings(), "multiple_shooting")
+        if asked is not None:
+            tell_record(study, asked[0], summary(), settings(), 0.5, "x")
+    assert len(study.trials) == 6 and all(t.state != TrialState.RUNNING for t in study.trials)
 
 
 def test_one_worker_with_a_fixed_seed_asks_the_same_trials_twice(paper):
