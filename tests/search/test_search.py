@@ -606,7 +606,6 @@ def test_slurm_array_tasks_share_one_storage(tmp_path):
 
 def test_the_base_config_is_checked_without_its_controller_segments():
     from hydra_plugins.mgmpc_optuna.optuna_sweeper import validate_base
-    from mgmpc.config import ConfigError
 
     cfg = make_cfg()
     cfg.controller.segments[0].model = "fine"  # a model of another scenario
