@@ -30,6 +30,7 @@ from mgmpc.files import (
 )
 from mgmpc.report.bench.common import DEFAULT_JSON
 from mgmpc.report.bench.effort import table1_effort
+from mgmpc.report.search import build_search_report, is_search, search_refusal
 from mgmpc.report.sweep.figures import guess_paths, trajectories
 from mgmpc.report.sweep.readme import bench_note, render_readme
 from mgmpc.report.sweep.scan import Scan, run_config, scan_sweep
@@ -253,9 +254,10 @@ def report_sweep(
     paper_path = paper_path or PAPER_TABLE
     paper = load_paper(paper_path)
     scan = scan_sweep(sweep_dir)
+    search = is_search(sweep_dir)
     target = out
     if reference is not None:
-        why = reference_refusal(scan)
+        why = search_refusal(scan, sweep_dir) if search else reference_refusal(scan)
         if why is None:
             target = reference
         elif strict:
@@ -266,8 +268,10 @@ def report_sweep(
     result: dict = {}
 
     def build(stage: Path) -> dict:
-        result.update(aggregate(scan, stage, paper))
-        if table1_shaped(result["runs"], paper, guess):
+        result.update(aggregate(scan, stage, paper, figures=not search))
+        if search:  # front.csv, front.png, search.md (mgmpc.report.search)
+            result.update(build_search_report(scan, stage, REPO))
+        elif table1_shaped(result["runs"], paper, guess):
             contended = result["meta"]["contended"]
             result.update(build_report(scan, stage, paper_path, guess, contended))
         else:
