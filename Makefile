@@ -22,15 +22,33 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint docs bench bench-compare mutation clean
+.PHONY: install lock reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint docs bench bench-compare mutation clean
 
+## The exact versions and hashes of every package, extras dev, global and docs included
+## (requirements.lock, from the ranges in pyproject.toml): `make reproduce` runs on the same
+## packages everywhere. The project itself goes in editable, without dependencies; pip check then
+## fails on a dependency of pyproject.toml that the lock lacks (run make lock).
+LOCK := requirements.lock
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,global]'
+	$(PY) -m pip install --quiet --require-hashes --no-deps -r $(LOCK)
+	$(PY) -m pip install --quiet --no-deps -e .
+	$(PY) -m pip check
 	touch $(STAMP)
+
+## Regenerate requirements.lock after a change to the dependencies of pyproject.toml, with uv
+## installed for this alone in a temporary directory. Versions already in the lock stay unless
+## asked: make lock LOCK_ARGS=--upgrade (everything) or LOCK_ARGS='--upgrade-package numpy'.
+UV_VERSION ?= 0.13.15
+LOCK_ARGS ?=
+lock:
+	@t=$$(mktemp -d); trap 'rm -rf "$$t"' EXIT; \
+	$(PYTHON) -m venv "$$t" && "$$t/bin/pip" install --quiet "uv==$(UV_VERSION)" && \
+	"$$t/bin/uv" pip compile pyproject.toml --extra dev --extra global --extra docs --universal \
+		--generate-hashes --custom-compile-command 'make lock' --quiet $(LOCK_ARGS) -o $(LOCK)
 
 ## Run every Table I row (all initial-guess strategies, and the globally optimal MPC) and write
 ## reports/ and the README block (the only targets that write them: python -m mgmpc.report alone

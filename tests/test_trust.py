@@ -138,11 +138,12 @@ def test_makefile_targets_quote_every_path(tmp_path):
     evil = work / "runs" / "table1" / "$(touch PWNED)`touch PWNED2`"
     (evil / "0_x").mkdir(parents=True)
     (evil / "0_x" / "run.rrd").write_bytes(b"rrd")
-    (work / "pyproject.toml").write_text("")
     stamp = work / ".venv" / ".installed"
     (work / ".venv" / "bin").mkdir(parents=True)
     stamp.touch()
-    os.utime(work / "pyproject.toml", (0, 0))  # older than the stamp: nothing to install
+    for installed_from in ("pyproject.toml", "requirements.lock"):
+        (work / installed_from).write_text("")
+        os.utime(work / installed_from, (0, 0))  # older than the stamp: nothing to install
     args_log = tmp_path / "rerun.args"
     fake = work / ".venv" / "bin" / "rerun"
     fake.write_text(  # `rerun rrd merge -o OUT FILES...`: log the arguments, write OUT
@@ -168,9 +169,11 @@ def test_make_sweep_narrowed_by_args_never_writes_the_committed_report(tmp_path)
     committed = ROOT / "reports" / "ci_placement"
     before = {p: p.read_bytes() for p in committed.rglob("*") if p.is_file()}
     sweep = tmp_path / "ci"
+    installed = tmp_path / "installed"  # a stamp newer than pyproject.toml and the lock
+    installed.touch()
     proc = subprocess.run(
         ["make", "-s", "sweep", "EXP=ci_placement", f"SWEEP_DIR={sweep}",
-         f"PY={sys.executable}", "STAMP=pyproject.toml",
+         f"PY={sys.executable}", f"STAMP={installed}",
          "ARGS=controller=proposed guess.strategy=shifted closed_loop.steps=3 "
          "controller.segments.1.terminal_set=ci"],
         cwd=ROOT, capture_output=True, text=True, timeout=300,
