@@ -76,14 +76,19 @@ reproduce: $(STAMP)
 	test $$l -eq 0 -a $$s -eq 0 || exit 1; \
 	$(PY) -m mgmpc.report "$$d" --reference reports --readme README.md
 
-## Fast test suite (slow tests and benchmarks skipped). BLAS single-threaded as in `make bench`:
-## the dense backends' (fmincon_like, slsqp) small factorisations ran 10-30x slower with OpenBLAS
-## threads competing for the 2 shared cores.
+## Fast test suite (slow tests and benchmarks skipped) on TEST_JOBS workers (pytest-xdist), a
+## test file to a worker (its module fixtures built once); TEST_JOBS=0 runs in this process.
+## BLAS single-threaded as in `make bench`: the dense backends' (fmincon_like, slsqp) small
+## factorisations ran 10-30x slower with OpenBLAS threads competing for the 2 shared cores.
+TEST_JOBS ?= 2
+TEST_OPTS = -n $(TEST_JOBS) --dist loadfile
 test: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest -q
+	$(BENCH_ENV) $(PY) -m pytest $(TEST_OPTS)
 
+## Every test, the slow ones included (minutes each: end-to-end sweeps, SLURM's when its local
+## cluster is up); for CI on a schedule.
 test-all: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest -q -m ''
+	$(BENCH_ENV) $(PY) -m pytest $(TEST_OPTS) -m ''
 
 ## A single-node SLURM cluster on this machine (scripts/slurm-local; root, installs slurm-wlm and
 ## munge with apt if missing), the tests that sweep through it, and its take-down.
