@@ -1,6 +1,8 @@
 """Compare the records of two sweeps run by run (``python tools/compare_sweeps.py A B``).
 
-Runs are matched by their directory name (job number and subdir). For every pair it compares
+Runs are matched by their directory below the sweep (job number and subdir; a sweep of sweeps
+such as ``make reproduce``'s local/ and global/ is searched whole), or with ``--by hash`` by their
+identity, the config hash, when two sweeps name their runs differently. For every pair it compares
 ``summary.json`` (every key but timings and provenance), ``config.yaml`` byte for byte and the
 columns of ``steps.parquet`` and ``predictions.parquet`` (timing columns apart), and prints how
 many pairs are identical and, for the rest, by how much they differ: the summary keys that
@@ -26,8 +28,14 @@ TIMING_KEYS = {
 TIMING_COLUMNS = ["solve_time_s", "t_wall_total_s"]
 
 
-def _runs(sweep: Path) -> dict[str, Path]:
-    return {p.parent.name: p.parent for p in sorted(Path(sweep).glob("*/summary.json"))}
+def _runs(sweep: Path, by: str = "name") -> dict[str, Path]:
+    """The run directories below ``sweep`` (not the pool of displaced records), keyed by their
+    path below it or by their config hash."""
+    sweep = Path(sweep)
+    found = [p.parent for p in sorted(sweep.rglob("summary.json")) if ".mgmpc" not in p.parts]
+    if by == "hash":
+        return {json.loads((r / "summary.json").read_text())["config_hash"]: r for r in found}
+    return {str(r.relative_to(sweep)): r for r in found}
 
 
 def _summary(run: Path) -> dict:
@@ -52,11 +60,13 @@ def _numeric_diff(a: pd.DataFrame, b: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-def compare(a: Path, b: Path) -> dict:
-    """The comparison of sweeps ``a`` and ``b`` (see the module docstring)."""
-    ra, rb = _runs(a), _runs(b)
+def compare(a: Path, b: Path, by: str = "name") -> dict:
+    """The comparison of sweeps ``a`` and ``b`` (see the module docstring), runs matched ``by``
+    ``"name"`` or ``"hash"``."""
+    ra, rb = _runs(a, by), _runs(b, by)
     common = sorted(set(ra) & set(rb))
     result = {
+        "by": by,
         "runs": (len(ra), len(rb), len(common)),
         "identical": 0,
         "summary_keys": Counter(),
@@ -103,7 +113,7 @@ def compare(a: Path, b: Path) -> dict:
 
 def report(result: dict) -> str:
     na, nb, n = result["runs"]
-    lines = [f"runs: {na} and {nb}, {n} matched by name; identical (timings aside): "
+    lines = [f"runs: {na} and {nb}, {n} matched by {result['by']}; identical (timings aside): "
              f"{result['identical']} of {n}"]  # fmt: skip
     if result["summary_keys"]:
         keys = ", ".join(f"{k} ({c})" for k, c in result["summary_keys"].most_common())
@@ -130,8 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python tools/compare_sweeps.py", description=__doc__)
     ap.add_argument("a", type=Path)
     ap.add_argument("b", type=Path)
+    ap.add_argument("--by", choices=("name", "hash"), default="name", help="how runs are matched")
     args = ap.parse_args(argv)
-    print(report(compare(args.a, args.b)))
+    print(report(compare(args.a, args.b, args.by)))
     return 0
 
 

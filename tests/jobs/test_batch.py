@@ -150,6 +150,13 @@ def test_compare_sweeps_finds_identical_records_and_sizes_a_difference(both, tmp
     assert result["identical"] == 5 and result["summary_keys"] == {"cost": 1}
     assert max(result["cost_abs"]) == pytest.approx(0.5)
     assert "identical (timings aside): 5 of 6" in tool.report(result)
+    # runs named otherwise (another subdir pattern) are matched by their identity
+    renamed = tmp_path / "renamed"
+    shutil.copytree(batch, renamed)
+    for i, run_dir in enumerate(sorted(p for p in renamed.iterdir() if p.name[0].isdigit())):
+        run_dir.rename(renamed / f"run{i}")
+    assert tool.compare(ordinary, renamed)["runs"][2] == 0
+    assert tool.compare(ordinary, renamed, by="hash")["identical"] == 6
 
 
 @pytest.mark.slow
