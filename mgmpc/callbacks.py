@@ -39,7 +39,9 @@ class DirectoryLock(Callback):
     the run directory of a single run, from before Hydra writes anything there.
 
     A second sweep or run into a directory in use is refused with one line
-    (:class:`mgmpc.files.DirLock`, released by the kernel however this process ends).
+    (:class:`mgmpc.files.DirLock`, released by the kernel however this process ends), and so is
+    a run into a directory that holds files mgmpc did not write
+    (:func:`mgmpc.store.resume.check_run_dir`).
     Registered first, so that its ``on_multirun_end`` runs last. Exits the process
     (``SystemExit``): Hydra turns a callback's exception into a warning.
     """
@@ -56,10 +58,14 @@ class DirectoryLock(Callback):
     def _acquire(self, directory: str, what: str) -> Path:
         import sys
 
+        from mgmpc.store.resume import check_run_dir
+
         path = Path(os.path.abspath(directory))
         try:
             if path.exists() and not path.is_dir():
                 raise NotADirectoryError(20, "Not a directory", str(path))
+            if what == "run":  # before the lock file or Hydra's files are written there
+                check_run_dir(path)
             self._lock = DirLock(path, what).acquire()
         except OSError as exc:
             print(f"mgmpc: error: {os_error_line(exc)}", file=sys.stderr)

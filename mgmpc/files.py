@@ -9,9 +9,15 @@
 - :class:`DirLock`: an exclusive ``flock`` on ``<dir>/.mgmpc.lock`` naming its owner. The
   kernel releases it when its process ends in any way, SIGKILL included, so a lock is never
   stale; the owner line only explains a refusal.
-- :func:`read_yaml`: YAML as plain data, for files of run directories (which are data, see the
-  README's threat model): no interpolation is resolved, no tag constructs an object, and aliases
-  (the "billion laughs" expansion) are refused.
+- :func:`read_yaml`, :func:`read_json`: YAML and JSON as plain data, for files of run directories
+  (which are data, see docs/faults.md's threat model): no interpolation is resolved, no tag
+  constructs an object, aliases (the "billion laughs" expansion) are refused, and a file larger
+  than :data:`MAX_DATA_BYTES` or nested deeper than :data:`MAX_DEPTH` is refused with one line.
+- :func:`write_owned`: how mgmpc writes the files of a run directory. The file's name and SHA-256
+  go into the directory's ledger (:data:`LEDGER`) *before* the file appears under its name, so
+  every file mgmpc wrote there is listed, also when the process is killed in between; an existing
+  file that the ledger does not list is never replaced (:class:`NotOwnedError`). mgmpc removes or
+  replaces a file of a run directory only if the ledger lists it (:func:`owned`).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import errno
 import fcntl
 import hashlib
 import itertools
+import json
 import os
 import re
 import shutil
@@ -30,10 +37,16 @@ from typing import Any
 
 import yaml
 
+# Limits of the data files mgmpc reads (records, indexes, ledgers, configs of runs): a summary is
+# a few kB with 4 levels of nesting; anything far beyond that is not one of mgmpc's files
+MAX_DATA_BYTES = 16 * 2**20
+MAX_DEPTH = 64
+LEDGER = ".mgmpc-files.json"  # in a run directory: name -> SHA-256 of every file mgmpc wrote there
+
 HOST = socket.gethostname()
 _HOST_TAG = HOST.split(".", 1)[0] or "host"
 # .<final name>.<host>.<pid>.<counter>.tmp; the host keeps processes of a shared file system apart
-_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<host>[^.]+)\.(?P<pid>\d+)\.\d+\.tmp$")
+TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?P<host>[^.]+)\.(?P<pid>\d+)\.\d+\.tmp$")
 _counter = itertools.count()
 
 
@@ -96,6 +109,183 @@ def write_atomic(path: Path, data: bytes, durable: bool = True) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+class NotOwnedError(FileExistsError):
+    """A file that mgmpc would remove or replace is not one it wrote; one line naming it."""
+
+
+def read_limited(path: Path, max_bytes: int = MAX_DATA_BYTES) -> bytes:
+    """The bytes of ``path``; ``ValueError`` if it holds more than ``max_bytes``."""
+    with open(path, "rb") as fh:
+        data = fh.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise ValueError(f"larger than {max_bytes} bytes")
+    return data
+
+
+def check_depth(data: Any, max_depth: int = MAX_DEPTH) -> Any:
+    """``data`` (parsed JSON or YAML) if it nests at most ``max_depth`` levels, else
+    ``ValueError``. Iterative: a hostile file must not exhaust the interpreter's stack."""
+    stack = [(data, 1)] if isinstance(data, dict | list) else []
+    while stack:
+        node, depth = stack.pop()
+        for child in node.values() if isinstance(node, dict) else node:
+            if isinstance(child, dict | list):
+                if depth + 1 > max_depth:
+                    raise ValueError(f"nested deeper than {max_depth} levels")
+                stack.append((child, depth + 1))
+    return data
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"not strict JSON ({name})")
+
+
+def parse_json(text: str | bytes, max_depth: int = MAX_DEPTH) -> Any:
+    """Strict JSON (``NaN``/``Infinity`` refused like any other syntax error) nested at most
+    ``max_depth`` levels; ``ValueError`` otherwise."""
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except RecursionError:  # the C parser's own guard, far below the stack's end
+        raise ValueError(f"nested deeper than {max_depth} levels") from None
+    return check_depth(data, max_depth)
+
+
+def read_json(path: Path, max_bytes: int = MAX_DATA_BYTES) -> Any:
+    """A strict-JSON file of at most ``max_bytes`` (:func:`parse_json`).
+
+    Raises
+    ------
+    OSError
+        Unreadable.
+    ValueError
+        Too large, too deep, not UTF-8 or not strict JSON.
+    """
+    try:
+        text = read_limited(path, max_bytes).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"not UTF-8 ({exc.reason})") from None
+    return parse_json(text)
+
+
+def ledger(directory: Path) -> dict[str, str]:
+    """The ledger of ``directory``: name -> SHA-256 of every file :func:`write_owned` wrote
+    there (``{}`` without one).
+
+    Raises
+    ------
+    NotOwnedError
+        If the ledger file is not one mgmpc wrote (unreadable, not a mapping of names).
+    """
+    path = Path(directory) / LEDGER
+    try:
+        data = read_json(path)
+    except FileNotFoundError:
+        return {}
+    except (OSError, ValueError) as exc:
+        raise NotOwnedError(errno.EEXIST, f"not a ledger of mgmpc ({exc})", str(path)) from None
+    files = data.get("files") if isinstance(data, dict) else None
+    if not isinstance(files, dict) or not all(
+        isinstance(k, str) and "/" not in k and isinstance(v, str) for k, v in files.items()
+    ):
+        raise NotOwnedError(errno.EEXIST, "not a ledger of mgmpc", str(path))
+    return files
+
+
+def _write_ledger(directory: Path, files: dict[str, str]) -> None:
+    path = Path(directory) / LEDGER
+    if not files:
+        path.unlink(missing_ok=True)
+        return
+    # left to the OS to flush, like the record's files it lists (summary.json's fsync of the
+    # directory carries it to disk with them)
+    write_atomic(path, json.dumps({"files": files}, indent=1, sort_keys=True).encode(), False)
+
+
+def adopt(directory: Path, proven: dict[str, str]) -> dict[str, str]:
+    """Add files of ``directory`` that mgmpc provably wrote before it kept ledgers (name ->
+    SHA-256, e.g. as a record's checksummed ``summary.json`` lists them) to its ledger; return
+    the ledger."""
+    files = {**ledger(directory), **proven}
+    _write_ledger(directory, files)
+    return files
+
+
+def owned(directory: Path, name: str) -> bool:
+    """Whether mgmpc wrote the file ``name`` of ``directory`` (its ledger lists it)."""
+    return name in ledger(directory)
+
+
+def write_owned(path: Path, data: bytes, durable: bool = True) -> str:
+    """:func:`write_atomic` for a file of a run directory, listed in the directory's ledger
+    before it appears; return its SHA-256.
+
+    Raises
+    ------
+    NotOwnedError
+        If ``path`` exists and mgmpc did not write it (nothing is written then).
+    OSError
+        As :func:`write_atomic`.
+    """
+    path = Path(path)
+    files = ledger(path.parent)
+    if path.name not in files and (path.exists() or path.is_symlink()):
+        raise NotOwnedError(
+            errno.EEXIST, "exists and was not written by mgmpc: not replaced", str(path)
+        )
+    sha = hashlib.sha256(data).hexdigest()
+    if files.get(path.name) != sha:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _write_ledger(path.parent, {**files, path.name: sha})
+    write_atomic(path, data, durable)
+    return sha
+
+
+def remove_owned(directory: Path, names: list[str]) -> None:
+    """Remove the files ``names`` of ``directory``, each of which its ledger must list.
+
+    Raises
+    ------
+    NotOwnedError
+        Before removing anything, if a file exists that the ledger does not list.
+    """
+    directory = Path(directory)
+    files = ledger(directory)
+    foreign = [n for n in names if n not in files and (directory / n).exists()]
+    if foreign:
+        raise NotOwnedError(
+            errno.EEXIST, "not written by mgmpc: not removed", str(directory / foreign[0])
+        )
+    for name in names:
+        (directory / name).unlink(missing_ok=True)
+    _write_ledger(directory, {k: v for k, v in files.items() if k not in names})
+
+
+def move_owned(src: Path, dst: Path, names: list[str]) -> None:
+    """Move the files ``names`` from ``src`` to ``dst`` (renames, in the order given), the
+    ledgers with them: ``dst``'s lists each file before it arrives, ``src``'s lets go after.
+
+    Raises
+    ------
+    NotOwnedError
+        Before moving anything, if ``src``'s ledger does not list a file of ``names`` that
+        exists, or a file of ``names`` exists in ``dst`` that ``dst``'s ledger does not list.
+    """
+    src, dst = Path(src), Path(dst)
+    dst.mkdir(parents=True, exist_ok=True)
+    theirs, ours = ledger(src), ledger(dst)
+    present = [n for n in names if (src / n).exists()]
+    for directory, files in ((src, theirs), (dst, ours)):
+        foreign = [n for n in present if n not in files and (directory / n).exists()]
+        if foreign:
+            raise NotOwnedError(
+                errno.EEXIST, "not written by mgmpc: not moved", str(directory / foreign[0])
+            )
+    _write_ledger(dst, {**ours, **{n: theirs[n] for n in present}})
+    for name in present:
+        os.replace(src / name, dst / name)
+    _write_ledger(src, {k: v for k, v in theirs.items() if k not in present})
+
+
 def sha256_file(path: Path) -> str:
     """SHA-256 (hex) of a file's contents."""
     h = hashlib.sha256()
@@ -123,7 +313,7 @@ def remove_dead_temporaries(directory: Path) -> list[str]:
     """
     removed = []
     for p in Path(directory).glob(".*.tmp"):
-        m = _TEMPORARY.match(p.name)
+        m = TEMPORARY.match(p.name)
         if m is None or m["host"] != _HOST_TAG:
             continue
         if int(m["pid"]) != os.getpid() and not _alive(int(m["pid"])):
@@ -255,15 +445,23 @@ def read_yaml(path: Path) -> Any:
     OSError, yaml.YAMLError
         Unreadable or not plain YAML.
     """
-    text = Path(path).read_text(encoding="utf-8")
+    try:
+        text = read_limited(path).decode("utf-8")
+        return check_depth(_parse_yaml(text))
+    except RecursionError:  # the composer and constructor recurse per level
+        raise yaml.YAMLError(f"{path}: nested deeper than {MAX_DEPTH} levels") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise yaml.YAMLError(f"{path}: {exc}") from None
+
+
+def _parse_yaml(text: str) -> Any:
     if _FAST is not None:
         try:
             if not any(isinstance(e, yaml.AliasEvent) for e in yaml.parse(text, Loader=_FAST)):
                 return yaml.load(text, Loader=_FAST)
         except yaml.YAMLError:
             pass
-    with open(path, encoding="utf-8") as fh:
-        return yaml.load(fh, Loader=_PlainLoader)
+    return yaml.load(text, Loader=_PlainLoader)
 
 
 def os_error_line(exc: OSError) -> str:
@@ -271,6 +469,8 @@ def os_error_line(exc: OSError) -> str:
     if exc.filename is None:
         return exc.strerror or str(exc)
     name = str(exc.filename) + (f" -> {exc.filename2}" if exc.filename2 else "")
+    if isinstance(exc, NotOwnedError):
+        return f"{name}: {exc.strerror}"
     if exc.errno == errno.EEXIST and not Path(exc.filename).is_dir():  # mkdir of a file's path
         return f"{name}: Not a directory (a file of that name exists)"
     return f"{name}: {exc.strerror or exc}"

@@ -18,7 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import resign, run_python
+from conftest import ROOT, resign, run_python
 
 from mgmpc.files import DirLock
 
@@ -301,6 +301,11 @@ def _fs_case(cid: str, d: Path, stack: contextlib.ExitStack):
         _hold(d, "sweep", stack)
         args = ["-m", *fast, f"hydra.sweep.dir={d}"]
         return args, f"{d}: sweep directory in use by another process", None
+    if cid == "run-dir-not-mgmpcs":  # hydra.run.dir=conf once replaced conf/config.yaml
+        d.mkdir()
+        shutil.copy(ROOT / "conf" / "config.yaml", d / "config.yaml")
+        args = [*fast, f"hydra.run.dir={d}"]
+        return args, f"{d}: not a run directory of mgmpc: it holds config.yaml, which", None
     if cid == "subdir-outside-sweep":
         args = ["-m", *fast, f"hydra.sweep.dir={d}", "hydra.sweep.subdir=../elsewhere"]
         return args, "hydra.sweep.subdir: '../elsewhere' must name a directory inside", None
@@ -317,6 +322,7 @@ FS_CASES = [
     "run-dir-in-use",
     "sweep-dir-in-use",
     "subdir-outside-sweep",
+    "run-dir-not-mgmpcs",
 ]
 
 
@@ -380,6 +386,9 @@ def test_bad_environment(fs_outcomes, cid):
     assert proc.stderr.startswith("mgmpc: error: ")
     if d.is_dir():
         assert not list(d.rglob("summary.json")) and not list(d.rglob(".*.tmp"))
+    if cid == "run-dir-not-mgmpcs":  # left as it was: not even Hydra's files or a lock
+        assert [p.name for p in d.iterdir()] == ["config.yaml"]
+        assert (d / "config.yaml").read_bytes() == (ROOT / "conf" / "config.yaml").read_bytes()
 
 
 def test_full_error_restores_hydras_traceback(tmp_path):
@@ -575,8 +584,6 @@ def test_the_docs_state_the_number_of_cases():
     """docs/faults.md ("Bad input, faults and interruptions") says how many bad inputs this file
     checks; a case added or removed here without it makes the page untrue."""
     import re
-
-    from conftest import ROOT
 
     ids = [c[0] for c in RUN_CASES] + FS_CASES + [c[0] for c in REPORT_CASES] + DAMAGE_IDS
     ids += REPORT_ENV_CASES

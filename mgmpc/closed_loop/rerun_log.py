@@ -9,7 +9,7 @@ to :meth:`RunLog.on_step` *after* the timed solve, so logging never counts in so
 steps as columns (``send_columns``), a few calls per run instead of several per step.
 
 The stream is encoded in memory and written by :meth:`RunLog.finish` with
-:func:`mgmpc.files.write_atomic`: ``run.rrd`` appears only once it is whole (flushed by the OS:
+:func:`mgmpc.files.write_owned`: ``run.rrd`` appears only once it is whole (flushed by the OS:
 the record's ``summary.json`` holds its checksum), a full disk raises instead of leaving a
 truncated file, and a run that crashes leaves no file at all.
 
@@ -42,7 +42,7 @@ from omegaconf import DictConfig, OmegaConf
 from mgmpc.closed_loop.loop import StepRecord
 from mgmpc.closed_loop.metrics import stage_costs
 from mgmpc.config import config_hash
-from mgmpc.files import write_atomic
+from mgmpc.files import write_owned
 from mgmpc.mpc.horizon import Horizon
 from mgmpc.problem.scenario import Scenario
 
@@ -528,5 +528,5 @@ class RunLog:
         self.rec.disconnect()
         self._finalizer.detach()
         # left to the OS to flush, like the record's other files: summary.json's checksums
-        self.sha256 = write_atomic(self.path, data or b"", durable=False)
+        self.sha256 = write_owned(self.path, data or b"", durable=False)
         return self.path

@@ -34,7 +34,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from mgmpc.config import REPO
-from mgmpc.files import sha256_file, write_atomic
+from mgmpc.files import parse_json, sha256_file, write_atomic, write_owned
+from mgmpc.files import read_json as read_data
 
 SUMMARY = "summary.json"
 STEPS = "steps.parquet"
@@ -52,13 +53,10 @@ def dumps(data: dict) -> str:
     return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"not strict JSON ({name})")
-
-
 def loads(text: str):
-    """Parse strict JSON: ``NaN``/``Infinity`` are refused like any other syntax error."""
-    return json.loads(text, parse_constant=_reject_constant)
+    """Parse strict JSON: ``NaN``/``Infinity`` are refused like any other syntax error, and so
+    is nesting deeper than :data:`mgmpc.files.MAX_DEPTH` (``ValueError``)."""
+    return parse_json(text)
 
 
 def write_json(path: Path, data: dict) -> str:
@@ -70,9 +68,14 @@ def write_parquet(path: Path, df: pd.DataFrame, schema=None, durable: bool = Tru
     """Write ``df`` as Parquet atomically (durably unless ``durable=False``, see
     :func:`mgmpc.files.write_atomic`); return its SHA-256. ``schema`` (a ``pyarrow.Schema``)
     fixes column types that inference cannot (a column of empty lists)."""
+    return write_atomic(Path(path), parquet_bytes(df, schema), durable)
+
+
+def parquet_bytes(df: pd.DataFrame, schema=None) -> bytes:
+    """``df`` as a Parquet file's bytes."""
     buf = io.BytesIO()
     df.to_parquet(buf, index=False, schema=schema)
-    return write_atomic(Path(path), buf.getvalue(), durable)
+    return buf.getvalue()
 
 
 def finite(data):
@@ -172,7 +175,8 @@ def provenance() -> dict:
     }
 
 
-def _self_checksum(data: dict) -> str:
+def self_checksum(data: dict) -> str:
+    """The checksum ``summary.json`` holds of the rest of its content."""
     body = {k: v for k, v in data.items() if k != "checksum"}
     return hashlib.sha256(json.dumps(body, sort_keys=True, allow_nan=False).encode()).hexdigest()
 
@@ -190,8 +194,8 @@ def write_summary(run_dir: Path, data: dict, files: dict[str, str]) -> dict:
         name: {"sha256": sha, "bytes": (run_dir / name).stat().st_size}
         for name, sha in files.items()
     }
-    data["checksum"] = _self_checksum(data)
-    write_json(run_dir / SUMMARY, data)
+    data["checksum"] = self_checksum(data)
+    write_owned(run_dir / SUMMARY, dumps(data).encode())
     return data
 
 
@@ -212,21 +216,21 @@ def write_run(
     """
     run_dir = Path(run_dir)
     # not flushed one by one: summary.json's fsync (and its checksums) is the commit point
-    files = {CONFIG: write_atomic(run_dir / CONFIG, config_text.encode(), durable=False)}
-    if steps is not None:
-        files[STEPS] = write_parquet(run_dir / STEPS, steps, durable=False)
-    if predictions is not None:
-        files[PREDICTIONS] = write_parquet(run_dir / PREDICTIONS, predictions, durable=False)
+    files = {CONFIG: write_owned(run_dir / CONFIG, config_text.encode(), durable=False)}
+    for name, frame in ((STEPS, steps), (PREDICTIONS, predictions)):
+        if frame is not None:
+            files[name] = write_owned(run_dir / name, parquet_bytes(frame), durable=False)
     for name, sha in (extra or {}).items():
         files[name] = sha or sha256_file(run_dir / name)
     return write_summary(run_dir, {**summary, "complete": complete}, files)
 
 
 def read_json(path: Path) -> dict:
-    """A strict-JSON object; ``ValueError`` naming the file otherwise."""
+    """A strict-JSON object (at most :data:`mgmpc.files.MAX_DATA_BYTES`, nested at most
+    :data:`mgmpc.files.MAX_DEPTH` levels); ``ValueError`` naming the file otherwise."""
     try:
-        data = loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        data = read_data(path)
+    except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: unreadable ({exc})") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: not a JSON object")
@@ -251,7 +255,7 @@ def verify_record(run_dir: Path) -> tuple[dict | None, str | None]:
     files = data.get("files")
     if not isinstance(files, dict) or "checksum" not in data:
         return None, "no checksums (written by an older mgmpc)"
-    if data["checksum"] != _self_checksum(data):
+    if data["checksum"] != self_checksum(data):
         return None, f"{SUMMARY} was changed after it was written (checksum)"
     needed = {CONFIG} | ({STEPS, PREDICTIONS} if data.get("status") != "rejected" else set())
     for name in sorted(needed | set(files)):

@@ -12,11 +12,17 @@ record is written, then:
    sweep's parameters were given in another order, or ``hydra.sweep.subdir`` names several jobs
    alike): that record is moved, not deleted, into the sweep's pool
    ``<sweep>/.mgmpc/pool/<identity>/``, where the job it belongs to finds it;
-3. anything else there (a run killed mid-way, a damaged record, a record of another code
-   version) is removed with a log line naming why, as are temporaries of processes of this host
-   that no longer run; temporaries of live processes are never touched;
+3. anything else of mgmpc's there (a run killed mid-way, a damaged record, a record of another
+   code version) is removed with a log line naming why, as are temporaries of processes of this
+   host that no longer run; temporaries of live processes are never touched;
 4. in a sweep, a verified record of its identity elsewhere in the sweep (the pool, or another
    run directory whose lock is free) is moved into its directory and returned.
+
+Before any of this, :func:`check_run_dir` refuses a directory that holds anything but Hydra's
+files (``.hydra/``, the job log), mgmpc's locks and temporaries, and record files that mgmpc
+provably wrote: listed in the directory's ledger (:func:`mgmpc.files.write_owned`), or, for a
+record of an mgmpc without ledgers, listed with their SHA-256 in a ``summary.json`` whose own
+checksum holds. So a run never removes, moves or replaces a file it cannot prove it wrote.
 
 Steps 2 and 4 run one job at a time (the sweep's index lock) over the index
 ``<sweep>/.mgmpc/index.json`` (identity -> directory) that the launching process builds when
@@ -27,6 +33,7 @@ run for the report to count.
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import json
@@ -37,8 +44,27 @@ from importlib import metadata
 from pathlib import Path
 
 from mgmpc.config import REPO
-from mgmpc.files import DirLock, remove_dead_temporaries, write_atomic
-from mgmpc.store.records import RECORD_FILES, SUMMARY, loads, verify_record
+from mgmpc.files import (
+    LEDGER,
+    TEMPORARY,
+    DirLock,
+    NotOwnedError,
+    adopt,
+    ledger,
+    move_owned,
+    remove_dead_temporaries,
+    remove_owned,
+    sha256_file,
+    write_atomic,
+)
+from mgmpc.store.records import (
+    RECORD_FILES,
+    SUMMARY,
+    loads,
+    read_json,
+    self_checksum,
+    verify_record,
+)
 
 log = logging.getLogger("mgmpc")
 
@@ -114,20 +140,94 @@ def _read_index(sweep_dir: Path) -> dict[str, str]:
     return data if isinstance(data, dict) else build_index(sweep_dir)
 
 
+def _adopt_unlisted(run_dir: Path) -> dict[str, str]:
+    """The ledger of ``run_dir``, with the files of a record written before ledgers existed
+    added: those that its ``summary.json`` lists with their SHA-256 (and itself), if that
+    summary's own checksum holds."""
+    files = ledger(run_dir)
+    unlisted = [n for n in RECORD_FILES if n not in files and (run_dir / n).is_file()]
+    if not unlisted or SUMMARY not in unlisted:
+        return files
+    try:
+        data = read_json(run_dir / SUMMARY)
+    except ValueError:
+        return files
+    listed = data.get("files")
+    if not isinstance(listed, dict) or data.get("checksum") != self_checksum(data):
+        return files
+    proven = {SUMMARY: sha256_file(run_dir / SUMMARY)}
+    for name in unlisted:
+        entry = listed.get(name)
+        if isinstance(entry, dict) and entry.get("sha256") == sha256_file(run_dir / name):
+            proven[name] = entry["sha256"]
+    return adopt(run_dir, proven)
+
+
+def foreign_entries(run_dir: Path) -> list[str]:
+    """What in ``run_dir`` is neither Hydra's (``.hydra/``, a job log ``*.log``), nor mgmpc's
+    lock files, ledger and temporaries, nor a record file that mgmpc provably wrote (sorted;
+    directories end with ``/``)."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        return []
+    try:
+        files, mine = _adopt_unlisted(run_dir), True
+    except NotOwnedError:  # a file named like the ledger that is not one
+        files, mine = {}, False
+    return [
+        entry.name + ("/" if entry.is_dir() else "")
+        for entry in sorted(run_dir.iterdir())
+        if not _expected(entry, files, mine)
+    ]
+
+
+def _expected(entry: Path, files: dict[str, str], ledger_is_mine: bool) -> bool:
+    """Whether ``entry`` belongs in a run directory (see :func:`foreign_entries`)."""
+    name = entry.name
+    if entry.is_symlink():
+        return False
+    if entry.is_dir():
+        return name == ".hydra"
+    return (
+        name.endswith(".log")
+        or (name.startswith(".mgmpc-") and name.endswith(".lock"))
+        or (name == LEDGER and ledger_is_mine)
+        or TEMPORARY.match(name) is not None
+        or (name in RECORD_FILES and name in files)
+    )
+
+
+def check_run_dir(run_dir: Path) -> None:
+    """Refuse a run directory that holds anything mgmpc did not write (:func:`foreign_entries`).
+
+    Raises
+    ------
+    NotOwnedError
+        One line naming the directory and what it holds, before anything is written there.
+    """
+    foreign = foreign_entries(run_dir)
+    if foreign:
+        more = f" and {len(foreign) - 5} more" if len(foreign) > 5 else ""
+        raise NotOwnedError(
+            errno.EEXIST,
+            f"not a run directory of mgmpc: it holds {', '.join(foreign[:5])}{more}, which "
+            "mgmpc did not write (a run never replaces or removes them); choose an empty "
+            "directory or one of mgmpc's",
+            str(run_dir),
+        )
+
+
 def _move_record(src: Path, dst: Path) -> None:
     """Move the record files from ``src`` to ``dst``, ``summary.json`` last (renames)."""
-    dst.mkdir(parents=True, exist_ok=True)
-    for name in RECORD_FILES:  # SUMMARY is the last entry
-        if (src / name).exists():
-            os.replace(src / name, dst / name)
+    _adopt_unlisted(src)
+    move_owned(src, dst, list(RECORD_FILES))  # SUMMARY is the last entry
 
 
 def _clear(run_dir: Path, why: str | None) -> None:
     present = [name for name in RECORD_FILES if (run_dir / name).exists()]
     if present:
         log.warning("%s: rerunning (%s); removing %s", run_dir, why or "no summary", present)
-        for name in present:
-            (run_dir / name).unlink(missing_ok=True)
+        remove_owned(run_dir, present)
     stale = remove_dead_temporaries(run_dir)
     if stale:
         log.warning("%s: removed temporaries of processes that no longer run: %s", run_dir, stale)
@@ -151,6 +251,7 @@ def completed(
         The sweep the job belongs to: its other records are searched and its pool used.
     """
     run_dir = Path(run_dir)
+    check_run_dir(run_dir)
     own, problem = verify_record(run_dir)
     if own is not None:
         if own.get("config_hash") == config_hash and own.get("code_version") == version:

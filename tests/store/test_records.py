@@ -164,7 +164,7 @@ def test_a_run_that_hits_a_full_disk_leaves_no_complete_looking_record(tmp_path,
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, data, *args, **kw)
 
-    monkeypatch.setattr("mgmpc.store.records.write_atomic", full)
+    monkeypatch.setattr(files, "write_atomic", full)
     with pytest.raises(OSError):
         run(make_cfg(*FAST), tmp_path)
     assert not (tmp_path / SUMMARY).exists() and not (tmp_path / PREDICTIONS).exists()
@@ -277,14 +277,14 @@ def test_strict_json_text_and_its_refusals():
 
 
 def test_summary_checksum_ignores_key_order_and_itself_and_refuses_non_finite_values():
-    from mgmpc.store.records import _self_checksum
+    from mgmpc.store.records import self_checksum
 
-    a = _self_checksum({"cost": 1.5, "n_steps": 3})
-    assert a == _self_checksum({"n_steps": 3, "cost": 1.5})
-    assert a == _self_checksum({"n_steps": 3, "cost": 1.5, "checksum": "anything"})
-    assert a != _self_checksum({"n_steps": 3, "cost": 1.25})
+    a = self_checksum({"cost": 1.5, "n_steps": 3})
+    assert a == self_checksum({"n_steps": 3, "cost": 1.5})
+    assert a == self_checksum({"n_steps": 3, "cost": 1.5, "checksum": "anything"})
+    assert a != self_checksum({"n_steps": 3, "cost": 1.25})
     with pytest.raises(ValueError):
-        _self_checksum({"cost": float("nan")})
+        self_checksum({"cost": float("nan")})
 
 
 def test_summary_line_of_a_failed_and_a_rejected_run(tmp_path):
@@ -351,11 +351,10 @@ def _hand_record(d, status="ok", frames=True, complete=True):
 
 def test_verify_record_says_what_is_wrong_in_one_phrase(tmp_path):
     d = tmp_path / "r"
-    d.mkdir()
-    (d / SUMMARY).write_text("{broken")
-    assert verify_record(d)[1].startswith("summary.json unreadable (Expecting property name")
     _hand_record(d, status="interrupted", complete=False)
     assert verify_record(d) == (None, "incomplete (interrupted)")
+    (d / SUMMARY).write_text("{broken")  # damaged after mgmpc wrote it
+    assert verify_record(d)[1].startswith("summary.json unreadable (Expecting property name")
     (d / SUMMARY).write_text('{"complete": false}')
     assert verify_record(d) == (None, "incomplete (unknown)")
     older = "no checksums (written by an older mgmpc)"

@@ -7,13 +7,14 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 import subprocess
 import sys
 
 import pandas as pd
 import pytest
 
-from mgmpc.files import DirLock
+from mgmpc.files import LEDGER, DirLock, NotOwnedError, write_owned
 from mgmpc.store.records import STEPS, SUMMARY, write_run
 from mgmpc.store.resume import ENV, STATE, build_index, code_version, completed, identity_key, kept
 
@@ -246,7 +247,7 @@ def test_what_is_removed_before_a_job_reruns_is_logged_with_why(tmp_path, caplog
         messages(caplog)
     )
     assert not stale.exists()
-    (run / "config.yaml").write_text("a: 1\n")  # a run killed before its summary
+    write_owned(run / "config.yaml", b"a: 1\n")  # a run killed before its summary
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="mgmpc"):
         assert completed(run, "h1", V) is None
@@ -259,3 +260,71 @@ def test_a_record_moved_to_the_pool_is_logged(tmp_path, caplog):
         completed(tmp_path / "0", "h1", V, tmp_path)
     pool = tmp_path / STATE / "pool" / identity_key("h2", V)
     assert f"{tmp_path / '0'}: record of config h2 moved to {pool}" in messages(caplog)
+
+
+def test_a_directory_holding_files_mgmpc_did_not_write_is_refused_and_left_alone(tmp_path):
+    """A run never removes, moves or replaces a file it cannot prove it wrote (``hydra.run.dir=
+    conf`` once replaced the project's conf/config.yaml): the directory is refused, in one
+    line naming what it holds, and nothing in it changes."""
+    run = tmp_path / "conf"
+    run.mkdir()
+    (run / "config.yaml").write_text("defaults: [precious]\n")
+    (run / SUMMARY).write_text("{}")
+    (run / "notes.txt").write_text("mine")
+    (run / "controller").mkdir()
+    before = {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()}
+    for sweep in (None, tmp_path):
+        with pytest.raises(NotOwnedError) as refused:
+            completed(run, "h1", V, sweep)
+        assert str(refused.value).count("\n") == 0
+        assert (
+            "it holds config.yaml, controller/, notes.txt, summary.json, which mgmpc did not"
+            in (str(refused.value))
+        )
+    assert {p.name: p.read_bytes() for p in run.iterdir() if p.is_file()} == before
+    with pytest.raises(NotOwnedError, match="was not written by mgmpc: not replaced"):
+        write_run(run, {"status": "ok"}, "a: 1\n")
+    assert (run / "config.yaml").read_text() == "defaults: [precious]\n"
+
+
+def test_hydras_files_and_mgmpcs_own_are_what_a_run_directory_may_hold(tmp_path):
+    run = tmp_path / "run"
+    record(run, "h1", version="v0")
+    (run / ".hydra").mkdir()
+    (run / ".hydra" / "config.yaml").write_text("anything: 1\n")  # Hydra's, never looked into
+    (run / "__main__.log").write_text("log")
+    DirLock(run, "run").acquire().release()
+    assert completed(run, "h1", V) is None  # another code version: removed, run again
+    assert sorted(p.name for p in run.iterdir()) == [".hydra", ".mgmpc-run.lock", "__main__.log"]
+
+
+def test_a_damaged_file_of_mgmpcs_own_is_still_its_own(tmp_path):
+    """The ledger lists every name mgmpc wrote before the file appeared, so a file that a
+    crash tore or a process killed mid-record left is removed and the run done again (resume's
+    documented behaviour); a file of another name, or a ledger that is not one, is not."""
+    run = tmp_path / "run"
+    record(run, "h1")
+    (run / STEPS).write_bytes(b"torn")
+    assert completed(run, "h1", V) is None and not (run / STEPS).exists()
+    (run / "steps.parquet.bak").write_bytes(b"mine")
+    with pytest.raises(NotOwnedError, match=re.escape("holds steps.parquet.bak, which")):
+        completed(run, "h1", V)
+    (run / "steps.parquet.bak").unlink()
+    record(run, "h1")
+    (run / LEDGER).write_text("[" * 100_000)  # hostile: neither a ledger nor a RecursionError
+    with pytest.raises(NotOwnedError, match=re.escape(f"it holds {LEDGER}, config.yaml, pred")):
+        completed(run, "h1", V)
+
+
+def test_a_record_of_an_mgmpc_without_ledgers_is_proven_by_its_checksums(tmp_path):
+    run = tmp_path / "run"
+    record(run, "h1", version="v0")
+    (run / LEDGER).unlink()  # as an mgmpc before ledgers wrote it
+    assert completed(run, "h1", V) is None  # another code version: proven, removed
+    assert not (run / SUMMARY).exists() and not (run / STEPS).exists()
+    record(run, "h1")
+    (run / LEDGER).unlink()
+    text = (run / SUMMARY).read_text()
+    (run / SUMMARY).write_text(text.replace('"cost": 1.0', '"cost": 2.0'))  # checksum fails
+    with pytest.raises(NotOwnedError, match=re.escape("it holds config.yaml, predictions.parquet")):
+        completed(run, "h1", V)
