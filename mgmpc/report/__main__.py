@@ -5,7 +5,9 @@ committed reference instead (``make reproduce``/``make report``: ``reports/``, w
 README.md`` for the README's block), and only for a whole, unchanged preset whose every run is
 verified (:func:`reference_refusal`). Every report is built in a staging directory inside its
 destination and moved into place file by file once it is whole, so a failure leaves the previous
-report as it was; files of the previous report that this one does not write are removed.
+report as it was; files of the previous report that this one does not write are removed. A report
+replaces or removes only files that an earlier report wrote (its ``report.json`` lists them): a
+destination holding another file of a name the report writes is refused before anything moves.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from mgmpc.config import CONF, PAPER_SCENARIO, PAPER_TABLE, REPO, register_confi
 from mgmpc.files import (
     DirLock,
     os_error_line,
+    read_json,
     remove_dead_temporaries,
     temporary_path,
     write_atomic,
@@ -48,7 +51,7 @@ from mgmpc.report.sweep.tables import (
     with_bench_effort,
 )
 from mgmpc.report.sweep.verdict import render as render_verdict
-from mgmpc.store.records import dumps, loads
+from mgmpc.store.records import dumps
 
 log = logging.getLogger("mgmpc.report")
 
@@ -97,6 +100,12 @@ def publish(out: Path, build: Callable[[Path], dict]) -> dict:
             record = build(stage)
             files = sorted(p.name for p in stage.iterdir() if p.is_file())
             old = _previous_files(out)
+            foreign = [n for n in [*files, "report.json"] if n not in old and (out / n).exists()]
+            if foreign:
+                raise ReportError(
+                    f"{out}: holds {', '.join(foreign)}, which no earlier report wrote there "
+                    "(report.json does not list it): not replaced; choose another --out"
+                )
             write_atomic(stage / "report.json", dumps({**record, "files": files}).encode())
             for name in [*files, "report.json"]:
                 os.replace(stage / name, out / name)
@@ -110,11 +119,15 @@ def publish(out: Path, build: Callable[[Path], dict]) -> dict:
 
 
 def _previous_files(out: Path) -> list[str]:
+    """The files of the report in ``out`` (its ``report.json`` among them), ``[]`` for none."""
     try:
-        files = loads((out / "report.json").read_text()).get("files", [])
+        files = read_json(out / "report.json").get("files", [])
     except (OSError, ValueError, AttributeError):
         return []
-    return [f for f in files if isinstance(f, str) and "/" not in f and not f.startswith(".")]
+    if not isinstance(files, list):
+        return []
+    names = [f for f in files if isinstance(f, str) and "/" not in f and not f.startswith(".")]
+    return [*names, "report.json"]
 
 
 def reference_refusal(scan: Scan) -> str | None:

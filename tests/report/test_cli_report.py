@@ -284,3 +284,27 @@ def test_every_segment_of_a_long_horizon_is_listed():
         }
     }
     assert _segments(cfg) == ["detailed:10×0.2", "coarse:3×0.4", "coarse:2×0.8"]
+
+
+def test_a_report_replaces_only_the_files_of_an_earlier_report(sweep, tmp_path):
+    """``--out`` a directory of one's own (the repository root, say): its README.md is not a
+    report's, so nothing moves; a report's own files are replaced, and one it no longer writes
+    is removed only if report.json lists it."""
+    import mgmpc.report.__main__ as report
+    from mgmpc.report.sweep.tables import ReportError
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "README.md").write_text("my notes\n")
+    with pytest.raises(ReportError, match=r"holds README\.md, which no earlier report wrote"):
+        report.report_sweep(sweep, out, guess="shifted")
+    assert [p.name for p in out.iterdir() if not p.name.startswith(".mgmpc")] == ["README.md"]
+    assert (out / "README.md").read_text() == "my notes\n"
+    (out / "README.md").unlink()
+    report.report_sweep(sweep, out, guess="shifted")
+    (out / "notes.txt").write_text("mine\n")  # beside a report: left alone
+    meta = json.loads((out / "report.json").read_text())
+    (out / "report.json").write_text(json.dumps({**meta, "files": [*meta["files"], "old.csv"]}))
+    (out / "old.csv").write_text("a report's leftover\n")
+    report.report_sweep(sweep, out, guess="shifted")
+    assert (out / "notes.txt").read_text() == "mine\n" and not (out / "old.csv").exists()
