@@ -4,7 +4,6 @@ besides the launchers: :data:`mgmpc.config.CALLBACK_NAMES`, checked by
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import threading
@@ -195,24 +194,24 @@ class SweepProgress(Callback):
 
 def _complete_summaries(sweep_dir: Path) -> list[Path]:
     """The ``summary.json`` files of the sweep's runs that are marked complete."""
-    from mgmpc.store.records import SUMMARY
+    from mgmpc.store.records import SUMMARY, read_json
 
     out = []
     for path in sweep_dir.glob(f"*/{SUMMARY}"):
         try:
-            if json.loads(path.read_text()).get("complete") is True:
+            if read_json(path).get("complete") is True:
                 out.append(path)
-        except (OSError, ValueError, AttributeError):
+        except ValueError:
             continue  # being replaced, or not ours: counted once it is whole
     return out
 
 
 def _result_line(path: Path) -> str:
-    from mgmpc.store.records import summary_line
+    from mgmpc.store.records import read_json, summary_line
 
     try:
-        return summary_line(json.loads(path.read_text()), path.parent)
-    except (OSError, ValueError):
+        return summary_line(read_json(path), path.parent)
+    except (ValueError, KeyError, TypeError):  # not a summary mgmpc wrote
         return f"{path.parent}: finished"
 
 

@@ -410,6 +410,12 @@ def _corrupt_summary(sweep):
     return victim.parent, "summary.json unreadable", 1
 
 
+def _deep_summary(sweep):  # hostile: once a RecursionError in the report and in resume
+    victim = _runs(sweep)[0] / "summary.json"
+    victim.write_text("[" * 100_000 + "]" * 100_000)
+    return victim.parent, "summary.json unreadable (nested deeper than 64 levels)", 1
+
+
 def _truncated_steps(sweep):
     victim = _runs(sweep)[-1] / "steps.parquet"
     victim.write_bytes(victim.read_bytes()[:100])
@@ -464,8 +470,9 @@ def _duplicate(sweep):
     return copy, f"duplicate of {_runs(sweep)[0].name} (same config)", 2
 
 
-DAMAGE = [_corrupt_summary, _truncated_steps, _corrupt_rrd, _missing_predictions, _incomplete_run,
-          _edited_cost, _vstar_mismatch, _other_code_version, _duplicate]  # fmt: skip
+DAMAGE = [_corrupt_summary, _deep_summary, _truncated_steps, _corrupt_rrd, _missing_predictions,
+          _incomplete_run, _edited_cost, _vstar_mismatch, _other_code_version,
+          _duplicate]  # fmt: skip
 DAMAGE_IDS = [f"damaged-{d.__name__.strip('_')}" for d in DAMAGE]
 
 

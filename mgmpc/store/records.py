@@ -260,7 +260,7 @@ def verify_record(run_dir: Path) -> tuple[dict | None, str | None]:
     needed = {CONFIG} | ({STEPS, PREDICTIONS} if data.get("status") != "rejected" else set())
     for name in sorted(needed | set(files)):
         entry, file = files.get(name), run_dir / name
-        if entry is None:
+        if not isinstance(entry, dict) or "/" in name:
             return None, f"{name} not listed in {SUMMARY}"
         if not file.is_file():
             return None, f"{name} missing"
@@ -288,6 +288,8 @@ def _cross_check(steps_path: Path, data: dict) -> str | None:
         return f"{STEPS} holds {table.num_rows} steps, {SUMMARY} says {data.get('n_steps')}"
     total = float(np.sum(table.column("stage_cost").to_numpy()))
     cost = data.get("cost")
+    if cost is not None and not isinstance(cost, int | float):
+        return f"V* in {SUMMARY} is not a number ({cost!r})"
     if cost is None:
         return None if not math.isfinite(total) else f"{SUMMARY} has no V*, steps sum to {total}"
     if not abs(total - cost) <= COST_RTOL * max(1.0, abs(cost)):

@@ -60,7 +60,6 @@ from mgmpc.files import (
 from mgmpc.store.records import (
     RECORD_FILES,
     SUMMARY,
-    loads,
     read_json,
     self_checksum,
     verify_record,
@@ -118,8 +117,8 @@ def build_index(sweep_dir: Path) -> dict[str, str]:
     index: dict[str, str] = {}
     for path in sorted(sweep_dir.rglob(SUMMARY)):
         try:
-            data = loads(path.read_text())
-        except (OSError, UnicodeDecodeError, ValueError):
+            data = read_json(path)
+        except ValueError:
             continue
         if isinstance(data, dict) and data.get("complete") is True and "config_hash" in data:
             index.setdefault(_key(data), str(path.parent.relative_to(sweep_dir)))
@@ -134,8 +133,8 @@ def _write_index(sweep_dir: Path, index: dict[str, str]) -> None:
 
 def _read_index(sweep_dir: Path) -> dict[str, str]:
     try:
-        data = loads((sweep_dir / STATE / INDEX).read_text())
-    except (OSError, ValueError):
+        data = read_json(sweep_dir / STATE / INDEX)
+    except ValueError:
         return build_index(sweep_dir)
     return data if isinstance(data, dict) else build_index(sweep_dir)
 
@@ -321,7 +320,7 @@ def kept(sweep_dir: Path) -> tuple[int, int]:
             complete += 1
         else:
             try:
-                incomplete += loads(path.read_text()).get("complete") is False
-            except (OSError, ValueError, AttributeError):
+                incomplete += read_json(path).get("complete") is False
+            except ValueError:
                 pass
     return complete, incomplete

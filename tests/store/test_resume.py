@@ -328,3 +328,30 @@ def test_a_record_of_an_mgmpc_without_ledgers_is_proven_by_its_checksums(tmp_pat
     (run / SUMMARY).write_text(text.replace('"cost": 1.0', '"cost": 2.0'))  # checksum fails
     with pytest.raises(NotOwnedError, match=re.escape("it holds config.yaml, predictions.parquet")):
         completed(run, "h1", V)
+
+
+def _signed(data: dict) -> str:
+    from mgmpc.store.records import self_checksum
+
+    return json.dumps({**data, "checksum": self_checksum(data)})
+
+
+@pytest.mark.parametrize(
+    "hostile, why",
+    [
+        ("[" * 100_000 + "]" * 100_000, "nested deeper than 64 levels"),
+        ('{"a": "' + "x" * (17 * 2**20) + '"}', "larger than 16777216 bytes"),
+        (_signed({"complete": True, "files": {"config.yaml": 3}}), "config.yaml not listed"),
+    ],
+    ids=["deep", "huge", "files-not-mappings"],
+)
+def test_a_hostile_summary_is_one_reason_and_the_record_is_redone(tmp_path, caplog, hostile, why):
+    sweep = tmp_path
+    record(sweep / "0", "h1")
+    (sweep / "0" / SUMMARY).write_text(hostile)
+    build_index(sweep)  # skips it
+    assert kept(sweep) == (0, 0)
+    with caplog.at_level(logging.WARNING, logger="mgmpc"):
+        assert completed(sweep / "0", "h1", V, sweep) is None
+    (line,) = [m for m in messages(caplog) if "rerunning" in m]
+    assert why in line and not (sweep / "0" / SUMMARY).exists()
