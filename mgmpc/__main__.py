@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import os
-import re
 import sys
 from pathlib import Path
 
@@ -13,13 +12,13 @@ import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
 from hydra.types import RunMode
-from omegaconf import DictConfig
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf import DictConfig, OmegaConf
 
 from mgmpc.callbacks import EMPTY_SWEEPS, FAILED_REPORTS, SWEEP
 from mgmpc.config import (
     ConfigError,
     check_targets,
+    composition_error_line,
     register_configs,
 )
 from mgmpc.files import os_error_line, yaml_error_line
@@ -29,6 +28,9 @@ from mgmpc.jobs.slurm import IncompleteSweep, task_signals
 
 log = logging.getLogger("mgmpc")
 register_configs()
+# Whether the user asked for Hydra's own error reporting (HYDRA_FULL_ERROR=1, which cli() sets for
+# itself either way)
+FULL_ERROR = "MGMPC_FULL_ERROR"
 
 
 def _sweep_dir(hc, run_dir: Path) -> Path:
@@ -61,45 +63,37 @@ def main(cfg: DictConfig) -> None:
             if multirun and hc.sweeper.get("_target_") == batch.SWEEPER_TARGET:
                 batch.run_task(cfg, hc, sweep_dir, run)  # many closed loops, each its own record
                 return
-            s = run(cfg, run_dir, not multirun, list(hc.overrides.task), sweep_dir)
-    except (ConfigError, OSError) as exc:
+            # the overrides as given: ${...} in one is text, never resolved here
+            overrides = [str(o) for o in OmegaConf.to_container(hc.overrides.task)]
+            s = run(cfg, run_dir, not multirun, overrides, sweep_dir)
+    except Exception as exc:
         # Exit here rather than in cli(): Hydra would first print its "Error executing job" line.
-        line = str(exc) if isinstance(exc, ConfigError) else os_error_line(exc)
+        line = None if os.environ.get(FULL_ERROR) == "1" else _error_line(exc)
+        if line is None:
+            raise
+        if interrupt.requested():  # what failed was stopped by Ctrl-C (or SIGTERM)
+            _interrupted(KeyboardInterrupt(), run_dir)
         print(f"mgmpc: error: {line}", file=sys.stderr)
         raise SystemExit(2) from None
     except KeyboardInterrupt as exc:
-        if not interrupt.in_worker():
-            raise
-        if str(exc):  # mgmpc.closed_loop.loop.Interrupted: "interrupted after k steps"
-            print(f"mgmpc: {run_dir}: {exc}; its record is marked incomplete", file=sys.stderr)
-        interrupt.exit_now(130)  # a worker: take no further job
+        _interrupted(exc, run_dir)
     from mgmpc.store.records import summary_line
 
     log.info("%s", summary_line(s, run_dir))
+    if s.get("status") == "failed" and not multirun:  # a sweep goes on; its report counts it
+        print(f"mgmpc: error: {run_dir}: the run failed ({s.get('reason')}), recorded with "
+              "status: failed", file=sys.stderr)  # fmt: skip
+        raise SystemExit(1)
 
 
-def one_line(exc: BaseException) -> str:
-    """Hydra's/OmegaConf's multi-line error text as one line: message, key, available options."""
-    parts = [str(exc)]
-    if exc.__cause__ is not None and str(exc.__cause__) not in parts[0]:
-        parts.append(str(exc.__cause__))
-    kept_lines, options = [], []
-    for line in "\n".join(parts).splitlines():
-        text = line.strip()
-        if not text or text.startswith(("reference_type=", "object_type=", "provider=")):
-            continue
-        if text.startswith("Config search path"):
-            continue
-        if line.startswith("\t") and kept_lines and kept_lines[-1].startswith("Available options"):
-            options.append(text)
-            continue
-        if options:
-            kept_lines[-1] += " " + ", ".join(options)
-            options = []
-        kept_lines.append(re.sub(r"^full_key: (.*)$", r"(key: \1)", text))
-    if options:
-        kept_lines[-1] += " " + ", ".join(options)
-    return " ".join(kept_lines)
+def _interrupted(exc: KeyboardInterrupt, run_dir: Path) -> None:
+    """A job stopped by Ctrl-C or SIGTERM: raised on to cli() in the sweep's own process; a
+    worker says which run it recorded as incomplete and ends, taking no further job."""
+    if not interrupt.in_worker():
+        raise exc from None
+    if str(exc):  # mgmpc.closed_loop.loop.Interrupted: "interrupted after k steps"
+        print(f"mgmpc: {run_dir}: {exc}; its record is marked incomplete", file=sys.stderr)
+    interrupt.exit_now(130)
 
 
 def _guard_instantiation() -> None:
@@ -161,6 +155,7 @@ def cli() -> None:
     Set ``HYDRA_FULL_ERROR=1`` for Hydra's own reporting with a traceback.
     """
     full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
+    os.environ[FULL_ERROR] = "1" if full_error else "0"  # for the jobs (main), also in workers
     os.environ["HYDRA_FULL_ERROR"] = "1"  # Hydra raises instead of printing; formatted below
     # loky's semaphores are released by the workers we end on an interrupt, after the stdlib's
     # resource tracker has counted them: its "leaked semaphore" warning is noise then
@@ -194,19 +189,20 @@ def _error_line(exc: Exception) -> str | None:
     """One line for an expected failure, ``None`` for a bug (whose traceback is shown)."""
     if isinstance(exc, ConfigError):
         return str(exc)
-    if isinstance(exc, HydraException | OmegaConfBaseException):  # (some are IOErrors too)
-        return one_line(exc)
+    if isinstance(exc, ValueError) and str(exc).startswith("Only one of --run, --multirun"):
+        return (
+            "--cfg (and --info) print the config of one run and cannot be combined with "
+            "-m/--multirun: give every key one value"
+        )
+    composing = composition_error_line(exc)  # (some of Hydra's are IOErrors too)
+    if composing is not None:
+        return composing
     yaml_exc = _cause(exc, yaml.YAMLError)
     if yaml_exc is not None:
         return yaml_error_line(yaml_exc)
     os_exc = _cause(exc, OSError)
     if os_exc is not None:  # also Hydra's logging set-up failing on an unwritable directory
         return os_error_line(os_exc)
-    if isinstance(exc, ValueError) and str(exc).startswith("Only one of --run, --multirun"):
-        return (
-            "--cfg (and --info) print the config of one run and cannot be combined with "
-            "-m/--multirun: give every key one value"
-        )
     if type(exc).__name__ in ("TerminatedWorkerError", "BrokenProcessPool"):
         kept_runs = f": {_kept_line()}" if SWEEP else ""
         return f"a worker process of the sweep was interrupted or killed{kept_runs}"

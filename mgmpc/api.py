@@ -11,18 +11,30 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.config import CONF, register_configs
+from mgmpc.config import CONF, ConfigError, composition_error_line, register_configs
 
 
 def compose(*overrides: str, config: str = "config", config_dir: str | Path | None = None):
-    """The composed config of ``config`` (``conf/`` or ``config_dir``) with ``overrides``."""
+    """The composed config of ``config`` (``conf/`` or ``config_dir``) with ``overrides``.
+
+    Raises
+    ------
+    mgmpc.config.ConfigError
+        One line, as ``python -m mgmpc`` prints it, for a bad override or config group.
+    """
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
     register_configs()
     with initialize_config_dir(config_dir=str(Path(config_dir or CONF).resolve()),
                                version_base="1.3"):  # fmt: skip
-        return hydra_compose(config, overrides=list(overrides))
+        try:
+            return hydra_compose(config, overrides=[str(o) for o in overrides])
+        except Exception as exc:
+            line = composition_error_line(exc)
+            if line is None:
+                raise
+            raise ConfigError(line) from None
 
 
 def run(

@@ -2,8 +2,10 @@
 
 The dataclasses are registered in Hydra's ConfigStore as the schema of ``conf/config.yaml``, so
 OmegaConf already rejects unknown keys and wrong types while composing. :func:`validate` adds the
-checks a type cannot express (positive steps, bound order, shapes, obstacles, ...). Every failure
-is a :class:`ConfigError` whose message is one line naming the offending key.
+checks a type cannot express (positive steps, bound order, shapes, obstacles, ...), written once in
+:mod:`mgmpc.checks`. Every failure is a :class:`ConfigError` whose message is one line naming the
+offending key. The flags are typed ``Any`` in the schema and checked to be true or false there:
+OmegaConf's bool would read ``terminal_cost=3`` as true.
 """
 
 from __future__ import annotations
@@ -12,15 +14,16 @@ import copy
 import dataclasses
 import hashlib
 import json
-import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from hydra.core.config_store import ConfigStore
+from hydra.errors import HydraException
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 GUESS_STRATEGIES = ("hold", "previous", "shifted", "multistart")
 FIRST_GUESSES = ("hold", "multistart")
@@ -74,6 +77,46 @@ class ConfigError(ValueError):
     """A configuration value is invalid; the message is one line naming the key."""
 
 
+def hydra_error_line(exc: BaseException) -> str:
+    """Hydra's/OmegaConf's multi-line error text as one line: message, key, available options."""
+    parts = [str(exc)]
+    if exc.__cause__ is not None and str(exc.__cause__) not in parts[0]:
+        parts.append(str(exc.__cause__))
+    kept_lines, options = [], []
+    for line in "\n".join(parts).splitlines():
+        text = line.strip()
+        if not text or text.startswith(("reference_type=", "object_type=", "provider=")):
+            continue
+        if text.startswith("Config search path"):
+            continue
+        if line.startswith("\t") and kept_lines and kept_lines[-1].startswith("Available options"):
+            options.append(text)
+            continue
+        if options:
+            kept_lines[-1] += " " + ", ".join(options)
+            options = []
+        kept_lines.append(re.sub(r"^full_key: (.*)$", r"(key: \1)", text))
+    if options:
+        kept_lines[-1] += " " + ", ".join(options)
+    return " ".join(kept_lines)
+
+
+def composition_error_line(exc: BaseException) -> str | None:
+    """The one line of an error that Hydra or OmegaConf raised composing or reading a config
+    (their own exceptions, and the ``ValueError``/``TypeError`` that Hydra's own code raises for
+    some overrides, e.g. ``=3``); ``None`` for anything else."""
+    if isinstance(exc, HydraException | OmegaConfBaseException):
+        return hydra_error_line(exc)
+    if isinstance(exc, ValueError | TypeError) and exc.__traceback__ is not None:
+        tb = exc.__traceback__
+        while tb.tb_next is not None:
+            tb = tb.tb_next
+        module = tb.tb_frame.f_globals.get("__name__", "")
+        if module.split(".")[0] in ("hydra", "omegaconf"):
+            return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return None
+
+
 @dataclass
 class ObstacleConf:
     """Ellipse ((p_x - x(t))/a)^2 + ((p_y - y(t))/b)^2 >= 1 kept out of every predicted
@@ -99,7 +142,7 @@ class PerturbationConf:
     ``obstacle_dvx`` (m/s). See :mod:`mgmpc.problem.perturb`.
     """
 
-    enabled: bool = False
+    enabled: Any = False  # bool (mgmpc.checks.check_flag: OmegaConf reads 3 as true)
     seed: int = 2021
     index: int = 0
     obstacle_dx: float = 1.0
@@ -146,7 +189,7 @@ class SegmentConf:
     dt: float = MISSING
     steps: int = MISSING
     terminal_set: str = "none"
-    terminal_cost: bool = True
+    terminal_cost: Any = True  # bool (mgmpc.checks.check_flag)
     Q: list[float] | None = None
     R: list[float] | None = None
 
@@ -156,13 +199,13 @@ class ControllerConf:
     name: str = MISSING
     label: str = ""
     segments: list[SegmentConf] = MISSING
-    scale_weights: bool = True  # Q_j = Q dt_j/dt_1 (paper eq. qadapt)
+    scale_weights: Any = True  # bool: Q_j = Q dt_j/dt_1 (paper eq. qadapt)
     # Count l_{j+1}(Proj(x_ks, u_ks)) at a segment boundary besides V_j(x_ks) (printed objective).
-    boundary_stage_cost: bool = True
+    boundary_stage_cost: Any = True  # bool
     # Obstacles and reference as parameters of the OCP instead of constants: one built (and
     # compiled) solver serves every scenario of a sweep with the same shape (mgmpc.mpc.ocp); the
     # derivatives are then evaluated in another order, which moves rounding-sensitive solves.
-    scenario_parameters: bool = False
+    scenario_parameters: Any = False  # bool
     # The NLP the solver sees: states and inputs as variables (multiple_shooting), or the inputs
     # only with the states simulated from them (single_shooting, the paper's decision vector)
     transcription: str = "multiple_shooting"
@@ -209,15 +252,14 @@ class AnalysisConf:
     ``gt_*`` (the local solve's suboptimality, the side of each plan, the margin between sides).
     """
 
-    global_reference: bool = False
+    global_reference: Any = False  # bool
     solver: SolverConf = field(default_factory=lambda: SolverConf(name="global"))
 
 
 @dataclass
 class LoggingConf:
-    rerun: bool = (
-        True  # write run.rrd (mgmpc.closed_loop.rerun_log); the RERUN=off env var also disables
-    )
+    # bool: write run.rrd (mgmpc.closed_loop.rerun_log); the RERUN=off env var also disables
+    rerun: Any = True
 
 
 @dataclass
@@ -276,6 +318,19 @@ def register_configs() -> None:
 # --- semantic validation -------------------------------------------------------------------------
 
 
+def check_resolvable(cfg: DictConfig) -> None:
+    """Every value of ``cfg`` given and every interpolation resolvable, or one line naming the
+    key: OmegaConf raises these only when the value is read, deep inside building a run
+    (``scenario.obstacles=[{a:1}]``, an unset ``${oc.env:...}``)."""
+    missing = sorted(OmegaConf.missing_keys(cfg))
+    if missing:
+        raise ConfigError(f"{missing[0]}: required, but no value was given")
+    try:
+        OmegaConf.to_container(cfg, resolve=True)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(hydra_error_line(exc)) from None
+
+
 def check_keys(node: Any, key: str = "") -> None:
     """Refuse keys the schema does not know, also those added with ``+key=value``.
 
@@ -301,110 +356,6 @@ def check_keys(node: Any, key: str = "") -> None:
             child = node._get_node(i)
             if isinstance(child, DictConfig | ListConfig):
                 check_keys(child, f"{key}[{i}]")
-
-
-def _number(key: str, value: Any, low: float, high: float = math.inf, low_open=False) -> None:
-    """``value`` finite and in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
-    try:
-        x = float(value)
-    except OverflowError:  # an int beyond any float
-        x = math.inf
-    if not (math.isfinite(x) and (x > low if low_open else x >= low) and x <= high):
-        what = f"> {low:g}" if low_open else f">= {low:g}"
-        if math.isfinite(high):
-            what += f" and <= {high:g}"
-        raise ConfigError(f"{key}: must be finite and {what}, got {value}")
-
-
-def _finite(key: str, values: Any, allow_inf: bool = False) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if np.isnan(arr).any() or (not allow_inf and np.isinf(arr).any()):
-        what = "NaN" if np.isnan(arr).any() else "inf"
-        raise ConfigError(f"{key}: must be finite, got {what} in {arr.ravel().tolist()}")
-    return arr
-
-
-def _length(key: str, values: Any, n: int) -> None:
-    if len(values) != n:
-        raise ConfigError(f"{key}: expected {n} entries, got {len(values)}")
-
-
-def check_weights(key: str, diag: Any, n: int) -> None:
-    """``diag``, the diagonal of a weight matrix, has ``n`` finite entries, none negative."""
-    _length(key, diag, n)
-    arr = _finite(key, diag)
-    if (arr < 0).any():
-        raise ConfigError(
-            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {arr.tolist()}"
-        )
-
-
-PERTURBATION_RANGES = (
-    "obstacle_dx",
-    "obstacle_dy",
-    "radius_rel",
-    "start_dx",
-    "start_dy",
-    "obstacle_dvx",
-)
-
-
-def validate_perturbation(p: Any) -> None:
-    """Check ``scenario.perturbation``, enabled or not (a later ``enabled=true`` must not be
-    the first to find a bad range)."""
-    for key in PERTURBATION_RANGES:
-        _number(f"scenario.perturbation.{key}", p[key], 0.0)
-    if p.radius_rel >= 1:
-        raise ConfigError(f"scenario.perturbation.radius_rel: must be < 1, got {p.radius_rel}")
-    _number("scenario.perturbation.seed", p.seed, 0)
-    _number("scenario.perturbation.index", p.index, 0)
-
-
-def check_settings(cfg: DictConfig) -> None:
-    """The checks of ``cfg`` beyond the schema that need no built object: the backend's name, the
-    initial guess, the ground truth's backend and the closed loop.
-
-    Raises
-    ------
-    ConfigError
-        One line naming the offending key and what was expected.
-    """
-    if cfg.solver.name not in SOLVER_NAMES:
-        raise ConfigError(
-            f"solver.name: unknown solver '{cfg.solver.name}', expected one of "
-            f"{sorted(SOLVER_NAMES)}"
-        )
-    if cfg.guess.strategy not in GUESS_STRATEGIES:
-        raise ConfigError(
-            f"guess.strategy: unknown '{cfg.guess.strategy}', expected one of {GUESS_STRATEGIES}"
-        )
-    if cfg.guess.first not in FIRST_GUESSES:
-        raise ConfigError(
-            f"guess.first: unknown '{cfg.guess.first}', expected one of {FIRST_GUESSES}"
-        )
-    if cfg.guess.hold not in HOLD_MODES:
-        raise ConfigError(f"guess.hold: unknown '{cfg.guess.hold}', expected one of {HOLD_MODES}")
-    _number("guess.speed", cfg.guess.speed, 0.0, low_open=True)
-    # relative noise; beyond 0.5 a guess entry changes sign in over 2 % of the draws: no longer
-    # a perturbation of the guess
-    _number("guess.jitter", cfg.guess.jitter, 0.0, 0.5)
-    _number("guess.jitter_seed", cfg.guess.jitter_seed, 0)
-    if cfg.analysis.global_reference and cfg.analysis.solver.name != "global":
-        raise ConfigError(
-            f"analysis.solver.name: the ground truth needs the 'global' backend, got "
-            f"'{cfg.analysis.solver.name}'"
-        )
-    cl = cfg.closed_loop
-    if not 1 <= cl.steps <= MAX_LOOP_STEPS:
-        raise ConfigError(
-            f"closed_loop.steps: must be >= 1 and <= {MAX_LOOP_STEPS}, got {cl.steps}"
-        )
-    _number("closed_loop.dt", cl.dt, 0.0, low_open=True)
-    _number("closed_loop.certificate_tol", cl.certificate_tol, 0.0)
-    if cl.fallback not in FALLBACKS:
-        raise ConfigError(
-            f"closed_loop.fallback: unknown '{cl.fallback}', expected one of {FALLBACKS}"
-        )
 
 
 def config_hash(cfg: DictConfig | dict) -> str:
@@ -487,10 +438,47 @@ PLUGIN_TARGETS = (
     "hydra_plugins.mgmpc_slurm.slurm_launcher.SlurmLauncher",
     "hydra_plugins.mgmpc_batch.batch_sweeper.BatchSweeper",
 )
-# Subtrees whose ``_target_`` mgmpc.problem.scenario instantiates itself, restricted to
-# subclasses of mgmpc.Model and mgmpc.Projection (a user's own
-# model is one of those)
-OWN_TARGETS = ("scenario.models.", "scenario.projections[")
+# The config entries that name a class mgmpc.problem.scenario instantiates itself, restricted to
+# subclasses of mgmpc.Model and mgmpc.Projection (a user's own model is one of those): their
+# ``_target_`` is the class, their other keys its arguments (see check_class_entry)
+CLASS_ENTRY = re.compile(r"scenario\.(models\.[^.\[\]]+|projections\[\d+\]|plant_overrides)")
+# Keys of Hydra's instantiate that would change what an entry builds (a partial, positional
+# arguments) or how: never in a class entry
+INSTANTIATION_KEYS = ("_args_", "_partial_", "_recursive_", "_convert_")
+
+
+def check_class_entry(key: str, entry: Any) -> None:
+    """The config entry ``key`` of a model or projection: ``_target_`` names its class (checked
+    where it is instantiated), every other key is an argument, and no argument instantiates
+    anything (a ``_target_`` nested in one once wrote a file before the run failed).
+
+    Raises
+    ------
+    ConfigError
+        Naming the nested ``_target_`` or the instantiation key.
+    """
+    stack = [(key, entry, True)]
+    while stack:
+        where, node, top = stack.pop()
+        if isinstance(node, dict):
+            for k, v in node.items():
+                sub = f"{where}.{k}"
+                if k == "_target_" and not top:
+                    raise ConfigError(
+                        f"{sub}: '{v}' is not instantiated: a _target_ names the class of a "
+                        "model or projection entry (scenario.models.<name>._target_, "
+                        "scenario.projections[i]._target_), never one of its arguments"
+                    )
+                if top and k in INSTANTIATION_KEYS:
+                    raise ConfigError(
+                        f"{sub}: not accepted in a model or projection entry (its keys are "
+                        "_target_ and the class's arguments)"
+                    )
+                stack.append((sub, v, False))
+        elif isinstance(node, list):
+            stack.extend((f"{where}[{i}]", v, False) for i, v in enumerate(node))
+
+
 # Logging handler classes of hydra/job_logging and hydra/hydra_logging
 LOGGING_CLASSES = (
     "logging.StreamHandler",
@@ -502,7 +490,9 @@ LOGGING_CLASSES = (
 
 def check_targets(cfg: DictConfig) -> None:
     """Refuse any ``_target_`` (and logging handler ``class``/``()``) outside what mgmpc ships;
-    models and projections are checked where they are instantiated (:data:`OWN_TARGETS`).
+    the class of a model or projection entry (:data:`CLASS_ENTRY`) is checked where it is
+    instantiated, and nothing inside such an entry instantiates anything
+    (:func:`check_class_entry`).
 
     Read without resolving interpolations: an interpolated target is refused like any other.
 
@@ -515,7 +505,8 @@ def check_targets(cfg: DictConfig) -> None:
     data = OmegaConf.to_container(cfg, resolve=False)
 
     def walk(node: Any, key: str, in_logging: bool) -> None:
-        if key.startswith(OWN_TARGETS):
+        if CLASS_ENTRY.fullmatch(key):
+            check_class_entry(key, node)
             return
         if isinstance(node, dict):
             for k, v in node.items():

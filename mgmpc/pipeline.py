@@ -14,16 +14,18 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
+from mgmpc.checks import check_settings, validate_perturbation
 from mgmpc.config import (
     ConfigError,
     check_keys,
-    check_settings,
+    check_resolvable,
+    check_targets,
     config_hash,
     ocp_key,
-    validate_perturbation,
 )
 from mgmpc.files import DirLock
 from mgmpc.jobs import interrupt
@@ -31,7 +33,7 @@ from mgmpc.jobs.progress import bar
 from mgmpc.mpc.horizon import build_horizon, validate_controller
 from mgmpc.problem.perturb import perturb
 from mgmpc.problem.scenario import Scenario, build_scenario
-from mgmpc.solvers import check_transcription
+from mgmpc.solvers import check_options, check_transcription
 
 # The modules that run a closed loop and record it (the OCP, pandas, Rerun: about two seconds of
 # imports) are imported by the function that runs it, so that a bad input is refused in a
@@ -44,10 +46,12 @@ SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 def validate(cfg: DictConfig) -> Scenario:
     """Check every value of ``cfg`` that a type alone cannot; raise on the first bad one.
 
-    The schema (unknown keys, the perturbation's ranges), the scenario (its models and
+    Every value given and every interpolation resolvable, the schema (unknown keys, what may be
+    instantiated, the perturbation's ranges), the scenario (its models and
     projections check themselves as they are built), the horizon against the scenario, then the
-    backend, the guess and the closed loop (:func:`mgmpc.config.check_settings`), and whether the
-    backend takes the transcription.
+    backend, the guess and the closed loop (:func:`mgmpc.checks.check_settings`), the backend's
+    options against its schema (:func:`mgmpc.solvers.check_options`), and whether the backend
+    takes the transcription.
 
     Parameters
     ----------
@@ -64,11 +68,17 @@ def validate(cfg: DictConfig) -> Scenario:
     ConfigError
         One line naming the offending key and what was expected.
     """
+    check_resolvable(cfg)
     check_keys(cfg)
+    check_targets(cfg)
     validate_perturbation(cfg.scenario.perturbation)
     scenario = build_scenario(cfg.scenario)
     validate_controller(cfg.controller, scenario)
     check_settings(cfg)
+    check_options(cfg.solver.name, cfg.solver.options)
+    if cfg.analysis.global_reference:
+        check_options(cfg.analysis.solver.name, cfg.analysis.solver.options,
+                      "analysis.solver.options")  # fmt: skip
     check_transcription(cfg.solver.name, cfg.solver.options, cfg.controller.transcription)
     return scenario
 
@@ -87,8 +97,9 @@ def run(
     of the same config hash and code version is returned as it is (``skipped: true``), also
     when found elsewhere in ``sweep_dir`` (:mod:`mgmpc.store.resume`). With
     ``scenario.perturbation.enabled``, a draw that fails validation is recorded as
-    ``status: rejected`` with its reason instead of raising; a closed loop whose cost is not
-    finite as ``status: failed``. ``progress`` draws a bar over the closed-loop steps.
+    ``status: rejected`` with its reason instead of raising; a closed loop whose every solve
+    failed, or whose cost is not finite, as ``status: failed`` with its reason
+    (:func:`_verdict`). ``progress`` draws a bar over the closed-loop steps.
 
     Raises
     ------
@@ -99,6 +110,9 @@ def run(
         record is never left looking complete.
     Interrupted
         On SIGINT/SIGTERM, after writing the steps so far with ``summary.json`` marked incomplete.
+    ConfigError
+        Also if the closed loop overflows (NumPy's overflow is an error here, not a warning);
+        nothing is recorded then.
     """
     scenario = validate(cfg)
     from mgmpc.store.resume import code_version, completed  # pandas, pyarrow
@@ -118,7 +132,34 @@ def run(
         if interrupt.requested():  # a worker interrupted in an earlier job takes no new one
             raise KeyboardInterrupt
         with interrupt.running():
-            return _run_locked(cfg, resolved, scenario, run_dir, progress, identity)
+            try:
+                with np.errstate(over="raise"):  # an overflow is an error, never a warning
+                    return _run_locked(cfg, resolved, scenario, run_dir, progress, identity)
+            except FloatingPointError as exc:  # in range, so far never seen: a guard
+                raise ConfigError(
+                    f"the closed loop overflowed ({exc}); no record was written: a value of the "
+                    "config is too large for double precision"
+                ) from None
+
+
+def _verdict(figures: dict, cl) -> dict:
+    """``status: ok``, or ``failed`` with its reason: a closed loop whose every solve failed
+    (the plant only ever got fallback inputs: no MPC ran), or whose cost is not finite (a
+    meaningless result, named as such instead of written as non-strict JSON)."""
+    bad = [k for k in ("cost", "cost_alt") if not math.isfinite(figures[k])]
+    if bad:
+        return {
+            "status": "failed",
+            "reason": f"closed-loop {' and '.join(bad)} not finite ({figures[bad[0]]})",
+        }
+    if figures["n_steps"] and figures["failures"] == figures["n_steps"]:
+        last = cl.records[-1].result
+        return {
+            "status": "failed",
+            "reason": f"every solve failed ({figures['failures']} of {figures['n_steps']} steps, "
+            f"the last with {last.status or last.return_code or 'no status'})",
+        }
+    return {"status": "ok"}
 
 
 def _run_locked(
@@ -207,16 +248,9 @@ def _run_locked(
         analysis["analysis_s"] = time.perf_counter() - t0
     written = rlog.finish()  # run.rrd before summary.json, which marks the record complete
     figures = summarize(cl, scenario, horizon, cfg.closed_loop.dt)
-    bad = [k for k in ("cost", "cost_alt") if not math.isfinite(figures[k])]
-    verdict = {"status": "ok"}
-    if bad:  # a record of a meaningless result, named as such, instead of non-strict JSON
-        verdict = {
-            "status": "failed",
-            "reason": f"closed-loop {' and '.join(bad)} not finite ({figures[bad[0]]})",
-        }
     summary = {
         **identity,
-        **verdict,
+        **_verdict(figures, cl),
         "label": cfg.controller.label,
         "scenario": cfg.scenario.name,
         "solver": cfg.solver.name,

@@ -70,6 +70,46 @@ def run_python(*args: str, env: dict | None = None, timeout: float = 300):
     )
 
 
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """``python -m mgmpc <args>`` in this process (``mgmpc/__main__.py`` run as ``__main__``, as
+    the command runs it), for cases where a subprocess's start-up is all the difference: exit
+    status and stderr as :func:`run_python` returns them. What the command sets for its
+    process (environment, signal handlers, Hydra's log handlers) is restored afterwards."""
+    import contextlib
+    import io
+    import logging
+    import runpy
+    import signal
+
+    from mgmpc import callbacks
+
+    env, argv, hook = dict(os.environ), sys.argv, sys.unraisablehook
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    root = logging.getLogger()
+    logs = (root.handlers[:], root.level)
+    err, out, code = io.StringIO(), io.StringIO(), 0
+    sys.argv = ["mgmpc", *args]
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+            runpy.run_module("mgmpc", run_name="__main__", alter_sys=True)
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    finally:
+        sys.argv, sys.unraisablehook = argv, hook
+        os.environ.clear()
+        os.environ.update(env)
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+        for handler in root.handlers[:]:
+            if handler not in logs[0]:
+                root.removeHandler(handler)
+                handler.close()
+        root.setLevel(logs[1])
+        for noted in (callbacks.EMPTY_SWEEPS, callbacks.FAILED_REPORTS, callbacks.SWEEP):
+            noted.clear()
+    return subprocess.CompletedProcess(["mgmpc", *args], code, out.getvalue(), err.getvalue())
+
+
 # What the pipeline logs once a run's first closed-loop step is done (mgmpc.__main__): the marker
 # that signal tests wait for, instead of a sleep that a loaded machine can outlast
 UNDER_WAY = "closed loop under way"

@@ -40,7 +40,7 @@ RUN_CASES = [
     (
         "dt-zero",
         ["controller.segments.0.dt=0"],
-        "controller.segments[0].dt: must be finite and > 0",
+        "controller.segments[0].dt: must be finite and >= 1e-06",
     ),
     (
         "dt-negative",
@@ -52,8 +52,8 @@ RUN_CASES = [
         ["controller=proposed", "controller.segments.1.dt=nan"],
         "controller.segments[1].dt",
     ),
-    ("plant-dt-inf", ["closed_loop.dt=inf"], "closed_loop.dt: must be finite and > 0, got inf"),
-    ("obstacle-nan", ["scenario.obstacles.0.x=nan"], "scenario.obstacles[0]: must be finite"),
+    ("plant-dt-inf", ["closed_loop.dt=inf"], "closed_loop.dt: must be finite and >= 1e-06 and"),
+    ("obstacle-nan", ["scenario.obstacles.0.x=nan"], "scenario.obstacles[0].x: must be finite"),
     ("x0-inf", ["scenario.x0=[0,inf,0,0]"], "scenario.x0: must be finite"),
     ("steps-zero", ["controller.segments.0.steps=0"], "controller.segments[0].steps: must be >= 1"),
     ("steps-negative", ["controller=gran", "controller.segments.1.steps=-3"], "segments[1].steps"),
@@ -132,25 +132,29 @@ RUN_CASES = [
     ),
     ("empty-sweep", ["-m", "controller=glob(zzz*)"], "empty sweep"),
     # values in range only by type: guess, jitter, perturbation, seeds, indices, sizes
-    ("guess-speed-zero", ["guess.speed=0"], "guess.speed: must be finite and > 0, got 0"),
-    ("guess-speed-nan", ["guess.speed=nan"], "guess.speed: must be finite and > 0, got nan"),
+    ("guess-speed-zero", ["guess.speed=0"], "guess.speed: must be finite and > 0 and <= 1e+06"),
+    (
+        "guess-speed-nan",
+        ["guess.speed=nan"],
+        "guess.speed: must be finite and > 0 and <= 1e+06, got nan",
+    ),
     ("jitter-inf", ["guess.jitter=inf"], "guess.jitter: must be finite and >= 0 and <= 0.5"),
     ("jitter-huge", ["guess.jitter=3"], "guess.jitter: must be finite and >= 0 and <= 0.5, got 3"),
     (
         "jitter-seed-negative",
         ["guess.jitter_seed=-1"],
-        "guess.jitter_seed: must be finite and >= 0",
+        "guess.jitter_seed: must be >= 0, got -1",
     ),
     ("mc-seed-negative", ["scenario.perturbation.seed=-5"], "scenario.perturbation.seed: must be"),
     (
         "mc-range-nan-while-off",
         ["scenario.perturbation.obstacle_dx=nan"],
-        "scenario.perturbation.obstacle_dx: must be finite and >= 0, got nan",
+        "scenario.perturbation.obstacle_dx: must be finite and >= 0 and <= 1e+06, got nan",
     ),
     (
         "mc-index-negative",
         ["scenario.perturbation.enabled=true", "scenario.perturbation.index=-1"],
-        "scenario.perturbation.index: must be finite and >= 0, got -1",
+        "scenario.perturbation.index: must be >= 0, got -1",
     ),
     ("mc-radius-one", ["scenario.perturbation.radius_rel=1.0"], "radius_rel: must be < 1"),
     ("reach-tol-zero", ["scenario.reach_tol=0"], "scenario.reach_tol: must be finite and > 0"),
@@ -236,6 +240,130 @@ RUN_CASES = [
         "solver.options.flags: '-wrapper' is not an allowed compiler flag",
     ),
 ]
+
+
+# Cases through the command's own entry point in this process (tests/conftest.py:run_cli): the
+# same exit status and line, without a Python start-up each. ``{tmp}`` is the case's directory.
+EVIL_ARGUMENT = (
+    "+scenario.models.detailed.extra={_target_:mgmpc.store.records.write_json,"
+    "path:{tmp}/evil.json,data:{a:1}}"
+)
+INPROCESS_CASES = [
+    # every backend's options checked against its schema before anything is built; once each
+    # of these built a solver whose every solve failed, recorded as ok
+    ("solver-tol-nan", ["solver.options.tol=nan"], "solver.options.tol: must be finite and > 0"),
+    (
+        "fatrop-tol-nan",
+        ["solver=fatrop", "solver.options.fatrop.tol=nan"],
+        "solver.options.fatrop.tol: must be finite and > 0 and <= 1e+10, got nan",
+    ),
+    (
+        "sqp-max-iter-negative",
+        ["solver=sqp", "solver.options.max_iter=-1"],
+        "solver.options.max_iter: must be >= 0 and <= 1000000000, got -1",
+    ),
+    ("solver-option-unknown", ["+solver.options.foo=1"], "solver.options.foo: unknown option of"),
+    (
+        "solver-option-type",
+        ["solver.options.mu_strategy=3"],
+        "solver.options.mu_strategy: unknown '3', expected one of ['monotone', 'adaptive']",
+    ),
+    (
+        "gurobi-time-limit-inf",
+        ["solver=global", "solver.options.params.TimeLimit=inf"],
+        "solver.options.params.TimeLimit: must be finite and >= 0 and <= 1e+07, got inf",
+    ),
+    (
+        "ground-truth-option",
+        ["analysis.global_reference=true", "analysis.solver.options.params.Threads=-2"],
+        "analysis.solver.options.params.Threads: must be >= 0 and <= 1024, got -2",
+    ),
+    (
+        "compiler-flags-a-string",  # once refused character by character ('-')
+        ["solver=fatrop_c", "solver.options.flags=-O2"],
+        "solver.options.flags: must be a list of compiler flags, e.g. [-O2], got '-O2'",
+    ),
+    # physical quantities in the ranges of mgmpc.checks: 1e308 once ended in an SVD traceback
+    (
+        "plant-dt-huge",
+        ["closed_loop.dt=1e308"],
+        "closed_loop.dt: must be finite and >= 1e-06 and <= 10000, got 1e+308",
+    ),
+    (
+        "segment-dt-huge",
+        ["controller.segments.0.dt=1e308"],
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000, got 1e+308",
+    ),
+    (
+        "semi-axis-huge",
+        ["scenario.obstacles.0.a=1e308"],
+        "scenario.obstacles[0].a: must be finite and > 0 and <= 1e+06, got 1e+308",
+    ),
+    (
+        "reference-huge",
+        ["scenario.x_ref=[1e300,0,0,0]"],
+        "scenario.x_ref[0]: 1e+300 lies outside [-1e+06, 1e+06]",
+    ),
+    (
+        "obstacle-speed-huge",
+        ["scenario.obstacles.1.vx=1e300"],
+        "scenario.obstacles[1].vx: must be finite and >= -1e+06 and <= 1e+06, got 1e+300",
+    ),
+    (
+        "mc-range-huge",
+        ["scenario.perturbation.obstacle_dvx=1e300"],
+        "scenario.perturbation.obstacle_dvx: must be finite and >= 0 and <= 1e+06, got 1e+300",
+    ),
+    ("flag-not-a-bool", ["controller.segments.0.terminal_cost=3"], "must be true or false, got 3"),
+    # data never executes: a _target_ only where mgmpc expects a class
+    (
+        "target-in-model-arguments",
+        [
+            "+scenario.models.detailed.extra={_target_:mgmpc.store.records.write_json,"
+            "path:{tmp}/evil.json,data:{a:1}}"
+        ],
+        "scenario.models.detailed.extra._target_: 'mgmpc.store.records.write_json' is not",
+    ),
+    (
+        "target-in-plant-overrides",
+        ["+scenario.plant_overrides.Q={_target_:os.getcwd}"],
+        "scenario.plant_overrides.Q._target_: 'os.getcwd' is not instantiated",
+    ),
+    (
+        "instantiation-key-in-model",
+        ["+scenario.models.coarse._partial_=true"],
+        "scenario.models.coarse._partial_: not accepted in a model or projection entry",
+    ),
+    # one line, also for what OmegaConf and Hydra raise inside a job
+    ("override-without-key", ["=3"], "Config group override must be a string or a list"),
+    (
+        "plant-override-unknown",
+        ["+scenario.plant_overrides.bogus=1"],
+        "scenario.plant_overrides: DoubleIntegrator got an unexpected keyword argument 'bogus'",
+    ),
+    (
+        "obstacle-incomplete",
+        ["scenario.obstacles=[{a:1}]"],
+        "scenario.obstacles[0].b: required, but no value was given",
+    ),
+    (
+        "interpolation-unset",
+        ["scenario.name=${oc.env:MGMPC_TEST_UNSET_VARIABLE}"],
+        "Environment variable 'MGMPC_TEST_UNSET_VARIABLE' not found\" (key: scenario.name)",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    "cid, args, fragment", INPROCESS_CASES, ids=[c[0] for c in INPROCESS_CASES]
+)
+def test_bad_input_in_process(tmp_path, cid, args, fragment):
+    from conftest import run_cli
+
+    proc = run_cli(*[a.replace("{tmp}", str(tmp_path)) for a in args], f"hydra.run.dir={tmp_path}")
+    assert_one_line(proc, fragment)
+    assert proc.stderr.startswith("mgmpc: error: ")
+    assert not list(tmp_path.rglob("summary.json")) and not (tmp_path / "evil.json").exists()
 
 
 def _read_only(d: Path, stack: contextlib.ExitStack) -> str | None:
@@ -480,6 +608,11 @@ REPORT_CASES = [
     ("report-missing-dir", lambda s, t: [str(t / "nowhere")], "sweep directory does not exist"),
     ("report-empty-dir", lambda s, t: [str(t)], "holds no complete run"),
     (
+        "report-sweep-is-a-file",
+        lambda s, t: [str(s / "multirun.yaml")],
+        "multirun.yaml: not a directory (give the sweep's directory)",
+    ),
+    (
         "report-out-not-writable",
         lambda s, t: [
             str(s),
@@ -593,6 +726,6 @@ def test_the_docs_state_the_number_of_cases():
     import re
 
     ids = [c[0] for c in RUN_CASES] + FS_CASES + [c[0] for c in REPORT_CASES] + DAMAGE_IDS
-    ids += REPORT_ENV_CASES
+    ids += REPORT_ENV_CASES + [c[0] for c in INPROCESS_CASES]
     (stated,) = re.findall(r"checks (\d+) bad inputs", (ROOT / "docs" / "faults.md").read_text())
     assert len(set(ids)) == len(ids) == int(stated)

@@ -14,9 +14,18 @@ def test_every_row_validates(row):
 
 
 BAD = [
-    ("controller.segments.0.dt=0", "controller.segments[0].dt: must be finite and > 0"),
-    ("controller.segments.0.dt=-0.2", "controller.segments[0].dt: must be finite and > 0"),
-    ("controller.segments.0.dt=nan", "controller.segments[0].dt: must be finite and > 0"),
+    (
+        "controller.segments.0.dt=0",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
+    (
+        "controller.segments.0.dt=-0.2",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
+    (
+        "controller.segments.0.dt=nan",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
     ("controller.segments.0.steps=0", "controller.segments[0].steps: must be >= 1"),
     (
         "controller.segments.0.model=coarse",
@@ -35,7 +44,31 @@ BAD = [
     ("solver.name=fmincon", "solver.name: unknown solver 'fmincon'"),
     ("guess.strategy=psychic", "guess.strategy: unknown 'psychic'"),
     ("closed_loop.steps=0", "closed_loop.steps: must be >= 1"),
-    ("closed_loop.dt=inf", "closed_loop.dt: must be finite and > 0"),
+    ("closed_loop.dt=inf", "closed_loop.dt: must be finite and >= 1e-06 and <= 10000"),
+    (
+        "closed_loop.dt=1e308",
+        "closed_loop.dt: must be finite and >= 1e-06 and <= 10000, got 1e+308",
+    ),
+    ("controller.segments.0.dt=1e308", "controller.segments[0].dt: must be finite and >= 1e-06"),
+    ("controller.segments.0.dt=1e-300", "controller.segments[0].dt: must be finite and >= 1e-06"),
+    (
+        "scenario.obstacles.0.a=1e308",
+        "scenario.obstacles[0].a: must be finite and > 0 and <= 1e+06",
+    ),
+    ("scenario.obstacles.0.vx=1e300", "scenario.obstacles[0].vx: must be finite and >= -1e+06"),
+    ("scenario.obstacles.1.y=nan", "scenario.obstacles[1].y: must be finite"),
+    ("scenario.x_ref=[1e300,0,0,0]", "scenario.x_ref[0]: 1e+300 lies outside [-1e+06, 1e+06]"),
+    (
+        "scenario.perturbation.obstacle_dvx=1e300",
+        "perturbation.obstacle_dvx: must be finite and >= 0",
+    ),
+    ("scenario.perturbation.start_dx=1e300", "scenario.perturbation.start_dx: must be finite"),
+    ("scenario.reach_tol=1e300", "scenario.reach_tol: must be finite and > 0 and <= 1e+06"),
+    ("guess.speed=1e300", "guess.speed: must be finite and > 0 and <= 1e+06"),
+    ("scenario.models.detailed.Q=[1e300,0,5,0]", "scenario.models.detailed.Q[0]: 1e+300 lies"),
+    ("controller.segments.0.terminal_cost=3", "controller.segments[0].terminal_cost: must be true"),
+    ("controller.scale_weights=0", "controller.scale_weights: must be true or false, got 0"),
+    ("scenario.perturbation.enabled=1", "scenario.perturbation.enabled: must be true or false"),
     (
         "scenario.models.detailed.input_lower=[4,-0.5]",
         "scenario.models.detailed.input_lower[0]: lower bound 4.0 exceeds upper bound 3.0",

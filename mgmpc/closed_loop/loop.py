@@ -8,6 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
+from mgmpc.checks import check_loop
 from mgmpc.mpc.guess import initial_guesses, sample_plan
 from mgmpc.mpc.ocp import OCP, Plan, SolveResult
 from mgmpc.problem.scenario import Scenario
@@ -136,7 +137,12 @@ def run_closed_loop(
     ------
     Interrupted
         On SIGINT (``KeyboardInterrupt``), with the steps completed so far.
+    ConfigError
+        Before any solve, for an argument a config could not have (the same check, the same
+        one line: :func:`mgmpc.checks.check_loop`).
     """
+    check_loop(steps, dt, guess, fallback, guess_speed, first_guess, hold_mode, jitter,
+               jitter_seed)  # fmt: skip
     plant = scenario.plant
     x = scenario.x0.copy()
     last_ok: StepRecord | None = None  # record of the last successful solve

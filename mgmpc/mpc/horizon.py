@@ -7,13 +7,13 @@ segment's first state and input are their projection (z_ks, v_ks) = P (x_ks, u_k
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from mgmpc.checks import check_flag, check_integer, check_time_step, check_weights
 from mgmpc.config import (
     MAX_HORIZON_STEPS,
     MAX_SEGMENT_STEPS,
@@ -21,7 +21,6 @@ from mgmpc.config import (
     TRANSCRIPTIONS,
     ConfigError,
     ControllerConf,
-    check_weights,
 )
 from mgmpc.problem.models import Model
 from mgmpc.problem.projection import Projection
@@ -147,12 +146,9 @@ def validate_controller(c, s: Scenario) -> None:
         key = f"controller.segments[{j}]"
         if seg.model not in s.models:
             raise ConfigError(f"{key}.model: unknown model '{seg.model}', have {list(s.models)}")
-        if not (math.isfinite(seg.dt) and seg.dt > 0):
-            raise ConfigError(f"{key}.dt: must be finite and > 0, got {seg.dt}")
-        if not 1 <= seg.steps <= MAX_SEGMENT_STEPS:
-            raise ConfigError(
-                f"{key}.steps: must be >= 1 and <= {MAX_SEGMENT_STEPS}, got {seg.steps}"
-            )
+        check_time_step(f"{key}.dt", seg.dt)
+        check_integer(f"{key}.steps", seg.steps, 1, MAX_SEGMENT_STEPS)
+        check_flag(f"{key}.terminal_cost", seg.terminal_cost)
         if seg.terminal_set not in TERMINAL_SETS:
             raise ConfigError(
                 f"{key}.terminal_set: unknown '{seg.terminal_set}', expected one of {TERMINAL_SETS}"

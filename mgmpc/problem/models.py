@@ -25,46 +25,27 @@ from typing import Protocol, runtime_checkable
 import casadi as ca
 import numpy as np
 
+from mgmpc.checks import check_size, check_vector, check_weights
 from mgmpc.config import ConfigError
 
 SYMBOLIC = (ca.SX, ca.MX)
 
 
-def _vector(name: str, values, n: int, default: float | None = None) -> np.ndarray:
+def _bound(name: str, values, n: int, default: float) -> np.ndarray:
+    """A bound: ``n`` entries, infinite ones meaning none (the default)."""
     if values is None:
-        if default is None:
-            raise ConfigError(f"{name}: required, {n} entries")
         return np.full(n, float(default))
-    try:
-        arr = np.asarray(list(values), dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected {n} numbers, got {values!r}") from None
-    if arr.shape != (n,):
-        raise ConfigError(f"{name}: expected {n} entries, got {arr.size}")
-    if np.isnan(arr).any():
-        raise ConfigError(f"{name}: must not be NaN, got {arr.tolist()}")
-    return arr
+    return check_vector(name, values, n, limit=None, allow_inf=True)
 
 
 def _bounds(key: str, lower, upper, n: int) -> tuple[np.ndarray, np.ndarray]:
-    lo = _vector(f"{key}_lower", lower, n, -np.inf)
-    hi = _vector(f"{key}_upper", upper, n, np.inf)
+    lo = _bound(f"{key}_lower", lower, n, -np.inf)
+    hi = _bound(f"{key}_upper", upper, n, np.inf)
     bad = np.flatnonzero(lo > hi)
     if bad.size:
         i = int(bad[0])
         raise ConfigError(f"{key}_lower[{i}]: lower bound {lo[i]} exceeds upper bound {hi[i]}")
     return lo, hi
-
-
-def _weights(key: str, diag, n: int) -> np.ndarray:
-    arr = _vector(key, diag, n)
-    if not np.isfinite(arr).all():
-        raise ConfigError(f"{key}: must be finite, got {arr.tolist()}")
-    if (arr < 0).any():
-        raise ConfigError(
-            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {arr.tolist()}"
-        )
-    return arr
 
 
 @runtime_checkable
@@ -176,7 +157,7 @@ class Model:
         self.position = (int(pos[0]), int(pos[1]))
         self.state_lower, self.state_upper = _bounds("state", state_lower, state_upper, nx)
         self.input_lower, self.input_upper = _bounds("input", input_lower, input_upper, nu)
-        self.Q, self.R = _weights("Q", Q, nx), _weights("R", R, nu)
+        self.Q, self.R = check_weights("Q", Q, nx), check_weights("R", R, nu)
         c_lo, c_hi = _bounds(
             "ci",
             self.state_lower if ci_lower is None else ci_lower,
@@ -317,9 +298,7 @@ class DoubleIntegrator(LinearModel):
     """
 
     def __init__(self, mass: float = 1.0, **kwargs):
-        mass = float(mass)
-        if not (np.isfinite(mass) and mass > 0):
-            raise ConfigError(f"mass: must be finite and > 0, got {mass}")
+        mass = check_size("mass", mass)
         _dims("DoubleIntegrator", kwargs, 4, 2)
         Ac = np.zeros((4, 4))
         Ac[0, 1] = Ac[2, 3] = 1.0
@@ -435,9 +414,7 @@ class KinematicBicycle(NonlinearModel):
     heading_index = 2  # the state the car points along (drawn as an oriented box)
 
     def __init__(self, wheelbase: float = 2.7, **kwargs):
-        wheelbase = float(wheelbase)
-        if not (np.isfinite(wheelbase) and wheelbase > 0):
-            raise ConfigError(f"wheelbase: must be finite and > 0, got {wheelbase}")
+        wheelbase = check_size("wheelbase", wheelbase)
         _dims("KinematicBicycle", kwargs, 4, 2)
         self.wheelbase = wheelbase
         super().__init__(**kwargs)

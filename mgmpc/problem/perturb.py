@@ -14,7 +14,7 @@ import copy
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from mgmpc.config import validate_perturbation
+from mgmpc.checks import validate_perturbation
 
 
 def draw(p, n_obstacles: int) -> dict:

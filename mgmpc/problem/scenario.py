@@ -9,6 +9,7 @@ A scenario config names its models by ``_target_`` (a subclass of
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import re
@@ -19,7 +20,8 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate as hydra_instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from mgmpc.config import PAPER_SCENARIO, ConfigError
+from mgmpc.checks import OBSTACLE_FIELDS, check_integer, check_obstacle, check_size, check_vector
+from mgmpc.config import PAPER_SCENARIO, ConfigError, check_class_entry
 from mgmpc.problem.models import Model
 from mgmpc.problem.projection import LinearProjection, Projection, check_assumption3, identity
 
@@ -118,34 +120,114 @@ class Scenario:
     def create(
         cls,
         models: dict[str, Model],
-        plant: str,
+        plant: str | Model,
         x0,
         x_ref,
         projections: dict[tuple[str, str], Projection] | None = None,
         obstacles=(),
         name: str = "custom",
-        **kwargs,
+        side_obstacle: int = 0,
+        reach_tol: float = 0.5,
+        u_ref=None,
+        goal=None,
+        lanes=(),
     ) -> Scenario:
-        """A scenario from objects (the Python API): models by name, the plant's name,
-        projections keyed by (source, target) (each checked against its models and Assumption
-        3), obstacles as :class:`Obstacle` or mappings of its fields. ``kwargs``:
-        ``side_obstacle``, ``reach_tol``, ``u_ref``, ``goal``."""
+        """A scenario from objects, checked as a config's is (:func:`build_scenario` builds
+        every config's scenario through it): models by name, the plant (the name of one, or a
+        model of its own: a plant-model mismatch), projections keyed by (source, target) (each
+        checked against its models and Assumption 3), obstacles as :class:`Obstacle` or
+        mappings of its fields; ``side_obstacle``, ``reach_tol``, ``u_ref``, ``goal``,
+        ``lanes`` as in the config.
+
+        Raises
+        ------
+        ConfigError
+            One line naming the value by its config key (``scenario.x0``, ...): the ranges of
+            :mod:`mgmpc.checks`, a start or target inside an obstacle or outside the state
+            bounds, an unknown plant, a bad projection.
+        """
+        if not models:
+            raise ConfigError("scenario.models: at least one model is required")
         for key, m in models.items():
             m.name = key
+        if isinstance(plant, Model):
+            plant_model = plant
+        elif plant in models:
+            plant_model = models[plant]
+        else:
+            raise ConfigError(f"scenario.plant_model: unknown model '{plant}', have {list(models)}")
         bound = {}
         for (src, tgt), p in (projections or {}).items():
-            try:
-                p.bind(models[src], models[tgt])
-                check_assumption3(p)
-            except ConfigError as exc:
-                raise _prefixed(f"projections[{src!r}, {tgt!r}]", exc) from None
-            bound[(src, tgt)] = p
-        obs = tuple(o if isinstance(o, Obstacle) else Obstacle(**o) for o in obstacles)
-        if "u_ref" in kwargs and kwargs["u_ref"] is not None:
-            kwargs["u_ref"] = np.asarray(kwargs["u_ref"], float)
-        return cls(name=name, models=dict(models), plant=models[plant], projections=bound,
-                   obstacles=obs, x0=np.asarray(x0, float), x_ref=np.asarray(x_ref, float),
-                   **kwargs)  # fmt: skip
+            key = f"scenario.projections[{src!r}, {tgt!r}]"
+            for end in (src, tgt):
+                if end not in models:
+                    raise ConfigError(f"{key}: unknown model '{end}', have {list(models)}")
+            bound[(src, tgt)] = _bound(key, p, models[src], models[tgt])
+        x0 = _state("scenario.x0", x0, plant_model)
+        x_ref = _state("scenario.x_ref", x_ref, plant_model)
+        if u_ref is not None:
+            u_ref = check_vector("scenario.u_ref", u_ref, plant_model.nu)
+        obs = tuple(
+            _obstacle(f"scenario.obstacles[{i}]", o, plant_model, x0, x_ref)
+            for i, o in enumerate(obstacles)
+        )
+        check_integer("scenario.side_obstacle", side_obstacle, 0, max(len(obs), 1) - 1)
+        reach_tol = check_size("scenario.reach_tol", reach_tol)
+        if goal is not None:
+            goal = tuple(check_integer(f"scenario.goal[{i}]", g) for i, g in enumerate(goal))
+            if not goal or any(i >= plant_model.nx for i in goal) or len(set(goal)) != len(goal):
+                raise ConfigError(
+                    f"scenario.goal: distinct state indices in [0, {plant_model.nx}) expected, "
+                    f"got {list(goal)}"
+                )
+        lanes = check_vector("scenario.lanes", list(lanes or ()))
+        return cls(name=str(name), models=dict(models), plant=plant_model, projections=bound,
+                   obstacles=obs, x0=x0, x_ref=x_ref, side_obstacle=int(side_obstacle),
+                   reach_tol=reach_tol, u_ref=u_ref, goal=goal,
+                   lanes=tuple(float(v) for v in lanes))  # fmt: skip
+
+
+def _bound(key: str, p: Projection, source: Model, target: Model) -> Projection:
+    """``p`` bound to ``source`` and ``target`` and checked (Assumption 3), unless it is bound
+    to them already (a config's projections are, as they are built)."""
+    if getattr(p, "source", None) is source and getattr(p, "target", None) is target:
+        return p
+    try:
+        p.bind(source, target)
+        check_assumption3(p)
+    except ConfigError as exc:
+        raise _prefixed(key, exc) from None
+    return p
+
+
+def _state(key: str, values, plant: Model) -> np.ndarray:
+    """A state of the plant (start, target) within its ranges and state bounds."""
+    val = check_vector(key, values, plant.nx)
+    out = np.flatnonzero((val < plant.state_lower) | (val > plant.state_upper))
+    if out.size:
+        i = int(out[0])
+        raise ConfigError(
+            f"{key}[{i}]: {val[i]} lies outside the state bounds "
+            f"[{plant.state_lower[i]}, {plant.state_upper[i]}]"
+        )
+    return val
+
+
+def _obstacle(key: str, o, plant: Model, x0: np.ndarray, x_ref: np.ndarray) -> Obstacle:
+    """Obstacle ``o`` (an :class:`Obstacle` or a mapping of its fields) checked: its numbers
+    in range, the start outside it, and the target too unless it moves."""
+    fields = dataclasses.asdict(o) if isinstance(o, Obstacle) else dict(o)
+    unknown = sorted(set(fields) - {f.name for f in dataclasses.fields(Obstacle)})
+    if unknown:
+        raise ConfigError(f"{key}.{unknown[0]}: unknown, an obstacle has {OBSTACLE_FIELDS}, name")
+    ob = Obstacle(**check_obstacle(key, fields), name=str(fields.get("name", "")))
+    for state_key, state in (("x0", x0), ("x_ref", x_ref)):
+        pos = state[list(plant.position)]
+        if ob.level(pos[0], pos[1]) < 1 and not (ob.moving and state_key == "x_ref"):
+            raise ConfigError(
+                f"scenario.{state_key}: position {[float(v) for v in pos]} lies inside {key}"
+            )
+    return ob
 
 
 def _locate(key: str, path: str):
@@ -167,13 +249,14 @@ def instantiate(key: str, node, base: type, name: str | None = None):
     what = f"a subclass of mgmpc.{base.__name__}"  # the public name
     if target is None:
         raise ConfigError(f"{key}._target_: required ({what})")
+    check_class_entry(key, data)
     cls = _locate(key, str(target))
     if not (isinstance(cls, type) and issubclass(cls, base)):
         raise ConfigError(f"{key}._target_: '{target}' is not {what}")
     if name is not None:
         data["name"] = name
     try:
-        return hydra_instantiate(data, _convert_="all")
+        return hydra_instantiate(data, _convert_="all", _recursive_=False)
     except InstantiationException as exc:
         cause = exc.__cause__
         if isinstance(cause, ConfigError):
@@ -189,21 +272,18 @@ _MODELS: dict[str, Model] = {}
 
 
 def instantiate_model(name: str, node, overrides: dict | None = None) -> Model:
-    """The model of config entry ``scenario.models.<name>`` (with ``overrides`` of its keys);
-    the same object for the same entry, once built in this process."""
-    if overrides:
-        node = (
-            OmegaConf.merge(node, overrides)
-            if isinstance(node, DictConfig)
-            else {**node, **overrides}
-        )
+    """The model of config entry ``scenario.models.<name>`` (with ``overrides`` of its keys,
+    ``scenario.plant_overrides``: an error then names that key); the same object for the same
+    entry, once built in this process."""
+    where = "scenario.plant_overrides" if overrides else f"scenario.models.{name}"
     data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+    data = {**data, **(overrides or {})}
     try:
         key = json.dumps([name, data], sort_keys=True)
     except TypeError:  # not plain data (an object in the mapping): built every time
-        return instantiate(f"scenario.models.{name}", node, Model, name=name)
+        return instantiate(where, data, Model, name=name)
     if key not in _MODELS:
-        _MODELS[key] = instantiate(f"scenario.models.{name}", data, Model, name=name)
+        _MODELS[key] = instantiate(where, data, Model, name=name)
     return _MODELS[key]
 
 
@@ -228,26 +308,12 @@ def _projection(i: int, node, models: dict[str, Model]) -> Projection:
         if data.get("matrix") is None:
             data.pop("matrix", None)
         p = instantiate(key, data, Projection)
-    try:
-        p.bind(*ends)
-        check_assumption3(p)
-    except ConfigError as exc:
-        raise _prefixed(key, exc) from None
-    return p
-
-
-def _vector(key: str, values, n: int) -> np.ndarray:
-    if len(values) != n:
-        raise ConfigError(f"{key}: expected {n} entries, got {len(values)}")
-    arr = np.asarray(list(values), float)
-    if not np.isfinite(arr).all():
-        what = "NaN" if np.isnan(arr).any() else "inf"
-        raise ConfigError(f"{key}: must be finite, got {what} in {arr.tolist()}")
-    return arr
+    return _bound(key, p, *ends)
 
 
 def build_scenario(cfg) -> Scenario:
-    """Build and check the :class:`Scenario` of a ``scenario`` config node.
+    """Build and check the :class:`Scenario` of a ``scenario`` config node: its models and
+    projections instantiated, then everything checked by :meth:`Scenario.create`.
 
     Raises
     ------
@@ -257,69 +323,25 @@ def build_scenario(cfg) -> Scenario:
     if not cfg.models:
         raise ConfigError("scenario.models: at least one model is required")
     models = {name: instantiate_model(name, node) for name, node in cfg.models.items()}
-    if cfg.plant_model not in models:
-        raise ConfigError(
-            f"scenario.plant_model: unknown model '{cfg.plant_model}', have {list(models)}"
-        )
+    plant = cfg.plant_model
     overrides = OmegaConf.to_container(cfg.plant_overrides) if cfg.get("plant_overrides") else {}
-    plant = (
-        instantiate_model(cfg.plant_model, cfg.models[cfg.plant_model], overrides)
-        if overrides
-        else models[cfg.plant_model]
-    )
+    if overrides and plant in models:
+        plant = instantiate_model(plant, cfg.models[plant], overrides)
     projections = {}
     for i, node in enumerate(cfg.projections):
         p = _projection(i, node, models)
         projections[(p.source.name, p.target.name)] = p
-    x0 = _vector("scenario.x0", cfg.x0, plant.nx)
-    x_ref = _vector("scenario.x_ref", cfg.x_ref, plant.nx)
-    u_ref = _vector("scenario.u_ref", cfg.u_ref, plant.nu) if cfg.get("u_ref") is not None else None
-    for key, val in (("x0", x0), ("x_ref", x_ref)):
-        out = np.flatnonzero((val < plant.state_lower) | (val > plant.state_upper))
-        if out.size:
-            i = int(out[0])
-            raise ConfigError(
-                f"scenario.{key}[{i}]: {val[i]} lies outside the state bounds "
-                f"[{plant.state_lower[i]}, {plant.state_upper[i]}]"
-            )
-    obstacles = []
-    for i, o in enumerate(cfg.obstacles):
-        key = f"scenario.obstacles[{i}]"
-        _vector(key, [o.a, o.b, o.x, o.y, o.get("vx", 0.0), o.get("vy", 0.0)], 6)
-        for ax in ("a", "b"):
-            if o[ax] <= 0:
-                raise ConfigError(f"{key}.{ax}: semi-axis must be > 0, got {o[ax]}")
-        ob = Obstacle(float(o.a), float(o.b), float(o.x), float(o.y), str(o.name),
-                      float(o.get("vx", 0.0)), float(o.get("vy", 0.0)))  # fmt: skip
-        for state_key, state in (("x0", x0), ("x_ref", x_ref)):
-            pos = state[list(plant.position)]
-            if ob.level(pos[0], pos[1]) < 1 and not (ob.moving and state_key == "x_ref"):
-                raise ConfigError(
-                    f"scenario.{state_key}: position {[float(v) for v in pos]} lies inside {key}"
-                )
-        obstacles.append(ob)
-    if not 0 <= cfg.side_obstacle < max(len(obstacles), 1):
-        raise ConfigError(f"scenario.side_obstacle: index {cfg.side_obstacle} out of range")
-    if not (np.isfinite(cfg.reach_tol) and cfg.reach_tol > 0):
-        raise ConfigError(f"scenario.reach_tol: must be finite and > 0, got {cfg.reach_tol}")
-    goal = tuple(int(i) for i in cfg.goal) if cfg.get("goal") is not None else None
-    lanes = list(cfg.get("lanes") or [])
-    if goal is not None and (not goal or any(not 0 <= i < plant.nx for i in goal)
-                             or len(set(goal)) != len(goal)):  # fmt: skip
-        raise ConfigError(
-            f"scenario.goal: distinct state indices in [0, {plant.nx}) expected, got {list(goal)}"
-        )
-    return Scenario(
+    return Scenario.create(
+        models,
+        plant,
+        cfg.x0,
+        cfg.x_ref,
+        projections,
+        [OmegaConf.to_container(o) if isinstance(o, DictConfig) else o for o in cfg.obstacles],
         name=str(cfg.name),
-        models=models,
-        plant=plant,
-        projections=projections,
-        obstacles=tuple(obstacles),
-        x0=x0,
-        x_ref=x_ref,
-        side_obstacle=int(cfg.side_obstacle),
-        reach_tol=float(cfg.reach_tol),
-        u_ref=u_ref,
-        goal=goal,
-        lanes=tuple(float(v) for v in _vector("scenario.lanes", lanes, len(lanes))),
+        side_obstacle=cfg.side_obstacle,
+        reach_tol=cfg.reach_tol,
+        u_ref=cfg.get("u_ref"),
+        goal=cfg.get("goal"),
+        lanes=cfg.get("lanes") or (),
     )

@@ -29,6 +29,7 @@ from mgmpc.solvers import (
     sqp_hpipm,
 )
 from mgmpc.solvers.common import Backend, Solver, SolverBuildError, Structure, plain
+from mgmpc.solvers.schema import check_options as check_against
 
 __all__ = [
     "SOLVERS",
@@ -37,6 +38,7 @@ __all__ = [
     "SolverBuildError",
     "Structure",
     "build_solver",
+    "check_options",
     "check_transcription",
 ]
 
@@ -76,6 +78,20 @@ def check_transcription(name: str, options, transcription: str) -> None:
         )
 
 
+def check_options(name: str, options, key: str = "solver.options") -> None:
+    """Check ``options`` of backend ``name`` against its ``OPTIONS`` (types, finiteness, ranges;
+    unknown names refused), before anything is built.
+
+    Raises
+    ------
+    SolverBuildError
+        One line naming the option by ``key`` (its config key), or the unknown backend.
+    """
+    if name not in SOLVERS:
+        raise SolverBuildError(f"solver {name}: unknown backend, expected one of {sorted(SOLVERS)}")
+    check_against(SOLVERS[name].OPTIONS, plain(options), key)
+
+
 def build_solver(
     name: str, nlp: dict, options: dict, structure: Structure | None = None
 ) -> ca.Function | fatrop_c.CompiledFatrop:
@@ -86,6 +102,5 @@ def build_solver(
     SolverBuildError
         One line naming the backend and what is missing (plugin, compiler, option).
     """
-    if name not in SOLVERS:
-        raise SolverBuildError(f"solver {name}: unknown backend, expected one of {sorted(SOLVERS)}")
+    check_options(name, options)
     return SOLVERS[name].build(nlp, plain(options), structure)

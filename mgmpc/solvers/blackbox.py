@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from mgmpc.solvers.common import Evaluator, SolverBuildError
+from mgmpc.solvers.common import Evaluator
+from mgmpc.solvers.schema import TOLERANCE, Integer
 
 # fmincon's default forward-difference step (FiniteDifferenceStepSize = sqrt(eps))
 FD_STEP = float(np.sqrt(np.finfo(float).eps))
@@ -217,25 +218,22 @@ FMINCON_DEFAULTS = {
 }
 
 
-def fmincon_options(backend: str, options: dict, extra: tuple[str, ...] = ()) -> dict:
-    """``options`` over :data:`FMINCON_DEFAULTS`; an unknown name (beyond ``extra``, which are
-    passed through unchecked) or a value that is not positive is a one-line
-    :class:`~mgmpc.solvers.common.SolverBuildError`."""
-    unknown = sorted(set(options) - set(FMINCON_DEFAULTS) - set(extra))
-    if unknown:
-        raise SolverBuildError(
-            f"solver {backend}: unknown option(s) {unknown}, expected some of "
-            f"{sorted(FMINCON_DEFAULTS)}"
-        )
-    opts = {**FMINCON_DEFAULTS, **options}
-    for key, value in opts.items():
-        if key in extra:
-            continue
-        if not (isinstance(value, int | float) and not isinstance(value, bool) and value > 0):
-            raise SolverBuildError(f"solver {backend}: {key} must be a number > 0, got {value!r}")
-    for key in ("MaxIterations", "MaxFunctionEvaluations"):
-        opts[key] = int(opts[key])
-    return opts
+# fmincon's options with their ranges (the schema of both backends, see mgmpc.solvers.schema)
+FMINCON_OPTIONS = {
+    "OptimalityTolerance": TOLERANCE,
+    "ConstraintTolerance": TOLERANCE,
+    "StepTolerance": TOLERANCE,
+    "MaxIterations": Integer(1, 10**9),
+    "MaxFunctionEvaluations": Integer(1, 10**9),
+}
+
+
+def fmincon_options(options: dict) -> dict:
+    """``options`` (checked against the backend's ``OPTIONS`` by
+    :func:`mgmpc.solvers.build_solver`) over :data:`FMINCON_DEFAULTS`; ``null`` is the
+    default."""
+    given = {k: v for k, v in options.items() if v is not None}
+    return {**FMINCON_DEFAULTS, **given}
 
 
 def violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:

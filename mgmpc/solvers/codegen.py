@@ -32,6 +32,7 @@ from mgmpc.config import REPO
 from mgmpc.files import DirLock, sha256_file, write_atomic
 from mgmpc.solvers import fatrop, ipopt, sqp
 from mgmpc.solvers.common import SolverBuildError, Structure, condense, nlpsol
+from mgmpc.solvers.schema import Choice, ChosenBy, Custom, Items, Table
 
 BACKENDS = {"fatrop": fatrop, "ipopt": ipopt, "sqp": sqp}
 log = logging.getLogger("mgmpc")
@@ -46,6 +47,28 @@ FLAGS = re.compile(
 )
 
 
+def compiler_name(key: str, compiler) -> None:
+    """Refuse a compiler outside :data:`COMPILERS` (unless ``MGMPC_ANY_COMPILER=1``)."""
+    if os.environ.get(ANY_COMPILER) == "1" and isinstance(compiler, str):
+        return
+    if not isinstance(compiler, str) or not COMPILERS.fullmatch(compiler):
+        raise SolverBuildError(
+            f"{key}: '{compiler}' is not an allowed compiler name (cc, gcc, "
+            f"clang, optionally -<version>; {ANY_COMPILER}=1 allows any)"
+        )
+
+
+def compiler_flag(key: str, flag) -> None:
+    """Refuse a flag outside :data:`FLAGS` (unless ``MGMPC_ANY_COMPILER=1``)."""
+    if os.environ.get(ANY_COMPILER) == "1" and isinstance(flag, str):
+        return
+    if not isinstance(flag, str) or not FLAGS.fullmatch(flag):
+        raise SolverBuildError(
+            f"{key.rsplit('[', 1)[0]}: '{flag}' is not an allowed compiler flag (-O, -g, -m, "
+            f"-f, -W, -D, -std; {ANY_COMPILER}=1 allows any)"
+        )
+
+
 def check_compiler(compiler: str, flags: list[str], backend: str) -> None:
     """Refuse a compiler outside :data:`COMPILERS` or a flag outside :data:`FLAGS`.
 
@@ -54,19 +77,29 @@ def check_compiler(compiler: str, flags: list[str], backend: str) -> None:
     SolverBuildError
         Naming the option, unless ``MGMPC_ANY_COMPILER=1``.
     """
-    if os.environ.get(ANY_COMPILER) == "1":
-        return
-    if not isinstance(compiler, str) or not COMPILERS.fullmatch(compiler):
-        raise SolverBuildError(
-            f"solver.options.compiler: '{compiler}' is not an allowed compiler name (cc, gcc, "
-            f"clang, optionally -<version>; {ANY_COMPILER}=1 allows any)"
-        )
-    for flag in flags:
-        if not isinstance(flag, str) or not FLAGS.fullmatch(flag):
-            raise SolverBuildError(
-                f"solver.options.flags: '{flag}' is not an allowed compiler flag (-O, -g, -m, "
-                f"-f, -W, -D, -std; {ANY_COMPILER}=1 allows any)"
-            )
+    compiler_name("solver.options.compiler", compiler)
+    for i, flag in enumerate(flags):
+        compiler_flag(f"solver.options.flags[{i}]", flag)
+
+
+def compiler_options(backend_options) -> dict:
+    """The options of a backend that compiles: ``backend_options``, ``compiler``, ``flags``."""
+    return {
+        "backend_options": backend_options,
+        "compiler": Custom(compiler_name),
+        "flags": Items(compiler_flag, "compiler flags"),
+    }
+
+
+OPTIONS = Table(
+    "codegen",
+    {
+        "backend": Choice(tuple(BACKENDS)),
+        **compiler_options(
+            ChosenBy("backend", DEFAULTS["backend"], {k: m.OPTIONS for k, m in BACKENDS.items()})
+        ),
+    },
+)
 
 
 def cache_root() -> Path:

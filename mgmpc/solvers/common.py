@@ -183,10 +183,15 @@ class Backend(Protocol):
     ``p``, ``f``, ``g``: every backend solves the same problem), the backend's options from
     ``conf/solver/<name>.yaml`` as plain data, and the stage structure the OCP knows
     (:class:`Structure`, which a backend that does not need it ignores). It returns a CasADi
-    Function with nlpsol's signature, or a :class:`Solver`. A backend that cannot be built, or
-    an option it does not know or accept, raises :class:`SolverBuildError` with one line
-    naming the backend and what is wrong, before anything is solved.
+    Function with nlpsol's signature, or a :class:`Solver`. ``OPTIONS`` (a
+    :class:`mgmpc.solvers.schema.Table`) is the schema of the options: every option it does not
+    list, or a value of the wrong type or out of range, is refused before anything is built
+    (:func:`mgmpc.solvers.check_options`). A backend that cannot be built raises
+    :class:`SolverBuildError` with one line naming the backend and what is wrong, before
+    anything is solved.
     """
+
+    OPTIONS: Any
 
     def build(
         self, nlp: dict, options: dict, structure: Structure | None = None

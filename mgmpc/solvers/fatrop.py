@@ -11,9 +11,46 @@ import casadi as ca
 import numpy as np
 
 from mgmpc.solvers.common import TIMED, SolverBuildError, Structure, condense, nlpsol
+from mgmpc.solvers.schema import (
+    ITERATIONS,
+    POSITIVE,
+    TOLERANCE,
+    Choice,
+    Fixed,
+    Flag,
+    Integer,
+    Number,
+    Table,
+)
 
 PLUGIN = "fatrop"
 BASE_OPTIONS = {**TIMED, "structure_detection": "auto", "fatrop": {"print_level": 0}}
+# CasADi's options of the plugin, and fatrop's own under `fatrop` (those fatrop 1.1 accepts)
+OPTIONS = Table(
+    "fatrop",
+    {
+        "structure_detection": Choice(("auto", "manual", "none")),
+        "equality": Fixed("the OCP's equality list (mgmpc.mpc.ocp) goes here"),
+        "fatrop": Table(
+            "fatrop's own",
+            {
+                "max_iter": ITERATIONS,
+                "tol": TOLERANCE,
+                "acceptable_iter": ITERATIONS,
+                "constr_viol_tol": TOLERANCE,
+                "compl_inf_tol": TOLERANCE,
+                "mu_init": POSITIVE,
+                "bound_push": Number(0.0, 0.5),
+                "bound_frac": Number(0.0, 0.5),
+                "max_soc": Integer(0, 100),
+                "kappa_soc": Number(0.0, 1.0),
+                "lam_max": POSITIVE,
+                "mu_allow_fast_monotone_decrease": Flag(),
+                "print_level": Integer(0, 10),
+            },
+        ),
+    },
+)
 
 
 def nlpsol_options(options: dict, structure: Structure | None = None) -> dict:

@@ -26,10 +26,12 @@ import casadi as ca
 import numpy as np
 
 from mgmpc.solvers import fatrop
-from mgmpc.solvers.codegen import check_compiler, compile_library
+from mgmpc.solvers.codegen import check_compiler, compile_library, compiler_options
 from mgmpc.solvers.common import Evaluator, SolverBuildError, Structure, condense
+from mgmpc.solvers.schema import Table
 
 DEFAULTS = {"backend_options": {}, "compiler": "gcc", "flags": ["-O2"]}
+OPTIONS = Table("fatrop_c", compiler_options(fatrop.OPTIONS))
 STEM = "mgmpc_fatrop"
 NAME = "mgmpc_ocp"  # name of the generated function (its C symbols)
 # Memories per library: every OCP built on the same problem loads the same library (one

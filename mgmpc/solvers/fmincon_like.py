@@ -59,16 +59,19 @@ import numpy as np
 from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
 from mgmpc.solvers.blackbox import (
+    FMINCON_OPTIONS,
     BlackBox,
     DenseEvaluator,
     EvaluationLimit,
     Outcome,
     fmincon_options,
 )
-from mgmpc.solvers.common import TIMED, SolverBuildError, Structure
+from mgmpc.solvers.common import TIMED, Structure
+from mgmpc.solvers.schema import Choice, Table
 
 BACKEND = "fmincon_like"
 METHODS = ("ipopt", "trust-constr")
+OPTIONS = Table(BACKEND, {**FMINCON_OPTIONS, "method": Choice(METHODS)})
 # trust-constr's status -> (fmincon-style reason, CasADi-style unified return status)
 TRUST_CONSTR_STATUS = {
     0: ("MaxIterations", "SOLVER_RET_LIMITED"),
@@ -150,12 +153,8 @@ class FminconLike:
     """The ``fmincon_like`` backend for ``nlp`` with fmincon-named ``options`` and ``method``."""
 
     def __init__(self, nlp: dict, options: dict):
-        self.options = fmincon_options(BACKEND, options, extra=("method",))
+        self.options = fmincon_options(options)
         self.method = self.options.pop("method", "ipopt")
-        if self.method not in METHODS:
-            raise SolverBuildError(
-                f"solver {BACKEND}: unknown method '{self.method}', expected one of {METHODS}"
-            )
         self.box = BlackBox(nlp, raise_on_limit=self.method != "ipopt")
         if self.method == "ipopt":
             self._ipopt = _IpoptOnBlackBox(self.box, self.options)

@@ -30,6 +30,7 @@ import numpy as np
 from mgmpc.solvers import ipopt
 from mgmpc.solvers.common import Evaluator, SolverBuildError, Structure
 from mgmpc.solvers.qcqp import QCQP
+from mgmpc.solvers.schema import ITERATIONS, Flag, Integer, Number, Table
 
 BACKEND = "global"
 # Gurobi parameters; conf/solver/global.yaml repeats them for the reader and overrides any.
@@ -47,6 +48,41 @@ DEFAULT_PARAMS = {
     "Seed": 0,
     "DualReductions": 0,  # "infeasible" rather than "infeasible or unbounded"
 }
+# The options of the backend; ``params`` are Gurobi's parameters with Gurobi's ranges (those a
+# parameter may have in Gurobi's reference manual, finite where Gurobi allows infinity)
+OPTIONS = Table(
+    BACKEND,
+    {
+        "use_start": Flag(),
+        "polish": Flag(),
+        "params": Table(
+            "Gurobi",
+            {
+                "NonConvex": Integer(-1, 2),
+                "MIPGap": Number(0.0, 1e10, low_open=False),
+                "MIPGapAbs": Number(0.0, 1e10, low_open=False),
+                "FeasibilityTol": Number(1e-9, 1e-2, low_open=False),
+                "OptimalityTol": Number(1e-9, 1e-2, low_open=False),
+                "IntFeasTol": Number(1e-9, 1e-1, low_open=False),
+                "Threads": Integer(0, 1024),
+                "TimeLimit": Number(0.0, 1e7, low_open=False),
+                "NodeLimit": Number(0.0, 1e15, low_open=False),
+                "IterationLimit": Number(0.0, 1e15, low_open=False),
+                "WorkLimit": Number(0.0, 1e15, low_open=False),
+                "Seed": Integer(0, 2_000_000_000),
+                "DualReductions": Integer(0, 1),
+                "MIPFocus": Integer(0, 3),
+                "NumericFocus": Integer(0, 3),
+                "Presolve": Integer(-1, 2),
+                "Method": Integer(-1, 6),
+                "Cuts": Integer(-1, 3),
+                "Heuristics": Number(0.0, 1.0, low_open=False),
+                "BarConvTol": Number(0.0, 1.0, low_open=False),
+                "SolutionLimit": ITERATIONS,
+            },
+        ),
+    },
+)
 # Gurobi status codes -> (name, CasADi-style unified return status)
 STATUS = {
     2: ("OPTIMAL", "SOLVER_RET_SUCCESS"),

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.optimize import Bounds, minimize
 
 from mgmpc.solvers.blackbox import (
+    FMINCON_OPTIONS,
     BlackBox,
     DenseEvaluator,
     EvaluationLimit,
@@ -26,8 +27,10 @@ from mgmpc.solvers.blackbox import (
     fmincon_options,
 )
 from mgmpc.solvers.common import Structure
+from mgmpc.solvers.schema import Table
 
 BACKEND = "slsqp"
+OPTIONS = Table(BACKEND, FMINCON_OPTIONS)
 # SLSQP's exit modes -> (reason, CasADi-style unified return status); others: failed
 STATUS = {
     0: ("OptimalityTolerance", "SOLVER_RET_SUCCESS"),
@@ -41,7 +44,7 @@ class Slsqp:
 
     def __init__(self, nlp: dict, options: dict):
         self.box = BlackBox(nlp)
-        self.options = fmincon_options(BACKEND, options)
+        self.options = fmincon_options(options)
 
     def evaluator(self, lbx, ubx, lbg, ubg) -> DenseEvaluator:
         return DenseEvaluator(self, lbx, ubx, lbg, ubg)

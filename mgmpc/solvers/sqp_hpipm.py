@@ -19,9 +19,25 @@ import casadi as ca
 
 from mgmpc.solvers import sqp
 from mgmpc.solvers.common import SolverBuildError, Structure, nlpsol, require_plugin
+from mgmpc.solvers.schema import Choice, Fixed, Table
 
 QPSOL = "hpipm"
 STAGE_KEYS = ("N", "nx", "nu", "ng")
+OPTIONS = Table(
+    "sqp_hpipm",
+    {
+        **sqp.SQP_OPTIONS,
+        "qpsol": Choice((QPSOL,)),
+        "qpsol_options": Table(
+            "hpipm",
+            {
+                "hpipm": sqp.HPIPM,
+                "error_on_fail": sqp.NOT_RAISING,
+                **{k: Fixed("the stage sizes come from the OCP") for k in STAGE_KEYS},
+            },
+        ),
+    },
+)
 
 
 def nlpsol_options(options: dict, structure: Structure | None = None) -> dict:

@@ -382,3 +382,28 @@ def test_plan_is_used_up_exactly_at_the_end_of_its_first_segment():
     cl = run_closed_loop(ocp, scenario, 11, 0.25)
     assert ocp.horizon.times[10] == 2.5 == 10 * 0.25
     assert [r.fallback for r in cl.records] == ["none"] + ["previous_plan"] * 9 + ["brake"]
+
+
+@pytest.mark.parametrize(
+    "kw, line",
+    [
+        ({"steps": 0}, "closed_loop.steps: must be >= 1 and <= 10000, got 0"),
+        ({"steps": -3}, "closed_loop.steps: must be >= 1 and <= 10000, got -3"),
+        ({"steps": 2.5}, "closed_loop.steps: must be an integer, got 2.5"),
+        ({"dt": 1e308}, "closed_loop.dt: must be finite and >= 1e-06 and <= 10000, got 1e+308"),
+        ({"guess": "psychic"}, "guess.strategy: unknown 'psychic', expected one of"),
+        ({"jitter": 3.0}, "guess.jitter: must be finite and >= 0 and <= 0.5, got 3.0"),
+    ],
+    ids=["steps-zero", "steps-negative", "steps-float", "dt-huge", "guess", "jitter"],
+)
+def test_the_loop_refuses_what_a_config_could_not_say_before_any_solve(kw, line):
+    """The same check and line as the config's (mgmpc.checks.check_loop): no solve is made."""
+    from mgmpc.config import ConfigError
+
+    _cfg, scenario, _horizon, ocp = make_problem("controller=standard_n10")
+    calls = []
+    ocp.solve = lambda *a, **k: calls.append(a)
+    args = {"steps": 3, "dt": 0.2, **kw}
+    with pytest.raises(ConfigError) as err:
+        run_closed_loop(ocp, scenario, **args)
+    assert str(err.value).startswith(line) and "\n" not in str(err.value) and not calls

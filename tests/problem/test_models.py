@@ -155,8 +155,10 @@ def bicycle(**kw) -> KinematicBicycle:
         ({"Q": None}, "Q: required, 2 entries"),
         ({"Q": ["a", 1]}, "Q: expected 2 numbers, got ['a', 1]"),
         ({"Q": [1, 2, 3]}, "Q: expected 2 entries, got 3"),
-        ({"Q": [np.nan, 1]}, "Q: must not be NaN, got [nan, 1.0]"),
-        ({"Q": [INF, 1]}, "Q: must be finite, got [inf, 1.0]"),
+        ({"Q": [np.nan, 1]}, "Q: must be finite, got NaN in [nan, 1.0]"),
+        ({"Q": [INF, 1]}, "Q: must be finite, got inf in [inf, 1.0]"),
+        ({"Q": [1e13, 1]}, "Q[0]: 1e+13 lies outside [-1e+12, 1e+12]"),
+        ({"state_lower": [np.nan, 0]}, "state_lower: must not be NaN, got NaN in [nan, 0.0]"),
         ({"R": [-1.0]}, "R: weight must be positive semi-definite (diagonal >= 0), got [-1.0]"),
         ({"R": [1, 2]}, "R: expected 1 entries, got 2"),
         ({"state_lower": [0, 0, 0]}, "state_lower: expected 2 entries, got 3"),
@@ -318,11 +320,11 @@ def test_linear_model_reads_integer_matrices_as_floats():
     np.testing.assert_allclose(m.step(np.array([1.0, 1.0]), np.array([0.5]), 0.5), [1.5, 1.5])
 
 
-@pytest.mark.parametrize("mass", [0.0, -1.0, INF, np.nan])
+@pytest.mark.parametrize("mass", [0.0, -1.0, INF, np.nan, 1e7])
 def test_double_integrator_refuses_a_bad_mass(mass):
     with pytest.raises(ConfigError) as err:
         double_integrator(mass=mass)
-    assert str(err.value) == f"mass: must be finite and > 0, got {float(mass)}"
+    assert str(err.value) == f"mass: must be finite and > 0 and <= 1e+06, got {mass}"
 
 
 @pytest.mark.parametrize(
@@ -347,11 +349,11 @@ def test_bicycle_derivative_at_a_chosen_state():
     np.testing.assert_allclose(np.asarray(m.ode(ca.DM(x), ca.DM(u))).ravel(), hand, rtol=1e-15)
 
 
-@pytest.mark.parametrize("wheelbase", [0.0, -1.0, INF, np.nan])
+@pytest.mark.parametrize("wheelbase", [0.0, -1.0, INF, np.nan, 1e300])
 def test_bicycle_refuses_a_bad_wheelbase(wheelbase):
     with pytest.raises(ConfigError) as err:
         bicycle(wheelbase=wheelbase)
-    assert str(err.value) == f"wheelbase: must be finite and > 0, got {float(wheelbase)}"
+    assert str(err.value) == f"wheelbase: must be finite and > 0 and <= 1e+06, got {wheelbase}"
 
 
 def test_bicycle_accepts_a_short_wheelbase():

@@ -120,16 +120,16 @@ def test_evaluation_limit_is_respected(method, limit):
 @pytest.mark.parametrize("backend", DENSE)
 def test_bad_options_are_one_line(backend):
     cases = [
-        ("+solver.options.MaxIter=5", "unknown option(s) ['MaxIter']"),
-        ("solver.options.MaxIterations=0", "MaxIterations must be a number > 0"),
+        ("+solver.options.MaxIter=5", f"solver.options.MaxIter: unknown option of {backend}"),
+        ("solver.options.MaxIterations=0", "solver.options.MaxIterations: must be >= 1 and"),
+        ("solver.options.StepTolerance=inf", "solver.options.StepTolerance: must be finite"),
     ]
     if backend == "fmincon_like":
-        cases.append(("solver.options.method=sqp", "unknown method 'sqp'"))
+        cases.append(("solver.options.method=sqp", "solver.options.method: unknown 'sqp'"))
     for bad, text in cases:
         with pytest.raises(SolverBuildError) as info:
             make_problem(f"solver={backend}", bad)
-        assert "\n" not in str(info.value) and text in str(info.value)
-        assert str(info.value).startswith(f"solver {backend}:")
+        assert "\n" not in str(info.value) and str(info.value).startswith(text)
 
 
 def test_a_run_records_evaluations(tmp_path):

@@ -73,22 +73,37 @@ def one_line_error(*overrides):
 
 
 def test_bad_options_fail_in_one_line():
-    assert "No such IPOPT option: foo" in one_line_error("+solver.options.foo=1")
+    """Each backend's schema (OPTIONS) names the option by its config key before anything is
+    built; what only the build can find (a compiler missing) is a build error of one line."""
+    msg = one_line_error("+solver.options.foo=1")
+    assert msg.startswith("solver.options.foo: unknown option of ipopt (known: acceptable_c")
     msg = one_line_error("solver=fatrop", "+solver.options.fatrop.bogus=1")
-    assert msg.startswith("solver fatrop:") and "bogus" in msg
+    assert msg.startswith("solver.options.fatrop.bogus: unknown option of fatrop's own")
     msg = one_line_error("solver=sqp", "solver.options.qpsol=nope")
-    assert msg.startswith("solver sqp: CasADi plugin 'nope' not available")
+    assert msg == (
+        "solver.options.qpsol: unknown 'nope', expected one of "
+        "['qrqp', 'osqp', 'hpipm', 'daqp', 'proxqp']"
+    )
     msg = one_line_error("solver=sqp", "+solver.options.qpsol_options.bar=2")
-    assert "Unknown option: bar" in msg
+    assert msg.startswith("solver.options.qpsol_options.bar: unknown option of qrqp")
+    msg = one_line_error("solver=sqp", "solver.options.qpsol=osqp",
+                         "+solver.options.qpsol_options.osqp.eps_abs=-1")  # fmt: skip
+    assert (
+        msg
+        == "solver.options.qpsol_options.osqp.eps_abs: must be finite and > 0 and <= 1e+10, got -1"
+    )
     msg = one_line_error("solver=codegen", "solver.options.compiler=gcc-999")
     assert msg == "solver codegen: C compiler 'gcc-999' not found on PATH"
     msg = one_line_error("solver=codegen", "solver.options.compiler=no-such-cc")
     assert msg.startswith("solver.options.compiler: 'no-such-cc' is not an allowed compiler")
-    assert "unknown option(s) ['flagz']" in one_line_error(
-        "solver=codegen", "+solver.options.flagz=1"
-    )
+    msg = one_line_error("solver=codegen", "+solver.options.flagz=1")
+    assert msg.startswith("solver.options.flagz: unknown option of codegen")
     msg = one_line_error("solver=fatrop_c", "+solver.options.backend_options.fatrop.bogus=1")
-    assert msg.startswith("solver fatrop_c:") and "bogus" in msg
+    assert msg.startswith("solver.options.backend_options.fatrop.bogus: unknown option of fatrop")
+    msg = one_line_error("solver=codegen", "solver.options.backend_options.fatrop.tol=0")
+    assert msg.startswith("solver.options.backend_options.fatrop.tol: must be finite and > 0")
+    msg = one_line_error("solver=codegen", "solver.options.backend=ipopt")  # fatrop's options
+    assert msg.startswith("solver.options.backend_options.structure_detection: unknown option")
     msg = one_line_error("solver=fatrop_c", "solver.options.compiler=gcc-999")
     assert msg == "solver fatrop_c: C compiler 'gcc-999' not found on PATH"
 
@@ -103,14 +118,13 @@ def test_cli_exits_2_with_one_line_on_a_build_error(tmp_path):
     proc = run_python(
         "-m",
         "mgmpc",
-        "solver=sqp",
-        "solver.options.qpsol=nope",
+        "solver=codegen",
+        "solver.options.compiler=gcc-999",
         f"hydra.run.dir={tmp_path}",
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        "mgmpc: error: solver sqp: CasADi plugin 'nope' not available: "
-        f"libcasadi_conic_nope is not shipped with casadi {__import__('casadi').__version__}"
+        "mgmpc: error: solver codegen: C compiler 'gcc-999' not found on PATH"
     ]
 
 
@@ -231,13 +245,15 @@ def test_stage_sizes_reject_a_layout_out_of_stage_order():
 
 def test_sqp_hpipm_fails_in_one_line_without_what_it_needs():
     msg = one_line_error("solver=sqp_hpipm", "+solver.options.qpsol_options.N=3")
-    assert msg == "solver sqp_hpipm: qpsol_options ['N'] come from the OCP"
+    assert msg == (
+        "solver.options.qpsol_options.N: not an option to set: the stage sizes come from the OCP"
+    )
     msg = one_line_error("solver=sqp_hpipm", "+solver.options.qpsol=qrqp")
-    assert msg == "solver sqp_hpipm: qpsol is hpipm, not 'qrqp'"
+    assert msg == "solver.options.qpsol: unknown 'qrqp', expected one of ['hpipm']"
     assert "needs convexify_strategy" in one_line_error(
         "solver=sqp_hpipm", "solver.options.convexify_strategy=NONE"
     )
-    assert "Unknown option" in one_line_error(
+    assert "bogus: unknown option of hpipm" in one_line_error(
         "solver=sqp_hpipm", "+solver.options.qpsol_options.hpipm.bogus=1"
     )
     x = ca.SX.sym("x", 2)

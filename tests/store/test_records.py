@@ -214,15 +214,41 @@ def test_record_files_get_the_permissions_of_hydras_own(tmp_path):
         assert (d / name).stat().st_mode & 0o777 == hydra_mode, name
 
 
-def test_a_non_finite_cost_is_a_failed_record_in_strict_json(tmp_path):
-    cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false",
-                   "scenario.models.detailed.Q=[1e308,1e308,1,1]")  # fmt: skip
+@pytest.mark.filterwarnings("ignore:invalid value encountered")  # inf - inf: the point
+def test_a_non_finite_cost_is_a_failed_record_in_strict_json(tmp_path, monkeypatch):
+    from mgmpc.problem.models import LinearModel
+
+    # no config in range gets there (Q <= 1e12, states <= 1e6): a plant that blows up does
+    monkeypatch.setattr(LinearModel, "step", lambda self, x, u, dt: np.full(self.nx, np.inf))
+    cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false")
     s = run(cfg, tmp_path)
     data = loads((tmp_path / SUMMARY).read_text())
     assert s["status"] == data["status"] == "failed"
-    assert "cost and cost_alt not finite (inf)" in data["reason"]
+    assert "cost and cost_alt not finite (" in data["reason"]
     assert data["cost"] is None and "cost" in data["non_finite"]
     assert verify_record(tmp_path)[0] is not None  # a whole record of a failed run
+
+
+def test_an_overflow_in_the_loop_is_one_line_and_no_record(tmp_path, monkeypatch):
+    from mgmpc.config import ConfigError
+    from mgmpc.problem.models import LinearModel
+
+    monkeypatch.setattr(LinearModel, "step", lambda self, x, u, dt: np.full(self.nx, 1e308) * 10)
+    with pytest.raises(ConfigError, match=r"^the closed loop overflowed \(overflow encount"):
+        run(make_cfg("closed_loop.steps=2", "logging.rerun=false"), tmp_path)
+    assert not (tmp_path / SUMMARY).exists()
+
+
+def test_a_loop_whose_every_solve_failed_is_a_failed_record(tmp_path):
+    """Every solve failing (here: IPOPT allowed no iteration) once made a record ``ok``: the
+    plant got only fallback inputs, no MPC ran."""
+    cfg = make_cfg("closed_loop.steps=3", "logging.rerun=false", "solver.options.max_iter=0")
+    s = run(cfg, tmp_path)
+    assert (s["status"], s["failures"], s["n_steps"]) == ("failed", 3, 3)
+    assert s["reason"] == (
+        "every solve failed (3 of 3 steps, the last with Maximum_Iterations_Exceeded)"
+    )
+    assert verify_record(tmp_path)[0]["status"] == "failed"  # a whole record, of a failure
 
 
 def test_a_directory_lock_refuses_a_second_owner_and_survives_sigkill(tmp_path):

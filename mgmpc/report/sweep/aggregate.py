@@ -65,8 +65,15 @@ SCHEMA = [
     ("scenario", "string", "", "scenario name"),
     ("solver", "string", "", "solver backend (`solver.name`)"),
     ("transcription", "string", "", "`multiple_shooting` or `single_shooting` of the OCP"),
-    ("status", "string", "", "`ok`, or `rejected` for a Monte-Carlo draw that was not solved"),
-    ("reason", "string", "", "why a draw was rejected (rejected rows only)"),
+    (
+        "status",
+        "string",
+        "",
+        "`ok`; `failed` (every solve failed, or the cost is not finite: "
+        "not in the tables, `reason` says which); or `rejected` for a Monte-Carlo draw that was "
+        "not solved",
+    ),
+    ("reason", "string", "", "why a draw was rejected or a run failed (those rows only)"),
     ("complete", "bool", "", "the record is complete (always true here)"),
     ("n_vars", "int64", "", "decision variables of the OCP"),
     ("n_constraints", "int64", "", "constraints of the OCP"),

@@ -52,7 +52,12 @@ class Scan:
             f"**Runs:** {self.found} records found below `{self.sweep_dir}`, "
             f"**{ok} used**{of}"
             + (f", {rejected} rejected Monte-Carlo draws (counted)" if rejected else "")
-            + (f", {failed} failed (cost not finite, not in the tables)" if failed else "")
+            + (
+                f", {failed} failed (every solve failed or the cost is not finite; not in the "
+                "tables)"
+                if failed
+                else ""
+            )
             + f", **{len(self.excluded)} excluded**"
         )
         if self.excluded:
@@ -144,6 +149,8 @@ def scan_sweep(sweep_dir: Path) -> Scan:
         If ``sweep_dir`` is no directory or holds no usable record.
     """
     sweep_dir = Path(sweep_dir)
+    if sweep_dir.exists() and not sweep_dir.is_dir():
+        raise ReportError(f"{sweep_dir}: not a directory (give the sweep's directory)")
     if not sweep_dir.is_dir():
         raise ReportError(f"{sweep_dir}: sweep directory does not exist")
     scan = Scan(sweep_dir=sweep_dir)
