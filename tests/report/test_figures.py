@@ -236,3 +236,32 @@ def test_marker_classes_name_a_missing_value():
     table = pd.DataFrame({"guess.strategy": ["hold", None], "experiment": ["table1", np.nan]})
     combo, title = _variants(table, ["guess.strategy", "experiment"])
     assert combo.tolist() == ["hold / table1", "– / –"] and " / " in title
+
+
+@pytest.mark.parametrize("case", ["one-controller", "every-draw-rejected"])
+def test_a_montecarlo_sweep_without_a_pair_is_said_so(tmp_path, case):
+    """A Monte-Carlo sweep of one controller (or whose every draw was rejected) once failed
+    its report with ``KeyError: 'quantity'``: there is no ratio, and sweep.md says why."""
+    from mgmpc.report.sweep.aggregate import INDEX_KEY, MC_STATS, _montecarlo_section, montecarlo
+
+    rejected = case == "every-draw-rejected"
+    runs = pd.DataFrame(
+        {
+            f"ov.{INDEX_KEY}": [0, 1, 2],
+            "controller": ["proposed"] * 3,
+            "status": ["rejected" if rejected else "ok"] * 3,
+            "reason": ["scenario.x0: inside" if rejected else None] * 3,
+            "cost": [800.0, 810.0, 790.0],
+            "solve_ms_mean": [10.0, 11.0, 9.0],
+            "failures": [0, 0, 0],
+            "min_clearance": [1.5, 1.4, 1.6],
+            "reached": [True, True, True],
+            "side": ["above", "below", "above"],
+        }
+    )
+    mc = montecarlo(runs)
+    assert list(mc["stats"].columns) == MC_STATS and mc["stats"].empty
+    text = "\n".join(_montecarlo_section(mc, tmp_path))
+    solved = "0 solved (by no controller)" if rejected else "3 solved (by proposed)"
+    assert solved in text and "this sweep has no such pair" in text
+    assert not (tmp_path / "montecarlo.png").exists()

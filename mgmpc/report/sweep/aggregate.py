@@ -401,6 +401,11 @@ def _pair_name(controller: str) -> str:
     return "standard" if name == BASELINE else name.removeprefix("v_")
 
 
+# The columns of a Monte-Carlo sweep's montecarlo.csv: one row per paired quantity
+MC_STATS = ["quantity", "n", "mean", "mean_ci_low", "mean_ci_high", "median", "median_ci_low",
+            "median_ci_high", "p05", "p95"]  # fmt: skip
+
+
 def montecarlo(runs: pd.DataFrame) -> dict:
     """Paired per-scenario ratios and path changes of a Monte-Carlo sweep, with bootstrap CIs."""
     ctrl = "ov.controller" if "ov.controller" in runs else "controller"
@@ -424,6 +429,7 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         if rejected
         else [],
         "controllers": sorted(set(ok["_ctrl"])),
+        "scenarios_solved": int(ok["_index"].nunique()),
     }
     have = set(ok["_ctrl"])
     per: dict[str, pd.Series] = {}
@@ -439,8 +445,9 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         return r[a].astype(float) - r[b].astype(float)
 
     order = list(dict.fromkeys(ok["_ctrl"]))  # sweep order
-    base = BASELINE if BASELINE in have else order[0]
-    order = [base] + [c for c in order if c != base]
+    if order:  # the baseline first; none without a solved run (every draw rejected)
+        base = BASELINE if BASELINE in have else order[0]
+        order = [base] + [c for c in order if c != base]
     # every pair, the later against the earlier: each row against the baseline first
     pairs = [(b, a) for i, a in enumerate(order) for b in order[i + 1 :]]
     names = {}  # quantity -> (controller, the one it is compared with), for the figure
@@ -472,8 +479,11 @@ def montecarlo(runs: pd.DataFrame) -> dict:
             }
         )
     out["per_scenario"] = frame
-    out["stats"] = pd.DataFrame(stats)
+    out["stats"] = pd.DataFrame(stats, columns=MC_STATS)  # the columns also of no pair at all
     out["pairs"] = names
+    if wide.empty:  # every draw rejected: no run to count
+        out["runs_with_failures"], out["collisions"] = {}, {}
+        return out
     fails = wide["failures"].fillna(0)
     out["runs_with_failures"] = {c: int((fails[c] > 0).sum()) for c in fails.columns}
     clear = wide["min_clearance"]
@@ -634,32 +644,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         result["montecarlo"] = mc
         mc["stats"].to_csv(out / "montecarlo.csv", index=False)
         mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
-        plot_montecarlo(mc, out / "montecarlo.png")
-        lines += [
-            "## Monte-Carlo",
-            "",
-            f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before "
-            "solving (" + ("; ".join(mc["rejected_reasons"][:3]) or "none") + "), "
-            f"{len(mc['per_scenario'])} solved with every controller "
-            f"({', '.join(mc['controllers'])}).",
-            "",
-            "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
-            f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
-            "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
-            "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
-            "different sides, counted over the scenarios where both passed it (`n`), so its mean "
-            "is the share of scenarios where the horizon changes the path choice; "
-            "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
-            "the loop (the other stopped in front of an obstacle), -1 the other way round.",
-            "",
-            _md(mc["stats"], 3),
-            "",
-            f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
-            f"{mc['collisions']}.",
-            "",
-            "![montecarlo](montecarlo.png)",
-            "",
-        ]
+        lines += _montecarlo_section(mc, out)
     lines += _path_claim_sections(runs, out, result)
     lines += [
         "## Which sweep, and when",
@@ -671,6 +656,47 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result
+
+
+def _montecarlo_section(mc: dict, out: Path) -> list[str]:
+    """The Monte-Carlo section of sweep.md (and montecarlo.png): the ratios and path changes of
+    every pair of controllers, or why there is no pair."""
+    drawn = (
+        f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before solving ("
+        + ("; ".join(mc["rejected_reasons"][:3]) or "none")
+        + "), "
+    )
+    if mc["stats"].empty:  # one controller, or none solved a draw: nothing is paired
+        return ["## Monte-Carlo", "", drawn + f"{mc['scenarios_solved']} solved (by "
+                f"{', '.join(mc['controllers']) or 'no controller'}). A Monte-Carlo comparison "
+                "pairs two controllers on each scenario; this sweep has no such pair, so there is "
+                "no ratio to show (its runs are in results.parquet).", ""]  # fmt: skip
+    drawn += (
+        f"{len(mc['per_scenario'])} solved with every controller ({', '.join(mc['controllers'])})."
+    )
+    plot_montecarlo(mc, out / "montecarlo.png")
+    return [
+        "## Monte-Carlo",
+        "",
+        drawn,
+        "",
+        "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
+        f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
+        "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
+        "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
+        "different sides, counted over the scenarios where both passed it (`n`), so its mean "
+        "is the share of scenarios where the horizon changes the path choice; "
+        "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
+        "the loop (the other stopped in front of an obstacle), -1 the other way round.",
+        "",
+        _md(mc["stats"], 3),
+        "",
+        f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
+        f"{mc['collisions']}.",
+        "",
+        "![montecarlo](montecarlo.png)",
+        "",
+    ]
 
 
 def _path_claim_sections(runs: pd.DataFrame, out: Path, result: dict) -> list[str]:
