@@ -3,6 +3,8 @@ launchers from. What it changes and why: :mod:`mgmpc.jobs.slurm`."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,7 +15,7 @@ from hydra_plugins.hydra_submitit_launcher import submitit_launcher
 from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf
 from omegaconf import OmegaConf
 
-from mgmpc.jobs.slurm import IncompleteSweep, wait_for_tasks
+from mgmpc.jobs.slurm import IncompleteSweep, SubmitError, wait_for_tasks
 
 log = logging.getLogger("mgmpc")
 
@@ -45,14 +47,18 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
         sweep_dir.mkdir(parents=True, exist_ok=True)
         nums = range(initial_job_idx, initial_job_idx + len(job_overrides))
         state = Singleton.get_state()
-        jobs = executor.map_array(
-            self,
-            [list(ov) for ov in job_overrides],
-            ["hydra.sweep.dir"] * len(nums),
-            list(nums),
-            [f"job_id_for_{n}" for n in nums],
-            [state] * len(nums),
-        )
+        try:  # submitit prints sbatch's stderr on a failure, which the one line below holds
+            with contextlib.redirect_stderr(io.StringIO()):
+                jobs = executor.map_array(
+                    self,
+                    [list(ov) for ov in job_overrides],
+                    ["hydra.sweep.dir"] * len(nums),
+                    list(nums),
+                    [f"job_id_for_{n}" for n in nums],
+                    [state] * len(nums),
+                )
+        except (submitit.core.utils.FailedJobError, OSError) as exc:  # no SLURM here, or down
+            raise SubmitError(str(exc)) from None
         from mgmpc.jobs.batch import SWEEPER_TARGET
 
         # a job of the batch sweeper is a task of several runs (mgmpc.jobs.batch)

@@ -44,6 +44,19 @@ class IncompleteSweep(HydraException):
     """Some runs of a sweep ended without a result (cancelled, killed, failed, out of time)."""
 
 
+class SubmitError(HydraException):
+    """``sbatch`` could not submit the sweep (no SLURM here, or its controller unreachable): one
+    line, sbatch's last, and where to look."""
+
+    def __init__(self, stderr: str) -> None:
+        lines = [ln.strip() for ln in str(stderr).splitlines() if ln.strip()]
+        last = lines[-1] if lines else "no output"
+        super().__init__(
+            f"hydra/launcher=submitit_slurm: the sweep could not be submitted ({last}); is there a "
+            "SLURM cluster here? (`make slurm-up` starts a local one, see docs/slurm.md)"
+        )
+
+
 def wait_for_tasks(jobs: Sequence, poll_s: float = 30.0, grace_s: float = 15.0) -> list:
     """Wait until every submitit job of ``jobs`` has a result file or has left SLURM's queue.
 

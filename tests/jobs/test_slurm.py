@@ -73,6 +73,28 @@ def test_submitit_task_ends_its_run_on_the_time_limit_signal_and_sigterm(tmp_pat
     assert "handler restored: True" in err and "Traceback" not in err, err
 
 
+def test_a_sweep_submitted_where_sbatch_fails_is_one_line(tmp_path, monkeypatch):
+    """No SLURM here (sbatch cannot reach a controller): once a 16-frame traceback."""
+    from conftest import run_cli
+
+    fake = tmp_path / "bin" / "sbatch"
+    fake.parent.mkdir()
+    fake.write_text(
+        "#!/bin/sh\necho 'sbatch: error: fetch_config: DNS SRV lookup failed' >&2\n"
+        "echo 'sbatch: fatal: Could not establish a configuration source' >&2\nexit 1\n"
+    )
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake.parent}:{os.environ['PATH']}")
+    proc = run_cli("-m", "hydra/launcher=submitit_slurm", "closed_loop.steps=1",
+                   f"hydra.sweep.dir={tmp_path / 'sweep'}")  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr == (
+        "mgmpc: error: hydra/launcher=submitit_slurm: the sweep could not be submitted (sbatch: "
+        "fatal: Could not establish a configuration source); is there a SLURM cluster here? "
+        "(`make slurm-up` starts a local one, see docs/slurm.md)\n"
+    )
+
+
 @pytest.fixture(scope="module")
 def slurm_env():
     env = {k: v for k, v in os.environ.items() if k not in ("CI", "MGMPC_PROGRESS")}
