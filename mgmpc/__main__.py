@@ -178,6 +178,10 @@ def cli() -> None:
     except Exception as exc:
         if full_error:
             raise
+        if interrupt.requested():  # what failed was cut short by Ctrl-C (or SIGTERM): e.g.
+            # OmegaConf interrupted while composing the sweep's next job fails on its own state
+            print(_interrupted_line(KeyboardInterrupt()), file=sys.stderr)
+            raise SystemExit(130) from None
         line = _error_line(exc)
         if line is None:
             raise

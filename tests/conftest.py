@@ -82,6 +82,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     import signal
 
     from mgmpc import callbacks
+    from mgmpc.jobs import interrupt
 
     env, argv, hook = dict(os.environ), sys.argv, sys.unraisablehook
     handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -107,6 +108,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
         root.setLevel(logs[1])
         for noted in (callbacks.EMPTY_SWEEPS, callbacks.FAILED_REPORTS, callbacks.SWEEP):
             noted.clear()
+        interrupt.STOP.clear()
     return subprocess.CompletedProcess(["mgmpc", *args], code, out.getvalue(), err.getvalue())
 
 

@@ -195,3 +195,36 @@ def test_an_interrupt_that_lands_in_a_finalizer_prints_no_traceback(monkeypatch,
     assert capsys.readouterr().err == ""
     finalize(ValueError("a real error"))
     assert "ValueError: a real error" in capsys.readouterr().err
+
+
+def test_ctrl_c_while_a_basic_sweep_composes_its_next_job_exits_130(tmp_path, monkeypatch):
+    """Ctrl-C that lands in OmegaConf while Hydra composes the next job left OmegaConf to fail
+    on its own half-made node ('NoneType' object has no attribute '_invalidate_flags_cache',
+    seen at 2 of 8 delays), printed as a config error with exit 2: whatever fails after a
+    signal is the interrupt."""
+    from conftest import run_cli
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from omegaconf.errors import ConfigAttributeError
+
+    from mgmpc.jobs import interrupt
+
+    compose, calls = ConfigLoaderImpl.load_sweep_config, []
+
+    def interrupted_second(self, *args, **kwargs):
+        calls.append(1)
+        if len(calls) == 4:  # the launcher composing job 1 (after the sweeper checked both)
+            interrupt.STOP.set()
+            raise ConfigAttributeError(
+                "'NoneType' object has no attribute '_invalidate_flags_cache'"
+            )
+        return compose(self, *args, **kwargs)
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", interrupted_second)
+    sweep = tmp_path / "sweep"
+    proc = run_cli("-m", "controller=standard_n10,gran", "closed_loop.steps=1",
+                   "logging.rerun=false", f"hydra.sweep.dir={sweep}")  # fmt: skip
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.splitlines()[-1].startswith(
+        f"mgmpc: sweep interrupted: 1 of 2 runs complete and kept in {sweep}"
+    ), proc.stderr
+    assert "error" not in proc.stderr
