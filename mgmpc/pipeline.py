@@ -30,10 +30,10 @@ from mgmpc.config import (
 from mgmpc.files import DirLock
 from mgmpc.jobs import interrupt
 from mgmpc.jobs.progress import bar
-from mgmpc.mpc.horizon import build_horizon, validate_controller
+from mgmpc.mpc.horizon import build_horizon, validate_controller, variable_count
 from mgmpc.problem.perturb import perturb
 from mgmpc.problem.scenario import Scenario, build_scenario
-from mgmpc.solvers import check_options, check_transcription
+from mgmpc.solvers import check_options, check_size, check_transcription
 
 # The modules that run a closed loop and record it (the OCP, pandas, Rerun: about two seconds of
 # imports) are imported by the function that runs it, so that a bad input is refused in a
@@ -50,8 +50,9 @@ def validate(cfg: DictConfig) -> Scenario:
     instantiated, the perturbation's ranges), the scenario (its models and
     projections check themselves as they are built), the horizon against the scenario, then the
     backend, the guess and the closed loop (:func:`mgmpc.checks.check_settings`), the backend's
-    options against its schema (:func:`mgmpc.solvers.check_options`), and whether the backend
-    takes the transcription.
+    options against its schema (:func:`mgmpc.solvers.check_options`), the OCP's size against
+    what the backend takes (:func:`mgmpc.solvers.check_size`), and whether the backend takes the
+    transcription.
 
     Parameters
     ----------
@@ -76,9 +77,12 @@ def validate(cfg: DictConfig) -> Scenario:
     validate_controller(cfg.controller, scenario)
     check_settings(cfg)
     check_options(cfg.solver.name, cfg.solver.options)
+    n_vars = variable_count(cfg.controller, scenario)
+    check_size(cfg.solver.name, n_vars)
     if cfg.analysis.global_reference:
         check_options(cfg.analysis.solver.name, cfg.analysis.solver.options,
                       "analysis.solver.options")  # fmt: skip
+        check_size(cfg.analysis.solver.name, n_vars)
     check_transcription(cfg.solver.name, cfg.solver.options, cfg.controller.transcription)
     return scenario
 

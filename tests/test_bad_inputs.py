@@ -315,6 +315,22 @@ INPROCESS_CASES = [
         "scenario.perturbation.obstacle_dvx: must be finite and >= 0 and <= 1e+06, got 1e+300",
     ),
     ("flag-not-a-bool", ["controller.segments.0.terminal_cost=3"], "must be true or false, got 3"),
+    # sizes beyond what a backend states it takes, refused before anything is built
+    (
+        "global-too-large",  # once std::bad_alloc while the QCQP was extracted
+        [
+            "controller=standard_n16",
+            "solver=global",
+            "controller.segments.0.steps=1000",
+            "closed_loop.steps=1",
+        ],
+        "solver global: the OCP has 6004 variables, more than the 200 this backend takes",
+    ),
+    (
+        "dense-too-large",
+        ["controller=standard_n10", "solver=slsqp", "controller.segments.0.steps=400"],
+        "solver slsqp: the OCP has 2404 variables, more than the 2000 this backend takes",
+    ),
     # data never executes: a _target_ only where mgmpc expects a class
     (
         "target-in-model-arguments",

@@ -183,6 +183,20 @@ def validate_controller(c, s: Scenario) -> None:
         )
 
 
+def variable_count(c, s: Scenario) -> int:
+    """The number of variables of the NLP of controller ``c`` (its config, checked by
+    :func:`validate_controller`) on scenario ``s``, as :func:`mgmpc.mpc.ocp.build_ocp` lays it
+    out, without building anything: every node's state (node 0 and each segment's steps) and
+    every input but the last node's; single shooting keeps the inputs only."""
+    models = [s.models[seg.model] for seg in c.segments]
+    steps = [int(seg.steps) for seg in c.segments]
+    inputs = sum(n * m.nu for n, m in zip(steps, models, strict=True))
+    inputs += models[0].nu - models[-1].nu
+    if c.transcription == "single_shooting":
+        return inputs
+    return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=True)) + inputs
+
+
 def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
     """Build the :class:`Horizon` of a ``controller`` config node (or a plain mapping).
 

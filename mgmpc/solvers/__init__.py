@@ -39,6 +39,7 @@ __all__ = [
     "Structure",
     "build_solver",
     "check_options",
+    "check_size",
     "check_transcription",
 ]
 
@@ -92,6 +93,27 @@ def check_options(name: str, options, key: str = "solver.options") -> None:
     check_against(SOLVERS[name].OPTIONS, plain(options), key)
 
 
+def check_size(name: str, n_vars: int) -> None:
+    """Refuse an NLP of ``n_vars`` variables beyond what backend ``name`` states it can solve
+    (its ``max_variables()``; backends without one are bounded by the horizon's own limits,
+    :data:`mgmpc.config.MAX_HORIZON_STEPS`), before anything is built.
+
+    Raises
+    ------
+    SolverBuildError
+        One line naming the size, the limit and why.
+    """
+    limit = getattr(SOLVERS[name], "max_variables", None) if name in SOLVERS else None
+    if limit is None:
+        return
+    most, why = limit()
+    if n_vars > most:
+        raise SolverBuildError(
+            f"solver {name}: the OCP has {n_vars} variables, more than the {most} this backend "
+            f"takes ({why}); shorten the horizon or choose another backend"
+        )
+
+
 def build_solver(
     name: str, nlp: dict, options: dict, structure: Structure | None = None
 ) -> ca.Function | fatrop_c.CompiledFatrop:
@@ -103,4 +125,5 @@ def build_solver(
         One line naming the backend and what is missing (plugin, compiler, option).
     """
     check_options(name, options)
+    check_size(name, int(nlp["x"].numel()))
     return SOLVERS[name].build(nlp, plain(options), structure)

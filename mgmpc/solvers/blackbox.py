@@ -218,6 +218,17 @@ FMINCON_DEFAULTS = {
 }
 
 
+# The most variables a dense backend takes (mgmpc.solvers.check_size): its Hessian approximation
+# is a dense n x n matrix and every Jacobian costs n + 1 evaluations of the whole NLP; at 2000
+# variables an iteration already evaluates the NLP 2001 times.
+MAX_VARIABLES = 2000
+
+
+def max_variables() -> tuple[int, str]:
+    """The most variables a dense backend takes, and why."""
+    return MAX_VARIABLES, "a dense Hessian approximation and n + 1 evaluations per Jacobian"
+
+
 # fmincon's options with their ranges (the schema of both backends, see mgmpc.solvers.schema)
 FMINCON_OPTIONS = {
     "OptimalityTolerance": TOLERANCE,

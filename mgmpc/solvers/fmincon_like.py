@@ -66,6 +66,7 @@ from mgmpc.solvers.blackbox import (
     Outcome,
     fmincon_options,
 )
+from mgmpc.solvers.blackbox import max_variables as max_variables  # the size it takes
 from mgmpc.solvers.common import TIMED, Structure
 from mgmpc.solvers.schema import Choice, Table
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import os
 import signal
 import time
 from dataclasses import dataclass, field
@@ -99,6 +100,23 @@ STATUS = {
     18: ("MEM_LIMIT", "SOLVER_RET_LIMITED"),
 }
 SIZE_LIMIT_ERROR = 10010  # "Model too large for size-limited license"
+# What the backend states it can solve, checked before anything is built (mgmpc.solvers.check_size):
+# the size-limited licence of gurobipy's PyPI package takes 200 variables once a model has
+# quadratic terms (every OCP's objective has), a full licence (GRB_LICENSE_FILE) Gurobi's and
+# this backend's bound: the QCQP's coefficients are extracted per constraint row, and spatial
+# branch and bound beyond a few thousand variables does not end within TimeLimit; 1000 steps of
+# standard_n16 (6000 variables) once ended in std::bad_alloc while being extracted.
+LICENCE_VARIABLES = 200
+MAX_VARIABLES = 2000
+
+
+def max_variables() -> tuple[int, str]:
+    """The most variables this backend takes, and why (the licence, or its own bound)."""
+    if os.environ.get("GRB_LICENSE_FILE"):
+        return MAX_VARIABLES, "this backend's bound for a certified global optimum"
+    return LICENCE_VARIABLES, (
+        "Gurobi's size-limited licence with quadratic terms; GRB_LICENSE_FILE names a full one"
+    )
 
 
 def gurobipy():

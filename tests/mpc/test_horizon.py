@@ -204,3 +204,23 @@ def test_explicit_weights_are_float_arrays_from_a_node_without_the_schema():
     np.testing.assert_array_equal(seg.Q, [2.0, 0.0, 7.0, 0.0])
     np.testing.assert_array_equal(seg.R, [1.0, 3.0])
     assert seg.terminal_weight is None
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["controller=standard_n10"],
+        ["controller=proposed"],
+        ["controller=gran", "controller.transcription=single_shooting"],
+        ["scenario=vehicle", "controller=vehicle/proposed"],
+    ],
+    ids=["one-segment", "two-models", "single-shooting", "vehicle"],
+)
+def test_the_variable_count_before_building_is_the_ocps(overrides):
+    """What validation checks against a backend's size limit is the OCP's real size."""
+    from conftest import make_problem
+
+    from mgmpc.mpc.horizon import variable_count
+
+    cfg, scenario, _horizon, ocp = make_problem(*overrides)
+    assert variable_count(cfg.controller, scenario) == ocp.n_vars

@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import make_problem, run_python
+from conftest import make_cfg, make_problem, run_python
 
 from mgmpc.config import ConfigError
 from mgmpc.mpc.guess import hold, homotopy
@@ -157,7 +157,25 @@ def test_a_side_out_of_reach_is_infeasible_not_a_failure(problems):
     assert preferred_side(opt["above"], opt["below"]) == "above"
 
 
-def test_problem_beyond_the_size_limited_licence_is_refused_in_one_line():
+def test_problem_beyond_the_size_limited_licence_is_refused_in_one_line(monkeypatch):
+    """Refused from the config's sizes before anything is built (1000 steps of standard_n16 once
+    ended in std::bad_alloc while the QCQP was extracted); the build's own probe of the licence
+    still refuses what the licence does not take."""
+    from mgmpc.pipeline import validate
+    from mgmpc.solvers import gurobi
+
+    monkeypatch.delenv("GRB_LICENSE_FILE", raising=False)
+    for steps, n_vars in ((60, 364), (1000, 6004)):
+        cfg = make_cfg("controller=standard_n16", f"controller.segments.0.steps={steps}",
+                       "solver=global")  # fmt: skip
+        with pytest.raises(ConfigError) as exc:
+            validate(cfg)
+        assert str(exc.value) == (
+            f"solver global: the OCP has {n_vars} variables, more than the 200 this backend takes "
+            "(Gurobi's size-limited licence with quadratic terms; GRB_LICENSE_FILE names a full "
+            "one); shorten the horizon or choose another backend"
+        )
+    monkeypatch.setattr(gurobi, "max_variables", lambda: (10**6, "as if a full licence"))
     try:
         make_problem("controller=standard_n10", "controller.segments.0.steps=60", "solver=global")
     except ConfigError as exc:
