@@ -123,8 +123,9 @@ def _guard_instantiation() -> None:
 def _interrupted_line(exc: BaseException) -> str:
     """What an interrupt kept: the run's steps, or the sweep's complete records."""
     if not SWEEP.get("dir"):
-        what = str(exc) or "interrupted before the first step"
-        return f"mgmpc: {what}; the run's record is marked incomplete"
+        if not str(exc):  # before a closed loop began (or a sweep its first job): no record
+            return "mgmpc: interrupted before the closed loop began; nothing was recorded"
+        return f"mgmpc: {exc}; the run's record is marked incomplete"
     here = f" (the run in this process {exc})" if str(exc) else ""
     return f"mgmpc: sweep interrupted{here}: {_kept_line()}"
 

@@ -97,7 +97,9 @@ def test_stagewise_backends_refuse_single_shooting_in_one_line(solver, options):
 
 
 def test_codegen_of_a_general_backend_takes_single_shooting():
-    validate(make_cfg("solver=codegen", "solver.options.backend=ipopt", SS))
+    # conf/solver/codegen.yaml's backend_options are fatrop's: IPOPT gets its own (here none)
+    validate(make_cfg("solver=codegen", "solver.options.backend=ipopt",
+                      "~solver.options.backend_options", SS))  # fmt: skip
 
 
 def test_unknown_transcription_is_one_line():

@@ -173,7 +173,9 @@ def test_bad_config_fails_before_any_work(tmp_path):
     )
     assert proc.returncode == 2
     assert (
-        proc.stderr == "mgmpc: error: controller.segments[1].dt: must be finite and > 0, got -0.4\n"
+        proc.stderr
+        == "mgmpc: error: controller.segments[1].dt: must be finite and >= 1e-06 and <= 10000, "
+        "got -0.4\n"
     )
     assert not (run_dir / "summary.json").exists()
     assert not (run_dir / "steps.parquet").exists()
