@@ -26,11 +26,16 @@ LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
 install: $(STAMP)
 
+## One install at a time (two `make reproduce` at once in one clone ran two pip installs into one
+## .venv, and one failed half-way): the second waits for the first's lock, then finds it done.
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,global]'
-	touch $(STAMP)
+	@mkdir -p $(VENV); flock $(VENV)/.install.lock sh -ec '\
+		if [ $(STAMP) -nt pyproject.toml ]; then exit 0; fi; \
+		echo "installing into $(VENV)"; \
+		$(PYTHON) -m venv $(VENV); \
+		$(PY) -m pip install --quiet --upgrade pip; \
+		$(PY) -m pip install --quiet -e ".[dev,global]"; \
+		touch $(STAMP)'
 
 ## Run every Table I row (all initial-guess strategies, and the globally optimal MPC) and write
 ## reports/ and the README block (the only targets that write them: python -m mgmpc.report alone
@@ -38,13 +43,16 @@ $(STAMP): pyproject.toml
 ## Batch mode (hydra/sweeper=batch: the same records, Hydra's set-up once per task): the 28 local
 ## runs in two tasks of 14 on two joblib workers, the 7 global rows in one task beside them
 ## (their log: <sweep>/global.log): three processes of about equal work on the two cores.
-## Ctrl-C reaches all (mgmpc handles SIGINT itself, also in the background).
+## Ctrl-C reaches all (mgmpc handles SIGINT itself, also in the background). Each reproduce gets a
+## directory of its own (a second in the same second: <stamp>-<pid>): two at once in one clone
+## once shared one, the second refused by its lock after truncating the first's global.log.
 GLOBAL ?= on
 LOCAL_TASKS := hydra/sweeper=batch hydra.sweeper.runs_per_task=14 hydra/launcher=joblib \
 	hydra.launcher.n_jobs=2
 ONE_TASK := hydra/sweeper=batch hydra.sweeper.runs_per_task=28
 reproduce: $(STAMP)
-	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; mkdir -p "$$d"; g=0; \
+	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; mkdir -p "$(SWEEP_ROOT)"; \
+	mkdir "$$d" 2>/dev/null || { d="$$d-$$$$"; mkdir "$$d" || exit 1; }; g=0; \
 	$(if $(filter off,$(GLOBAL)),, \
 	echo "make reproduce: the globally optimal rows run beside, log in $$d/global.log"; \
 	MGMPC_PROGRESS=off $(PY) -m mgmpc -m experiment=table1_global "hydra.sweep.dir=$$d/global" \

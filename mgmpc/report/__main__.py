@@ -18,6 +18,7 @@ import os
 import shutil
 import sys
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
 
 import pandas as pd
@@ -287,9 +288,12 @@ def report_sweep(
             log.info("not a Table I sweep (swept: %s): aggregation only", result["keys"])
         return {**scan.as_json(), "guess": guess, "n_runs": len(result["runs"])}
 
-    publish(Path(target), build)
-    if readme is not None and target == reference and "table1" in result:
-        _update_readme_block(Path(readme), result["table1"], result.get("bench"))
+    # the reference and the README's block together, one report at a time: a second
+    # `make reproduce` waits for the first's instead of failing after its sweep
+    with DirLock(Path(target), "report", wait=True) if target == reference else nullcontext():
+        publish(Path(target), build)
+        if readme is not None and target == reference and "table1" in result:
+            _update_readme_block(Path(readme), result["table1"], result.get("bench"))
     result["out"] = Path(target)
     return result
 

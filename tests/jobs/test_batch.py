@@ -92,9 +92,15 @@ def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
 
 
 @pytest.mark.parametrize("value", ["0", "true", "many"])
-def test_runs_per_task_must_be_a_positive_integer_or_auto(value):
-    proc = run_python(
-        "-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], f"hydra.sweeper.runs_per_task={value}"
+def test_runs_per_task_must_be_a_positive_integer_or_auto(value, tmp_path):
+    proc = run_python(  # into tmp_path: the preset's own sweep directory lies in the checkout
+        "-m",
+        "mgmpc",
+        "-m",
+        *SWEEP,
+        *BATCH[:1],
+        f"hydra.sweeper.runs_per_task={value}",
+        f"hydra.sweep.dir={tmp_path}",
     )
     assert proc.returncode == 2
     assert "hydra.sweeper.runs_per_task: must be an integer >= 1 or 'auto', got" in proc.stderr
