@@ -38,6 +38,17 @@ def test_every_backend_is_registered_and_has_a_config():
     assert set(BACKENDS) == set(SOLVERS) - {"ipopt", "global", "fmincon_like", "slsqp"}
 
 
+@pytest.mark.parametrize("backend", sorted(SOLVERS))
+def test_every_backend_has_a_schema_its_own_config_passes(backend):
+    """A schema that refused the options its backend ships with, or a backend without one,
+    would fail every run of it; each shipped option is in the schema."""
+    from mgmpc.solvers import check_options
+    from mgmpc.solvers.schema import Table
+
+    assert isinstance(SOLVERS[backend].OPTIONS, Table)
+    check_options(backend, make_cfg(f"solver={backend}").solver.options)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_first_ocp_has_ipopt_solution(backend):
     _, scenario, _, ref = make_problem("controller=proposed")
