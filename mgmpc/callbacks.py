@@ -4,7 +4,6 @@ besides the launchers: :data:`mgmpc.config.CALLBACK_NAMES`, checked by
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import threading
@@ -39,7 +38,9 @@ class DirectoryLock(Callback):
     the run directory of a single run, from before Hydra writes anything there.
 
     A second sweep or run into a directory in use is refused with one line
-    (:class:`mgmpc.files.DirLock`, released by the kernel however this process ends).
+    (:class:`mgmpc.files.DirLock`, released by the kernel however this process ends), and so is
+    a run into a directory that holds files mgmpc did not write
+    (:func:`mgmpc.store.resume.check_run_dir`).
     Registered first, so that its ``on_multirun_end`` runs last. Exits the process
     (``SystemExit``): Hydra turns a callback's exception into a warning.
     """
@@ -56,10 +57,14 @@ class DirectoryLock(Callback):
     def _acquire(self, directory: str, what: str) -> Path:
         import sys
 
+        from mgmpc.store.resume import check_run_dir
+
         path = Path(os.path.abspath(directory))
         try:
             if path.exists() and not path.is_dir():
                 raise NotADirectoryError(20, "Not a directory", str(path))
+            if what == "run":  # before the lock file or Hydra's files are written there
+                check_run_dir(path)
             self._lock = DirLock(path, what).acquire()
         except OSError as exc:
             print(f"mgmpc: error: {os_error_line(exc)}", file=sys.stderr)
@@ -192,24 +197,24 @@ class SweepProgress(Callback):
 
 def _complete_summaries(sweep_dir: Path) -> list[Path]:
     """The ``summary.json`` files of the sweep's runs that are marked complete."""
-    from mgmpc.store.records import SUMMARY
+    from mgmpc.store.records import SUMMARY, read_json
 
     out = []
     for path in sweep_dir.glob(f"*/{SUMMARY}"):
         try:
-            if json.loads(path.read_text()).get("complete") is True:
+            if read_json(path).get("complete") is True:
                 out.append(path)
-        except (OSError, ValueError, AttributeError):
+        except ValueError:
             continue  # being replaced, or not ours: counted once it is whole
     return out
 
 
 def _result_line(path: Path) -> str:
-    from mgmpc.store.records import summary_line
+    from mgmpc.store.records import read_json, summary_line
 
     try:
-        return summary_line(json.loads(path.read_text()), path.parent)
-    except (OSError, ValueError):
+        return summary_line(read_json(path), path.parent)
+    except (ValueError, KeyError, TypeError):  # not a summary mgmpc wrote
         return f"{path.parent}: finished"
 
 

@@ -164,7 +164,7 @@ def test_a_run_that_hits_a_full_disk_leaves_no_complete_looking_record(tmp_path,
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(path, data, *args, **kw)
 
-    monkeypatch.setattr("mgmpc.store.records.write_atomic", full)
+    monkeypatch.setattr(files, "write_atomic", full)
     with pytest.raises(OSError):
         run(make_cfg(*FAST), tmp_path)
     assert not (tmp_path / SUMMARY).exists() and not (tmp_path / PREDICTIONS).exists()
@@ -214,15 +214,41 @@ def test_record_files_get_the_permissions_of_hydras_own(tmp_path):
         assert (d / name).stat().st_mode & 0o777 == hydra_mode, name
 
 
-def test_a_non_finite_cost_is_a_failed_record_in_strict_json(tmp_path):
-    cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false",
-                   "scenario.models.detailed.Q=[1e308,1e308,1,1]")  # fmt: skip
+@pytest.mark.filterwarnings("ignore:invalid value encountered")  # inf - inf: the point
+def test_a_non_finite_cost_is_a_failed_record_in_strict_json(tmp_path, monkeypatch):
+    from mgmpc.problem.models import LinearModel
+
+    # no config in range gets there (Q <= 1e12, states <= 1e6): a plant that blows up does
+    monkeypatch.setattr(LinearModel, "step", lambda self, x, u, dt: np.full(self.nx, np.inf))
+    cfg = make_cfg("closed_loop.steps=2", "logging.rerun=false")
     s = run(cfg, tmp_path)
     data = loads((tmp_path / SUMMARY).read_text())
     assert s["status"] == data["status"] == "failed"
-    assert "cost and cost_alt not finite (inf)" in data["reason"]
+    assert "cost and cost_alt not finite (" in data["reason"]
     assert data["cost"] is None and "cost" in data["non_finite"]
     assert verify_record(tmp_path)[0] is not None  # a whole record of a failed run
+
+
+def test_an_overflow_in_the_loop_is_one_line_and_no_record(tmp_path, monkeypatch):
+    from mgmpc.config import ConfigError
+    from mgmpc.problem.models import LinearModel
+
+    monkeypatch.setattr(LinearModel, "step", lambda self, x, u, dt: np.full(self.nx, 1e308) * 10)
+    with pytest.raises(ConfigError, match=r"^the closed loop overflowed \(overflow encount"):
+        run(make_cfg("closed_loop.steps=2", "logging.rerun=false"), tmp_path)
+    assert not (tmp_path / SUMMARY).exists()
+
+
+def test_a_loop_whose_every_solve_failed_is_a_failed_record(tmp_path):
+    """Every solve failing (here: IPOPT allowed no iteration) once made a record ``ok``: the
+    plant got only fallback inputs, no MPC ran."""
+    cfg = make_cfg("closed_loop.steps=3", "logging.rerun=false", "solver.options.max_iter=0")
+    s = run(cfg, tmp_path)
+    assert (s["status"], s["failures"], s["n_steps"]) == ("failed", 3, 3)
+    assert s["reason"] == (
+        "every solve failed (3 of 3 steps, the last with Maximum_Iterations_Exceeded)"
+    )
+    assert verify_record(tmp_path)[0]["status"] == "failed"  # a whole record, of a failure
 
 
 def test_a_directory_lock_refuses_a_second_owner_and_survives_sigkill(tmp_path):
@@ -277,14 +303,14 @@ def test_strict_json_text_and_its_refusals():
 
 
 def test_summary_checksum_ignores_key_order_and_itself_and_refuses_non_finite_values():
-    from mgmpc.store.records import _self_checksum
+    from mgmpc.store.records import self_checksum
 
-    a = _self_checksum({"cost": 1.5, "n_steps": 3})
-    assert a == _self_checksum({"n_steps": 3, "cost": 1.5})
-    assert a == _self_checksum({"n_steps": 3, "cost": 1.5, "checksum": "anything"})
-    assert a != _self_checksum({"n_steps": 3, "cost": 1.25})
+    a = self_checksum({"cost": 1.5, "n_steps": 3})
+    assert a == self_checksum({"n_steps": 3, "cost": 1.5})
+    assert a == self_checksum({"n_steps": 3, "cost": 1.5, "checksum": "anything"})
+    assert a != self_checksum({"n_steps": 3, "cost": 1.25})
     with pytest.raises(ValueError):
-        _self_checksum({"cost": float("nan")})
+        self_checksum({"cost": float("nan")})
 
 
 def test_summary_line_of_a_failed_and_a_rejected_run(tmp_path):
@@ -351,11 +377,10 @@ def _hand_record(d, status="ok", frames=True, complete=True):
 
 def test_verify_record_says_what_is_wrong_in_one_phrase(tmp_path):
     d = tmp_path / "r"
-    d.mkdir()
-    (d / SUMMARY).write_text("{broken")
-    assert verify_record(d)[1].startswith("summary.json unreadable (Expecting property name")
     _hand_record(d, status="interrupted", complete=False)
     assert verify_record(d) == (None, "incomplete (interrupted)")
+    (d / SUMMARY).write_text("{broken")  # damaged after mgmpc wrote it
+    assert verify_record(d)[1].startswith("summary.json unreadable (Expecting property name")
     (d / SUMMARY).write_text('{"complete": false}')
     assert verify_record(d) == (None, "incomplete (unknown)")
     older = "no checksums (written by an older mgmpc)"
