@@ -22,15 +22,38 @@ export CONTROLLER RUN VIEWER_ARGS EXP JOBS ARGS SWEEP_DIR
 
 LOCAL_SLURM_CONF := $(or $(MGMPC_SLURM_DIR),/var/lib/mgmpc-slurm)/etc/slurm.conf
 
-.PHONY: install reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep resume lint bench bench-compare mutation clean
+.PHONY: install lock reproduce test test-all test-slurm slurm-up slurm-down run report view merge-rrd screenshot sweep search resume lint docs bench bench-compare mutation clean
 
+## The exact versions and hashes of every package, extras dev, global and docs included
+## (requirements.lock, from the ranges in pyproject.toml): `make reproduce` runs on the same
+## packages everywhere. The project itself goes in editable, without dependencies; pip check then
+## fails on a dependency of pyproject.toml that the lock lacks (run make lock).
+LOCK := requirements.lock
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,global]'
-	touch $(STAMP)
+## One install at a time (two `make reproduce` at once in one clone ran two pip installs into one
+## .venv, and one failed half-way): the second waits for the first's lock, then finds it done.
+$(STAMP): pyproject.toml $(LOCK)
+	@mkdir -p $(VENV); flock $(VENV)/.install.lock sh -ec '\
+		if [ $(STAMP) -nt pyproject.toml ] && [ $(STAMP) -nt $(LOCK) ]; then exit 0; fi; \
+		echo "installing into $(VENV)"; \
+		$(PYTHON) -m venv $(VENV); \
+		$(PY) -m pip install --quiet --upgrade pip; \
+		$(PY) -m pip install --quiet --require-hashes --no-deps -r $(LOCK); \
+		$(PY) -m pip install --quiet --no-deps -e .; \
+		$(PY) -m pip check; \
+		touch $(STAMP)'
+
+## Regenerate requirements.lock after a change to the dependencies of pyproject.toml, with uv
+## installed for this alone in a temporary directory. Versions already in the lock stay unless
+## asked: make lock LOCK_ARGS=--upgrade (everything) or LOCK_ARGS='--upgrade-package numpy'.
+UV_VERSION ?= 0.13.15
+LOCK_ARGS ?=
+lock:
+	@t=$$(mktemp -d); trap 'rm -rf "$$t"' EXIT; \
+	$(PYTHON) -m venv "$$t" && "$$t/bin/pip" install --quiet "uv==$(UV_VERSION)" && \
+	"$$t/bin/uv" pip compile pyproject.toml --extra dev --extra global --extra docs --universal \
+		--generate-hashes --custom-compile-command 'make lock' --quiet $(LOCK_ARGS) -o $(LOCK)
 
 ## Run every Table I row (all initial-guess strategies, and the globally optimal MPC) and write
 ## reports/ and the README block (the only targets that write them: python -m mgmpc.report alone
@@ -38,13 +61,16 @@ $(STAMP): pyproject.toml
 ## Batch mode (hydra/sweeper=batch: the same records, Hydra's set-up once per task): the 28 local
 ## runs in two tasks of 14 on two joblib workers, the 7 global rows in one task beside them
 ## (their log: <sweep>/global.log): three processes of about equal work on the two cores.
-## Ctrl-C reaches all (mgmpc handles SIGINT itself, also in the background).
+## Ctrl-C reaches all (mgmpc handles SIGINT itself, also in the background). Each reproduce gets a
+## directory of its own (a second in the same second: <stamp>-<pid>): two at once in one clone
+## once shared one, the second refused by its lock after truncating the first's global.log.
 GLOBAL ?= on
 LOCAL_TASKS := hydra/sweeper=batch hydra.sweeper.runs_per_task=14 hydra/launcher=joblib \
 	hydra.launcher.n_jobs=2
 ONE_TASK := hydra/sweeper=batch hydra.sweeper.runs_per_task=28
 reproduce: $(STAMP)
-	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; mkdir -p "$$d"; g=0; \
+	@d="$(SWEEP_ROOT)/$$(date +%Y-%m-%d_%H-%M-%S)"; mkdir -p "$(SWEEP_ROOT)"; \
+	mkdir "$$d" 2>/dev/null || { d="$$d-$$$$"; mkdir "$$d" || exit 1; }; g=0; \
 	$(if $(filter off,$(GLOBAL)),, \
 	echo "make reproduce: the globally optimal rows run beside, log in $$d/global.log"; \
 	MGMPC_PROGRESS=off $(PY) -m mgmpc -m experiment=table1_global "hydra.sweep.dir=$$d/global" \
@@ -58,14 +84,19 @@ reproduce: $(STAMP)
 	test $$l -eq 0 -a $$s -eq 0 || exit 1; \
 	$(PY) -m mgmpc.report "$$d" --reference reports --readme README.md
 
-## Fast test suite (slow tests and benchmarks skipped). BLAS single-threaded as in `make bench`:
-## the dense backends' (fmincon_like, slsqp) small factorisations ran 10-30x slower with OpenBLAS
-## threads competing for the 2 shared cores.
+## Fast test suite (slow tests and benchmarks skipped) on TEST_JOBS workers (pytest-xdist), a
+## test file to a worker (its module fixtures built once); TEST_JOBS=0 runs in this process.
+## BLAS single-threaded as in `make bench`: the dense backends' (fmincon_like, slsqp) small
+## factorisations ran 10-30x slower with OpenBLAS threads competing for the 2 shared cores.
+TEST_JOBS ?= 2
+TEST_OPTS = -n $(TEST_JOBS) --dist loadfile
 test: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest -q
+	$(BENCH_ENV) $(PY) -m pytest $(TEST_OPTS)
 
+## Every test, the slow ones included (minutes each: end-to-end sweeps, SLURM's when its local
+## cluster is up); for CI on a schedule.
 test-all: $(STAMP)
-	$(BENCH_ENV) $(PY) -m pytest -q -m ''
+	$(BENCH_ENV) $(PY) -m pytest $(TEST_OPTS) -m ''
 
 ## A single-node SLURM cluster on this machine (scripts/slurm-local; root, installs slurm-wlm and
 ## munge with apt if missing), the tests that sweep through it, and its take-down.
@@ -164,6 +195,14 @@ endef
 sweep: $(STAMP)
 	@d="$${SWEEP_DIR:-runs/$$EXP/$$(date +%Y-%m-%d_%H-%M-%S)}"; $(run_sweep)
 
+## Horizon search (docs/horizon-search.md): make search [SCENARIO=vehicle] [SWEEP_DIR=...]; the
+## report goes to reports/horizon_search[_vehicle]/ for the whole preset, as with make sweep.
+## An interrupted search resumes with make resume EXP=horizon_search[_vehicle].
+SCENARIO ?= paper
+search: $(STAMP)
+	@EXP=horizon_search$(if $(filter-out paper,$(SCENARIO)),_$(SCENARIO)); \
+	d="$${SWEEP_DIR:-runs/$$EXP/$$(date +%Y-%m-%d_%H-%M-%S)}"; $(run_sweep)
+
 ## Resume the latest sweep of a preset: make resume EXP=montecarlo
 resume: $(STAMP)
 	@test -n "$$EXP" || { echo "make resume: which preset? make resume EXP=<name>" >&2; exit 2; }; \
@@ -184,5 +223,10 @@ lint: $(STAMP)
 	$(PY) -m ruff format --check mgmpc hydra_plugins tests benchmarks tools
 	$(VENV)/bin/lint-imports --no-logo
 
+## The documentation site (docs/, mkdocs.yml) into site/; --strict: a broken link or a missing
+## API reference fails the build
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 clean:
-	rm -rf runs outputs multirun mutants .pytest_cache .ruff_cache .hypothesis .benchmarks
+	rm -rf runs outputs multirun mutants site .pytest_cache .ruff_cache .hypothesis .benchmarks

@@ -7,13 +7,13 @@ segment's first state and input are their projection (z_ks, v_ks) = P (x_ks, u_k
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from mgmpc.checks import check_flag, check_integer, check_time_step, check_weights
 from mgmpc.config import (
     BOUNDARY_INPUTS,
     MAX_HORIZON_STEPS,
@@ -22,7 +22,6 @@ from mgmpc.config import (
     TRANSCRIPTIONS,
     ConfigError,
     ControllerConf,
-    check_weights,
 )
 from mgmpc.problem.models import Model
 from mgmpc.problem.projection import Projection
@@ -158,12 +157,9 @@ def validate_controller(c, s: Scenario) -> None:
         key = f"controller.segments[{j}]"
         if seg.model not in s.models:
             raise ConfigError(f"{key}.model: unknown model '{seg.model}', have {list(s.models)}")
-        if not (math.isfinite(seg.dt) and seg.dt > 0):
-            raise ConfigError(f"{key}.dt: must be finite and > 0, got {seg.dt}")
-        if not 1 <= seg.steps <= MAX_SEGMENT_STEPS:
-            raise ConfigError(
-                f"{key}.steps: must be >= 1 and <= {MAX_SEGMENT_STEPS}, got {seg.steps}"
-            )
+        check_time_step(f"{key}.dt", seg.dt)
+        check_integer(f"{key}.steps", seg.steps, 1, MAX_SEGMENT_STEPS)
+        check_flag(f"{key}.terminal_cost", seg.terminal_cost)
         if seg.terminal_set not in TERMINAL_SETS:
             raise ConfigError(
                 f"{key}.terminal_set: unknown '{seg.terminal_set}', expected one of {TERMINAL_SETS}"
@@ -201,6 +197,20 @@ def validate_controller(c, s: Scenario) -> None:
             f"controller.segments[0].model: the first segment must use the plant's states and "
             f"inputs (the plant model '{s.plant.name}'), got '{c.segments[0].model}'"
         )
+
+
+def variable_count(c, s: Scenario) -> int:
+    """The number of variables of the NLP of controller ``c`` (its config, checked by
+    :func:`validate_controller`) on scenario ``s``, as :func:`mgmpc.mpc.ocp.build_ocp` lays it
+    out, without building anything: every node's state (node 0 and each segment's steps) and
+    every input but the last node's; single shooting keeps the inputs only."""
+    models = [s.models[seg.model] for seg in c.segments]
+    steps = [int(seg.steps) for seg in c.segments]
+    inputs = sum(n * m.nu for n, m in zip(steps, models, strict=True))
+    inputs += models[0].nu - models[-1].nu
+    if c.transcription == "single_shooting":
+        return inputs
+    return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=True)) + inputs
 
 
 def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:

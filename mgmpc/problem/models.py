@@ -20,34 +20,27 @@ raises :class:`~mgmpc.config.ConfigError` naming the argument in one line.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
 
+from mgmpc.checks import check_size, check_vector, check_weights
 from mgmpc.config import ConfigError
 
 SYMBOLIC = (ca.SX, ca.MX)
 
 
-def _vector(name: str, values, n: int, default: float | None = None) -> np.ndarray:
+def _bound(name: str, values, n: int, default: float) -> np.ndarray:
+    """A bound: ``n`` entries, infinite ones meaning none (the default)."""
     if values is None:
-        if default is None:
-            raise ConfigError(f"{name}: required, {n} entries")
         return np.full(n, float(default))
-    try:
-        arr = np.asarray(list(values), dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected {n} numbers, got {values!r}") from None
-    if arr.shape != (n,):
-        raise ConfigError(f"{name}: expected {n} entries, got {arr.size}")
-    if np.isnan(arr).any():
-        raise ConfigError(f"{name}: must not be NaN, got {arr.tolist()}")
-    return arr
+    return check_vector(name, values, n, limit=None, allow_inf=True)
 
 
 def _bounds(key: str, lower, upper, n: int) -> tuple[np.ndarray, np.ndarray]:
-    lo = _vector(f"{key}_lower", lower, n, -np.inf)
-    hi = _vector(f"{key}_upper", upper, n, np.inf)
+    lo = _bound(f"{key}_lower", lower, n, -np.inf)
+    hi = _bound(f"{key}_upper", upper, n, np.inf)
     bad = np.flatnonzero(lo > hi)
     if bad.size:
         i = int(bad[0])
@@ -55,15 +48,52 @@ def _bounds(key: str, lower, upper, n: int) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def _weights(key: str, diag, n: int) -> np.ndarray:
-    arr = _vector(key, diag, n)
-    if not np.isfinite(arr).all():
-        raise ConfigError(f"{key}: must be finite, got {arr.tolist()}")
-    if (arr < 0).any():
-        raise ConfigError(
-            f"{key}: weight must be positive semi-definite (diagonal >= 0), got {arr.tolist()}"
-        )
-    return arr
+@runtime_checkable
+class PredictionModel(Protocol):
+    """The contract of a model, as the horizon, the OCP, the guesses, the loop and Theorem 1's
+    check use it. :class:`Model` implements it; a model of your own subclasses :class:`Model`
+    (configs may name only its subclasses by ``_target_``) or one of its children and
+    implements :meth:`discrete_expr`."""
+
+    name: str
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    position: tuple[int, int]  # indices of (p_x, p_y) in the state
+    state_lower: np.ndarray
+    state_upper: np.ndarray
+    input_lower: np.ndarray
+    input_upper: np.ndarray
+    Q: np.ndarray  # diagonal of the base stage weight of the state
+    R: np.ndarray  # ... of the input
+    ci_lower: np.ndarray  # the control-invariant set as bounds on the state
+    ci_upper: np.ndarray
+    ci_input_zero: bool  # the CI set also fixes the segment's last input to zero
+
+    @property
+    def nx(self) -> int: ...
+
+    @property
+    def nu(self) -> int: ...
+
+    def discrete(self) -> ca.Function:
+        """``f(x, u, dt) -> x_next`` as a CasADi Function (numbers and symbols alike)."""
+        ...
+
+    def step(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        """One step in NumPy (the plant)."""
+        ...
+
+    def ci_input(self, x, dt: float):
+        """An input within bounds that keeps (or drives) the state in the CI set."""
+        ...
+
+    def state_on_path(self, x: np.ndarray, position: np.ndarray, velocity: np.ndarray):
+        """The state at a planar position with a planar velocity (homotopy guesses)."""
+        ...
+
+    def at_rest(self, x: np.ndarray) -> np.ndarray:
+        """``x`` at rest where it is."""
+        ...
 
 
 class Model:
@@ -86,6 +116,8 @@ class Model:
     name : str
         Name in the scenario (set by :func:`mgmpc.problem.scenario.build_scenario`).
 
+    Notes
+    -----
     Subclasses implement :meth:`discrete_expr`; they may refine :meth:`ci_input`,
     :meth:`state_on_path` and :meth:`at_rest`.
     """
@@ -125,7 +157,7 @@ class Model:
         self.position = (int(pos[0]), int(pos[1]))
         self.state_lower, self.state_upper = _bounds("state", state_lower, state_upper, nx)
         self.input_lower, self.input_upper = _bounds("input", input_lower, input_upper, nu)
-        self.Q, self.R = _weights("Q", Q, nx), _weights("R", R, nu)
+        self.Q, self.R = check_weights("Q", Q, nx), check_weights("R", R, nu)
         c_lo, c_hi = _bounds(
             "ci",
             self.state_lower if ci_lower is None else ci_lower,
@@ -266,9 +298,7 @@ class DoubleIntegrator(LinearModel):
     """
 
     def __init__(self, mass: float = 1.0, **kwargs):
-        mass = float(mass)
-        if not (np.isfinite(mass) and mass > 0):
-            raise ConfigError(f"mass: must be finite and > 0, got {mass}")
+        mass = check_size("mass", mass)
         _dims("DoubleIntegrator", kwargs, 4, 2)
         Ac = np.zeros((4, 4))
         Ac[0, 1] = Ac[2, 3] = 1.0
@@ -374,6 +404,8 @@ class KinematicBicycle(NonlinearModel):
     **kwargs
         Those of :class:`NonlinearModel` (4 state names, 2 input names; no ``ode``).
 
+    Notes
+    -----
     The CI-keeping input steers straight and brakes as hard as the bounds allow towards
     standstill: from a state with psi = 0 it keeps psi = 0 and reaches v = 0 (see
     :meth:`ci_input`).
@@ -382,9 +414,7 @@ class KinematicBicycle(NonlinearModel):
     heading_index = 2  # the state the car points along (drawn as an oriented box)
 
     def __init__(self, wheelbase: float = 2.7, **kwargs):
-        wheelbase = float(wheelbase)
-        if not (np.isfinite(wheelbase) and wheelbase > 0):
-            raise ConfigError(f"wheelbase: must be finite and > 0, got {wheelbase}")
+        wheelbase = check_size("wheelbase", wheelbase)
         _dims("KinematicBicycle", kwargs, 4, 2)
         self.wheelbase = wheelbase
         super().__init__(**kwargs)

@@ -5,7 +5,9 @@ committed reference instead (``make reproduce``/``make report``: ``reports/``, w
 README.md`` for the README's block), and only for a whole, unchanged preset whose every run is
 verified (:func:`reference_refusal`). Every report is built in a staging directory inside its
 destination and moved into place file by file once it is whole, so a failure leaves the previous
-report as it was; files of the previous report that this one does not write are removed.
+report as it was; files of the previous report that this one does not write are removed. A report
+replaces or removes only files that an earlier report wrote (its ``report.json`` lists them): a
+destination holding another file of a name the report writes is refused before anything moves.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import os
 import shutil
 import sys
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
 
 import pandas as pd
@@ -24,6 +27,7 @@ from mgmpc.config import CLAIMS, CONF, PAPER_SCENARIO, PAPER_TABLE, REPO, regist
 from mgmpc.files import (
     DirLock,
     os_error_line,
+    read_json,
     remove_dead_temporaries,
     temporary_path,
     write_atomic,
@@ -31,6 +35,7 @@ from mgmpc.files import (
 from mgmpc.report.bench.common import DEFAULT_JSON
 from mgmpc.report.bench.effort import table1_effort
 from mgmpc.report.bench.fmincon import class_ratios
+from mgmpc.report.search import build_search_report, is_search, search_refusal
 from mgmpc.report.sweep.claims import cells, load_claims, load_evidence
 from mgmpc.report.sweep.figures import guess_paths, trajectories
 from mgmpc.report.sweep.readme import bench_note, render_readme
@@ -51,7 +56,7 @@ from mgmpc.report.sweep.tables import (
 )
 from mgmpc.report.sweep.verdict import render as render_verdicts
 from mgmpc.report.sweep.verdict import render_paths
-from mgmpc.store.records import dumps, loads
+from mgmpc.store.records import dumps
 
 log = logging.getLogger("mgmpc.report")
 
@@ -100,6 +105,12 @@ def publish(out: Path, build: Callable[[Path], dict]) -> dict:
             record = build(stage)
             files = sorted(p.name for p in stage.iterdir() if p.is_file())
             old = _previous_files(out)
+            foreign = [n for n in [*files, "report.json"] if n not in old and (out / n).exists()]
+            if foreign:
+                raise ReportError(
+                    f"{out}: holds {', '.join(foreign)}, which no earlier report wrote there "
+                    "(report.json does not list it): not replaced; choose another --out"
+                )
             write_atomic(stage / "report.json", dumps({**record, "files": files}).encode())
             for name in [*files, "report.json"]:
                 os.replace(stage / name, out / name)
@@ -113,11 +124,15 @@ def publish(out: Path, build: Callable[[Path], dict]) -> dict:
 
 
 def _previous_files(out: Path) -> list[str]:
+    """The files of the report in ``out`` (its ``report.json`` among them), ``[]`` for none."""
     try:
-        files = loads((out / "report.json").read_text()).get("files", [])
+        files = read_json(out / "report.json").get("files", [])
     except (OSError, ValueError, AttributeError):
         return []
-    return [f for f in files if isinstance(f, str) and "/" not in f and not f.startswith(".")]
+    if not isinstance(files, list):
+        return []
+    names = [f for f in files if isinstance(f, str) and "/" not in f and not f.startswith(".")]
+    return [*names, "report.json"]
 
 
 def reference_refusal(scan: Scan) -> str | None:
@@ -274,9 +289,10 @@ def report_sweep(
     paper_path = paper_path or PAPER_TABLE
     paper = load_paper(paper_path)
     scan = scan_sweep(sweep_dir)
+    search = is_search(sweep_dir)
     target = out
     if reference is not None:
-        why = reference_refusal(scan)
+        why = search_refusal(scan, sweep_dir) if search else reference_refusal(scan)
         if why is None:
             target = reference
         elif strict:
@@ -287,17 +303,22 @@ def report_sweep(
     result: dict = {}
 
     def build(stage: Path) -> dict:
-        result.update(aggregate(scan, stage, paper))
-        if table1_shaped(result["runs"], paper, guess):
+        result.update(aggregate(scan, stage, paper, figures=not search))
+        if search:  # front.csv, front.png, search.md (mgmpc.report.search)
+            result.update(build_search_report(scan, stage, REPO))
+        elif table1_shaped(result["runs"], paper, guess):
             contended = result["meta"]["contended"]
             result.update(build_report(scan, stage, paper_path, guess, contended))
         else:
             log.info("not a Table I sweep (swept: %s): aggregation only", result["keys"])
         return {**scan.as_json(), "guess": guess, "n_runs": len(result["runs"])}
 
-    publish(Path(target), build)
-    if readme is not None and target == reference and "table1" in result:
-        _update_readme_block(Path(readme), result["table1"], result.get("bench"))
+    # the reference and the README's block together, one report at a time: a second
+    # `make reproduce` waits for the first's instead of failing after its sweep
+    with DirLock(Path(target), "report", wait=True) if target == reference else nullcontext():
+        publish(Path(target), build)
+        if readme is not None and target == reference and "table1" in result:
+            _update_readme_block(Path(readme), result["table1"], result.get("bench"))
     result["out"] = Path(target)
     return result
 

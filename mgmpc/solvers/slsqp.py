@@ -19,15 +19,19 @@ import numpy as np
 from scipy.optimize import Bounds, minimize
 
 from mgmpc.solvers.blackbox import (
+    FMINCON_OPTIONS,
     BlackBox,
     DenseEvaluator,
     EvaluationLimit,
     Outcome,
     fmincon_options,
 )
+from mgmpc.solvers.blackbox import max_variables as max_variables  # the size it takes
 from mgmpc.solvers.common import Structure
+from mgmpc.solvers.schema import Table
 
 BACKEND = "slsqp"
+OPTIONS = Table(BACKEND, FMINCON_OPTIONS)
 # SLSQP's exit modes -> (reason, CasADi-style unified return status); others: failed
 STATUS = {
     0: ("OptimalityTolerance", "SOLVER_RET_SUCCESS"),
@@ -41,7 +45,7 @@ class Slsqp:
 
     def __init__(self, nlp: dict, options: dict):
         self.box = BlackBox(nlp)
-        self.options = fmincon_options(BACKEND, options)
+        self.options = fmincon_options(options)
 
     def evaluator(self, lbx, ubx, lbg, ubg) -> DenseEvaluator:
         return DenseEvaluator(self, lbx, ubx, lbg, ubg)

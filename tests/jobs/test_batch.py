@@ -92,9 +92,15 @@ def test_batch_and_ordinary_sweeps_resume_each_other(both, tmp_path):
 
 
 @pytest.mark.parametrize("value", ["0", "true", "many"])
-def test_runs_per_task_must_be_a_positive_integer_or_auto(value):
-    proc = run_python(
-        "-m", "mgmpc", "-m", *SWEEP, *BATCH[:1], f"hydra.sweeper.runs_per_task={value}"
+def test_runs_per_task_must_be_a_positive_integer_or_auto(value, tmp_path):
+    proc = run_python(  # into tmp_path: the preset's own sweep directory lies in the checkout
+        "-m",
+        "mgmpc",
+        "-m",
+        *SWEEP,
+        *BATCH[:1],
+        f"hydra.sweeper.runs_per_task={value}",
+        f"hydra.sweep.dir={tmp_path}",
     )
     assert proc.returncode == 2
     assert "hydra.sweeper.runs_per_task: must be an integer >= 1 or 'auto', got" in proc.stderr
@@ -150,6 +156,13 @@ def test_compare_sweeps_finds_identical_records_and_sizes_a_difference(both, tmp
     assert result["identical"] == 5 and result["summary_keys"] == {"cost": 1}
     assert max(result["cost_abs"]) == pytest.approx(0.5)
     assert "identical (timings aside): 5 of 6" in tool.report(result)
+    # runs named otherwise (another subdir pattern) are matched by their identity
+    renamed = tmp_path / "renamed"
+    shutil.copytree(batch, renamed)
+    for i, run_dir in enumerate(sorted(p for p in renamed.iterdir() if p.name[0].isdigit())):
+        run_dir.rename(renamed / f"run{i}")
+    assert tool.compare(ordinary, renamed)["runs"][2] == 0
+    assert tool.compare(ordinary, renamed, by="hash")["identical"] == 6
 
 
 @pytest.mark.slow

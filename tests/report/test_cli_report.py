@@ -173,7 +173,9 @@ def test_bad_config_fails_before_any_work(tmp_path):
     )
     assert proc.returncode == 2
     assert (
-        proc.stderr == "mgmpc: error: controller.segments[1].dt: must be finite and > 0, got -0.4\n"
+        proc.stderr
+        == "mgmpc: error: controller.segments[1].dt: must be finite and >= 1e-06 and <= 10000, "
+        "got -0.4\n"
     )
     assert not (run_dir / "summary.json").exists()
     assert not (run_dir / "steps.parquet").exists()
@@ -249,7 +251,7 @@ def test_a_failing_report_leaves_the_previous_one_as_it_was(sweep, tmp_path, mon
 
 
 def _arrow_type(t) -> str:
-    """``list<element: large_string>`` -> ``list<string>``: the README's spelling."""
+    """``list<element: large_string>`` -> ``list<string>``: the docs' spelling."""
     return re.sub(r"element: |large_", "", str(t))
 
 
@@ -268,9 +270,9 @@ def test_results_parquet_is_typed_and_documented(report):
     rows = table.to_pandas()
     assert rows["reached"].map(type).eq(bool).all()
     assert {tuple(s) for s in rows["segments"]} >= {("detailed:10×0.2", "coarse:3×0.4")}
-    readme = (ROOT / "README.md").read_text()
+    page = (ROOT / "docs" / "reading-the-report.md").read_text()
     for name, kind, _, _ in SCHEMA:
-        assert f"| `{name}` | {kind} |" in readme, name
+        assert f"| `{name}` | {kind} |" in page, name
 
 
 def test_every_segment_of_a_long_horizon_is_listed():
@@ -284,3 +286,27 @@ def test_every_segment_of_a_long_horizon_is_listed():
         }
     }
     assert _segments(cfg) == ["detailed:10×0.2", "coarse:3×0.4", "coarse:2×0.8"]
+
+
+def test_a_report_replaces_only_the_files_of_an_earlier_report(sweep, tmp_path):
+    """``--out`` a directory of one's own (the repository root, say): its README.md is not a
+    report's, so nothing moves; a report's own files are replaced, and one it no longer writes
+    is removed only if report.json lists it."""
+    import mgmpc.report.__main__ as report
+    from mgmpc.report.sweep.tables import ReportError
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "README.md").write_text("my notes\n")
+    with pytest.raises(ReportError, match=r"holds README\.md, which no earlier report wrote"):
+        report.report_sweep(sweep, out, guess="shifted")
+    assert [p.name for p in out.iterdir() if not p.name.startswith(".mgmpc")] == ["README.md"]
+    assert (out / "README.md").read_text() == "my notes\n"
+    (out / "README.md").unlink()
+    report.report_sweep(sweep, out, guess="shifted")
+    (out / "notes.txt").write_text("mine\n")  # beside a report: left alone
+    meta = json.loads((out / "report.json").read_text())
+    (out / "report.json").write_text(json.dumps({**meta, "files": [*meta["files"], "old.csv"]}))
+    (out / "old.csv").write_text("a report's leftover\n")
+    report.report_sweep(sweep, out, guess="shifted")
+    assert (out / "notes.txt").read_text() == "mine\n" and not (out / "old.csv").exists()

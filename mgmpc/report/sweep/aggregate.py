@@ -66,8 +66,15 @@ SCHEMA = [
     ("scenario", "string", "", "scenario name"),
     ("solver", "string", "", "solver backend (`solver.name`)"),
     ("transcription", "string", "", "`multiple_shooting` or `single_shooting` of the OCP"),
-    ("status", "string", "", "`ok`, or `rejected` for a Monte-Carlo draw that was not solved"),
-    ("reason", "string", "", "why a draw was rejected (rejected rows only)"),
+    (
+        "status",
+        "string",
+        "",
+        "`ok`; `failed` (every solve failed, or the cost is not finite: "
+        "not in the tables, `reason` says which); or `rejected` for a Monte-Carlo draw that was "
+        "not solved",
+    ),
+    ("reason", "string", "", "why a draw was rejected or a run failed (those rows only)"),
     ("complete", "bool", "", "the record is complete (always true here)"),
     ("n_vars", "int64", "", "decision variables of the OCP"),
     ("n_constraints", "int64", "", "constraints of the OCP"),
@@ -172,7 +179,12 @@ SCHEMA = [
     ("prov.pkg.<package>", "string", "", "version of each pinned package"),
     ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
     ("prov.cpu_count", "int64", "", "cores of the host"),
-    ("ov.<key>", "as parsed", "", "the run's override `<key>=<value>`, typed as Hydra parses it"),
+    (
+        "ov.<key>",
+        "as parsed",
+        "",
+        "the run's override `<key>=<value>`, as Hydra parses it (a list or dict: JSON text)",
+    ),
     ("cfg.<key>", "as in the config", "", "the whole resolved config, dotted keys; vectors lists"),
     ("job", "string", "", "the run's directory name"),
     ("job_num", "int64", "", "the job number of the sweep (-1: none)"),
@@ -277,8 +289,8 @@ def load_runs(scan: Scan) -> pd.DataFrame:
                     row[f"prov.pkg.{pkg}"] = ver
             else:
                 row[f"prov.{k}"] = v
-        for k, v in _overrides(run_dir, summary).items():
-            row[f"ov.{k}"] = v
+        for k, v in _overrides(run_dir, summary).items():  # a list or dict value as JSON text
+            row[f"ov.{k}"] = json.dumps(v) if isinstance(v, dict | list) else v
         config = run_config(run_dir)
         row["segments"] = _segments(config)
         flat: dict = {}
@@ -426,6 +438,11 @@ def _pair_name(controller: str) -> str:
     return "standard" if name == BASELINE else name.removeprefix("v_")
 
 
+# The columns of a Monte-Carlo sweep's montecarlo.csv: one row per paired quantity
+MC_STATS = ["quantity", "n", "mean", "mean_ci_low", "mean_ci_high", "median", "median_ci_low",
+            "median_ci_high", "p05", "p95"]  # fmt: skip
+
+
 def montecarlo(runs: pd.DataFrame) -> dict:
     """Paired per-scenario ratios and path changes of a Monte-Carlo sweep, with bootstrap CIs."""
     ctrl = "ov.controller" if "ov.controller" in runs else "controller"
@@ -449,6 +466,7 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         if rejected
         else [],
         "controllers": sorted(set(ok["_ctrl"])),
+        "scenarios_solved": int(ok["_index"].nunique()),
     }
     have = set(ok["_ctrl"])
     per: dict[str, pd.Series] = {}
@@ -464,8 +482,9 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         return r[a].astype(float) - r[b].astype(float)
 
     order = list(dict.fromkeys(ok["_ctrl"]))  # sweep order
-    base = BASELINE if BASELINE in have else order[0]
-    order = [base] + [c for c in order if c != base]
+    if order:  # the baseline first; none without a solved run (every draw rejected)
+        base = BASELINE if BASELINE in have else order[0]
+        order = [base] + [c for c in order if c != base]
     # every pair, the later against the earlier: each row against the baseline first
     pairs = [(b, a) for i, a in enumerate(order) for b in order[i + 1 :]]
     names = {}  # quantity -> (controller, the one it is compared with), for the figure
@@ -497,8 +516,11 @@ def montecarlo(runs: pd.DataFrame) -> dict:
             }
         )
     out["per_scenario"] = frame
-    out["stats"] = pd.DataFrame(stats)
+    out["stats"] = pd.DataFrame(stats, columns=MC_STATS)  # the columns also of no pair at all
     out["pairs"] = names
+    if wide.empty:  # every draw rejected: no run to count
+        out["runs_with_failures"], out["collisions"] = {}, {}
+        return out
     fails = wide["failures"].fillna(0)
     out["runs_with_failures"] = {c: int((fails[c] > 0).sum()) for c in fails.columns}
     clear = wide["min_clearance"]
@@ -576,7 +598,7 @@ def _span(runs: pd.DataFrame) -> float | None:
     return span if math.isfinite(span) else None
 
 
-def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
+def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = True) -> dict:
     """Write ``results.parquet``, tables and plots of a sweep's verified records into ``out``.
 
     Parameters
@@ -587,6 +609,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         Report directory (created).
     paper : dict, optional
         The paper's Table I rows (:func:`tables.load_paper`), for the init statement.
+    figures : bool
+        The Pareto plot and heatmaps over the swept keys (a horizon search has its own,
+        :mod:`mgmpc.report.search`: its keys are one design each).
 
     Returns
     -------
@@ -607,11 +632,15 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     table.to_csv(out / "summary.csv", index=False)
     note = "contended cores" if meta["contended"] else ""
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
     # the preset of a directory of several sweeps (make reproduce: table1 and table1_global)
     # partitions the runs; it is no axis of a heatmap
-    heat = plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+    heat = (
+        plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+        if figures
+        else []
+    )
     wall = _span(runs)
     commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [
@@ -646,7 +675,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "loop at a time.**",
             "",
         ]
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         lines += ["![pareto](pareto.png)", ""]
     for p in heat:
         lines += [f"![{p.stem}]({p.name})", ""]
@@ -659,32 +688,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         result["montecarlo"] = mc
         mc["stats"].to_csv(out / "montecarlo.csv", index=False)
         mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
-        plot_montecarlo(mc, out / "montecarlo.png")
-        lines += [
-            "## Monte-Carlo",
-            "",
-            f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before "
-            "solving (" + ("; ".join(mc["rejected_reasons"][:3]) or "none") + "), "
-            f"{len(mc['per_scenario'])} solved with every controller "
-            f"({', '.join(mc['controllers'])}).",
-            "",
-            "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
-            f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
-            "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
-            "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
-            "different sides, counted over the scenarios where both passed it (`n`), so its mean "
-            "is the share of scenarios where the horizon changes the path choice; "
-            "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
-            "the loop (the other stopped in front of an obstacle), -1 the other way round.",
-            "",
-            _md(mc["stats"], 3),
-            "",
-            f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
-            f"{mc['collisions']}.",
-            "",
-            "![montecarlo](montecarlo.png)",
-            "",
-        ]
+        lines += _montecarlo_section(mc, out)
     lines += _path_claim_sections(runs, out, result)
     lines += _feasibility_section(runs, out, result)
     lines += [
@@ -697,6 +701,47 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result
+
+
+def _montecarlo_section(mc: dict, out: Path) -> list[str]:
+    """The Monte-Carlo section of sweep.md (and montecarlo.png): the ratios and path changes of
+    every pair of controllers, or why there is no pair."""
+    drawn = (
+        f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before solving ("
+        + ("; ".join(mc["rejected_reasons"][:3]) or "none")
+        + "), "
+    )
+    if mc["stats"].empty:  # one controller, or none solved a draw: nothing is paired
+        return ["## Monte-Carlo", "", drawn + f"{mc['scenarios_solved']} solved (by "
+                f"{', '.join(mc['controllers']) or 'no controller'}). A Monte-Carlo comparison "
+                "pairs two controllers on each scenario; this sweep has no such pair, so there is "
+                "no ratio to show (its runs are in results.parquet).", ""]  # fmt: skip
+    drawn += (
+        f"{len(mc['per_scenario'])} solved with every controller ({', '.join(mc['controllers'])})."
+    )
+    plot_montecarlo(mc, out / "montecarlo.png")
+    return [
+        "## Monte-Carlo",
+        "",
+        drawn,
+        "",
+        "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
+        f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
+        "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
+        "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
+        "different sides, counted over the scenarios where both passed it (`n`), so its mean "
+        "is the share of scenarios where the horizon changes the path choice; "
+        "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
+        "the loop (the other stopped in front of an obstacle), -1 the other way round.",
+        "",
+        _md(mc["stats"], 3),
+        "",
+        f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
+        f"{mc['collisions']}.",
+        "",
+        "![montecarlo](montecarlo.png)",
+        "",
+    ]
 
 
 def _path_claim_sections(runs: pd.DataFrame, out: Path, result: dict) -> list[str]:
