@@ -11,7 +11,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from mgmpc.config import CONF, check_controller_scenario, register_configs
+from mgmpc.config import (
+    CONF,
+    ConfigError,
+    check_controller_scenario,
+    composition_error_line,
+    register_configs,
+)
 
 
 def compose(*overrides: str, config: str = "config", config_dir: str | Path | None = None):
@@ -20,7 +26,8 @@ def compose(*overrides: str, config: str = "config", config_dir: str | Path | No
     Raises
     ------
     mgmpc.config.ConfigError
-        For a controller of another scenario's models (:func:`check_controller_scenario`).
+        One line, as ``python -m mgmpc`` prints it, for a bad override or config group.
+        Also for a controller of another scenario's models (:func:`check_controller_scenario`).
     """
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
@@ -30,7 +37,15 @@ def compose(*overrides: str, config: str = "config", config_dir: str | Path | No
     register_configs()
     with initialize_config_dir(config_dir=str(Path(config_dir or CONF).resolve()),
                                version_base="1.3"):  # fmt: skip
-        cfg = hydra_compose(config, overrides=list(overrides), return_hydra_config=True)
+        try:
+            cfg = hydra_compose(
+                config, overrides=[str(o) for o in overrides], return_hydra_config=True
+            )
+        except Exception as exc:
+            line = composition_error_line(exc)
+            if line is None:
+                raise
+            raise ConfigError(line) from None
         check_controller_scenario(cfg.hydra.runtime.choices, GlobalHydra.instance().config_loader())
     with open_dict(cfg):
         del cfg["hydra"]  # what a run reads; Hydra's own node is Hydra's

@@ -3,6 +3,7 @@
 import pytest
 from conftest import ROWS, make_cfg
 from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf
 
 from mgmpc.config import ConfigError, config_hash
 from mgmpc.pipeline import validate
@@ -14,9 +15,18 @@ def test_every_row_validates(row):
 
 
 BAD = [
-    ("controller.segments.0.dt=0", "controller.segments[0].dt: must be finite and > 0"),
-    ("controller.segments.0.dt=-0.2", "controller.segments[0].dt: must be finite and > 0"),
-    ("controller.segments.0.dt=nan", "controller.segments[0].dt: must be finite and > 0"),
+    (
+        "controller.segments.0.dt=0",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
+    (
+        "controller.segments.0.dt=-0.2",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
+    (
+        "controller.segments.0.dt=nan",
+        "controller.segments[0].dt: must be finite and >= 1e-06 and <= 10000",
+    ),
     ("controller.segments.0.steps=0", "controller.segments[0].steps: must be >= 1"),
     (
         "controller.segments.0.model=coarse",
@@ -35,7 +45,31 @@ BAD = [
     ("solver.name=fmincon", "solver.name: unknown solver 'fmincon'"),
     ("guess.strategy=psychic", "guess.strategy: unknown 'psychic'"),
     ("closed_loop.steps=0", "closed_loop.steps: must be >= 1"),
-    ("closed_loop.dt=inf", "closed_loop.dt: must be finite and > 0"),
+    ("closed_loop.dt=inf", "closed_loop.dt: must be finite and >= 1e-06 and <= 10000"),
+    (
+        "closed_loop.dt=1e308",
+        "closed_loop.dt: must be finite and >= 1e-06 and <= 10000, got 1e+308",
+    ),
+    ("controller.segments.0.dt=1e308", "controller.segments[0].dt: must be finite and >= 1e-06"),
+    ("controller.segments.0.dt=1e-300", "controller.segments[0].dt: must be finite and >= 1e-06"),
+    (
+        "scenario.obstacles.0.a=1e308",
+        "scenario.obstacles[0].a: must be finite and > 0 and <= 1e+06",
+    ),
+    ("scenario.obstacles.0.vx=1e300", "scenario.obstacles[0].vx: must be finite and >= -1e+06"),
+    ("scenario.obstacles.1.y=nan", "scenario.obstacles[1].y: must be finite"),
+    ("scenario.x_ref=[1e300,0,0,0]", "scenario.x_ref[0]: 1e+300 lies outside [-1e+06, 1e+06]"),
+    (
+        "scenario.perturbation.obstacle_dvx=1e300",
+        "perturbation.obstacle_dvx: must be finite and >= 0",
+    ),
+    ("scenario.perturbation.start_dx=1e300", "scenario.perturbation.start_dx: must be finite"),
+    ("scenario.reach_tol=1e300", "scenario.reach_tol: must be finite and > 0 and <= 1e+06"),
+    ("guess.speed=1e300", "guess.speed: must be finite and > 0 and <= 1e+06"),
+    ("scenario.models.detailed.Q=[1e300,0,5,0]", "scenario.models.detailed.Q[0]: 1e+300 lies"),
+    ("controller.segments.0.terminal_cost=3", "controller.segments[0].terminal_cost: must be true"),
+    ("controller.scale_weights=0", "controller.scale_weights: must be true or false, got 0"),
+    ("scenario.perturbation.enabled=1", "scenario.perturbation.enabled: must be true or false"),
     (
         "scenario.models.detailed.input_lower=[4,-0.5]",
         "scenario.models.detailed.input_lower[0]: lower bound 4.0 exceeds upper bound 3.0",
@@ -105,10 +139,80 @@ def test_composition_rejects_unknown_names_keys_and_types(override, fragment):
     assert fragment in str(info.value) + str(info.value.__cause__)
 
 
-def test_config_hash_changes_with_results_not_with_logging():
-    base = config_hash(make_cfg())
-    assert config_hash(make_cfg("logging.rerun=true")) == base
-    assert config_hash(make_cfg("controller.segments.0.steps=11")) != base
+# Every kind of value that can change a result: each must change the hash
+RESULT_CHANGES = [
+    "controller.segments.0.steps=11",
+    "controller.segments.0.dt=0.25",
+    "controller.scale_weights=false",
+    "controller.boundary_stage_cost=false",
+    "controller.transcription=single_shooting",
+    "scenario.obstacles.0.x=10.5",
+    "scenario.x0=[0.5,0,0,0]",
+    "scenario.models.coarse.ci_input_zero=true",
+    "+scenario.plant_overrides.mass=0.6",
+    "scenario.perturbation.enabled=true",
+    "solver=fatrop",
+    "solver.options.tol=1e-7",
+    "guess.strategy=hold",
+    "guess.jitter=1e-3",
+    "closed_loop.steps=49",
+    "closed_loop.fallback=solver_output",
+    "analysis.global_reference=true",
+    "analysis.exact_feasibility=true",
+    "controller.boundary_input=free",
+]
+# ... and what cannot: logging, and defaults written out that older records left implicit
+NO_RESULT_CHANGES = [
+    "logging.rerun=false",
+    "controller.transcription=multiple_shooting",
+    "scenario.perturbation.index=5",  # the perturbation is off: its settings change nothing
+    "analysis.solver.options.polish=false",  # the ground truth is off
+    "hydra.run.dir=elsewhere",
+]
+
+
+@pytest.mark.parametrize("override", RESULT_CHANGES)
+def test_config_hash_changes_with_every_value_that_changes_a_result(override):
+    assert config_hash(make_cfg(override)) != config_hash(make_cfg())
+
+
+@pytest.mark.parametrize("override", NO_RESULT_CHANGES)
+def test_config_hash_ignores_what_cannot_change_a_result(override):
+    assert config_hash(make_cfg(override)) == config_hash(make_cfg())
+
+
+def test_config_hash_is_independent_of_key_order_and_of_the_composed_form():
+    cfg = make_cfg("controller=proposed")
+    data = OmegaConf.to_container(cfg, resolve=True)
+    shuffled = {k: data[k] for k in reversed(list(data))}
+    assert config_hash(shuffled) == config_hash(cfg) == config_hash(data)
+
+
+def test_new_defaults_keep_every_config_hash():
+    """boundary_input=projected and exact_feasibility=false are dropped from the hash: a config
+    hashes as it did before the keys existed (test_layers pins one such hash)."""
+    from omegaconf import OmegaConf
+
+    def without(cfg, *keys):
+        data = OmegaConf.to_container(cfg, resolve=True)
+        for section, key in keys:
+            data[section].pop(key)
+        return data
+
+    for row in ("proposed", "gran"):
+        cfg = make_cfg(f"controller={row}")
+        old = without(cfg, ("controller", "boundary_input"), ("analysis", "exact_feasibility"))
+        assert config_hash(cfg) == config_hash(old)
+        assert config_hash(make_cfg(f"controller={row}", "reading=vks_free")) != config_hash(cfg)
+        exact = make_cfg(f"controller={row}", "analysis.exact_feasibility=true")
+        assert config_hash(exact) != config_hash(cfg)
+    gt = make_cfg("controller=gran", "analysis.global_reference=true")
+    assert config_hash(gt) == config_hash(without(gt, ("analysis", "exact_feasibility")))
+
+
+def test_unknown_boundary_input_is_one_line():
+    with pytest.raises(ConfigError, match=r"^controller.boundary_input: unknown 'fixed'"):
+        validate(make_cfg("controller.boundary_input=fixed"))
 
 
 def test_a_run_is_named_by_the_values_of_the_keys_its_sweep_varies(monkeypatch):

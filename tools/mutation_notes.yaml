@@ -206,9 +206,6 @@ equivalent:
   mgmpc.closed_loop.certificate.x__function__mutmut_63:
     line: "key = (\"certificate\", kind, None if delta is None else round(float(delta), 13))"
     why: "keys differ only for plant steps equal to 12 digits but not to 13, for which the cached function was built with a step 1e-12 s off; no config gives two such steps"
-  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_20:
-    line: "if j_out == 0 and t_old <= first_times[-1] - 1e-12:  # step 1: the shifted detailed inputs"
-    why: "differs only when a node time plus the plant step equals the first segment's end minus 1e-12 exactly; the margin is there to absorb rounding of sums that hit the end itself"
   mgmpc.closed_loop.certificate.x_candidate__mutmut_1:
     line: "def candidate(ocp: OCP, previous: Plan, x: np.ndarray, delta: float, t: float = 1.0) -> np.ndarray:"
     why: "the candidate is built from the previous solution and the measured state (p[:nx]) only: the time enters the constraints, which candidate does not evaluate"
@@ -379,31 +376,31 @@ equivalent:
     line: np.array(np.meshgrid(*[[a, b] for a, b in zip(lo, hi, strict=True)])).reshape(n, -2).T
     why: 'NumPy (2.4.6, pinned) infers a reshape dimension given as any negative number, as for -1: the
       same (n, 2^n) corners'
-  mgmpc.store.records.x_steps_frame__mutmut_24:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_24:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_27:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_27:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_28:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_28:
     line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_33:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_33:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_36:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_36:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_37:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_37:
     line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_42:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_42:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=None)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_45:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_45:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, )}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
-  mgmpc.store.records.x_steps_frame__mutmut_46:
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_46:
     line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=False)}"
     why: "the plant's state and input names have exactly nx and nu entries (Model checks it), as r.x, r.u and r.x_next do, so strict only changes what a mismatch would do"
   mgmpc.store.records.x_dumps__mutmut_4:

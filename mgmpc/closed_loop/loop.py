@@ -8,6 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
+from mgmpc.checks import check_loop
 from mgmpc.mpc.guess import initial_guesses, sample_plan
 from mgmpc.mpc.ocp import OCP, Plan, SolveResult
 from mgmpc.problem.scenario import Scenario
@@ -46,6 +47,13 @@ class StepRecord:
     # mgmpc.closed_loop.certificate.certify_closed_loop; None when that solve failed (and at the
     # first step)
     certificate: Certificate | None = None
+    # the same check of the alternative candidates (mgmpc.closed_loop.certificate.ALTERNATIVES)
+    alternatives: dict[str, Certificate] = field(default_factory=dict)
+    # Whether the OCP at this step's state is feasible at all, where the previous solve succeeded
+    # (mgmpc.closed_loop.feasibility, analysis.exact_feasibility): "feasible", "infeasible" or
+    # the global backend's status when it decided neither; None when not checked
+    feasibility: str | None = None
+    feasibility_violation: float = float("nan")  # of the feasible point found
 
     @cached_property
     def plan(self) -> Plan:
@@ -136,7 +144,12 @@ def run_closed_loop(
     ------
     Interrupted
         On SIGINT (``KeyboardInterrupt``), with the steps completed so far.
+    ConfigError
+        Before any solve, for an argument a config could not have (the same check, the same
+        one line: :func:`mgmpc.checks.check_loop`).
     """
+    check_loop(steps, dt, guess, fallback, guess_speed, first_guess, hold_mode, jitter,
+               jitter_seed)  # fmt: skip
     plant = scenario.plant
     x = scenario.x0.copy()
     last_ok: StepRecord | None = None  # record of the last successful solve

@@ -7,21 +7,21 @@ segment's first state and input are their projection (z_ks, v_ks) = P (x_ks, u_k
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from mgmpc.checks import check_flag, check_integer, check_time_step, check_weights
 from mgmpc.config import (
+    BOUNDARY_INPUTS,
     MAX_HORIZON_STEPS,
     MAX_SEGMENT_STEPS,
     TERMINAL_SETS,
     TRANSCRIPTIONS,
     ConfigError,
     ControllerConf,
-    check_weights,
 )
 from mgmpc.problem.models import Model
 from mgmpc.problem.projection import Projection
@@ -71,6 +71,9 @@ class Horizon:
     segments: tuple[Segment, ...]
     projections: tuple[Projection, ...]  # projections[j]: segment j (x, u) -> segment j+1 (z, v)
     boundary_stage_cost: bool = True
+    # v_ks a decision variable of its own (controller.boundary_input=free): a boundary node then
+    # carries (u_ks, v_ks) as its input, the later segment's first input no longer projected
+    free_boundary_input: bool = False
 
     # The layout is fixed once built; the closed loop asks for it thousands of times per run
     # (initial guesses), so it is computed once and returned read-only.
@@ -104,6 +107,13 @@ class Horizon:
 
     def is_boundary(self, k: int) -> bool:
         return 0 < k < self.n_nodes - 1 and self.segment_of_node(k) != self.segment_after_node(k)
+
+    def free_input_of(self, k: int) -> int | None:
+        """The later segment whose first input node ``k`` carries as a variable of its own
+        (``free_boundary_input`` at a boundary), else None."""
+        if self.free_boundary_input and self.is_boundary(k):
+            return self.segment_after_node(k)
+        return None
 
     def map_joint(self, xu: np.ndarray, source: int, target: int) -> np.ndarray:
         """Map a joint (state, input) vector from segment ``source``'s space to ``target``'s.
@@ -147,12 +157,9 @@ def validate_controller(c, s: Scenario) -> None:
         key = f"controller.segments[{j}]"
         if seg.model not in s.models:
             raise ConfigError(f"{key}.model: unknown model '{seg.model}', have {list(s.models)}")
-        if not (math.isfinite(seg.dt) and seg.dt > 0):
-            raise ConfigError(f"{key}.dt: must be finite and > 0, got {seg.dt}")
-        if not 1 <= seg.steps <= MAX_SEGMENT_STEPS:
-            raise ConfigError(
-                f"{key}.steps: must be >= 1 and <= {MAX_SEGMENT_STEPS}, got {seg.steps}"
-            )
+        check_time_step(f"{key}.dt", seg.dt)
+        check_integer(f"{key}.steps", seg.steps, 1, MAX_SEGMENT_STEPS)
+        check_flag(f"{key}.terminal_cost", seg.terminal_cost)
         if seg.terminal_set not in TERMINAL_SETS:
             raise ConfigError(
                 f"{key}.terminal_set: unknown '{seg.terminal_set}', expected one of {TERMINAL_SETS}"
@@ -174,6 +181,11 @@ def validate_controller(c, s: Scenario) -> None:
             f"controller.transcription: unknown '{c.transcription}', expected one of "
             f"{TRANSCRIPTIONS}"
         )
+    if c.boundary_input not in BOUNDARY_INPUTS:
+        raise ConfigError(
+            f"controller.boundary_input: unknown '{c.boundary_input}', expected one of "
+            f"{BOUNDARY_INPUTS}"
+        )
     total = sum(seg.steps for seg in c.segments)
     if total > MAX_HORIZON_STEPS:
         raise ConfigError(
@@ -185,6 +197,20 @@ def validate_controller(c, s: Scenario) -> None:
             f"controller.segments[0].model: the first segment must use the plant's states and "
             f"inputs (the plant model '{s.plant.name}'), got '{c.segments[0].model}'"
         )
+
+
+def variable_count(c, s: Scenario) -> int:
+    """The number of variables of the NLP of controller ``c`` (its config, checked by
+    :func:`validate_controller`) on scenario ``s``, as :func:`mgmpc.mpc.ocp.build_ocp` lays it
+    out, without building anything: every node's state (node 0 and each segment's steps) and
+    every input but the last node's; single shooting keeps the inputs only."""
+    models = [s.models[seg.model] for seg in c.segments]
+    steps = [int(seg.steps) for seg in c.segments]
+    inputs = sum(n * m.nu for n, m in zip(steps, models, strict=True))
+    inputs += models[0].nu - models[-1].nu
+    if c.transcription == "single_shooting":
+        return inputs
+    return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=True)) + inputs
 
 
 def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
@@ -199,8 +225,8 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
     controller_cfg : DictConfig or mapping
         ``segments`` (each ``model``, ``dt``, ``steps``, optional ``terminal_set`` ("none" or
         "ci"), ``terminal_cost``, ``Q``, ``R``), optional ``scale_weights``,
-        ``boundary_stage_cost``. A plain mapping gets the config's defaults and checks
-        (one-line :class:`~mgmpc.config.ConfigError`).
+        ``boundary_stage_cost``, ``boundary_input``. A plain mapping gets the config's defaults
+        and checks (one-line :class:`~mgmpc.config.ConfigError`).
     scenario : Scenario
     """
     if not isinstance(controller_cfg, DictConfig):
@@ -235,7 +261,12 @@ def build_horizon(controller_cfg, scenario: Scenario) -> Horizon:
             )
         )
         prev_name = seg.model
-    return Horizon(tuple(segments), tuple(projections), bool(controller_cfg.boundary_stage_cost))
+    return Horizon(
+        tuple(segments),
+        tuple(projections),
+        bool(controller_cfg.boundary_stage_cost),
+        controller_cfg.get("boundary_input", "projected") == "free",
+    )
 
 
 def frozen(a: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ from mgmpc.solvers import (
     sqp_hpipm,
 )
 from mgmpc.solvers.common import Backend, Solver, SolverBuildError, Structure, plain
+from mgmpc.solvers.schema import check_options as check_against
 
 __all__ = [
     "SOLVERS",
@@ -37,6 +38,8 @@ __all__ = [
     "SolverBuildError",
     "Structure",
     "build_solver",
+    "check_options",
+    "check_size",
     "check_transcription",
 ]
 
@@ -76,6 +79,41 @@ def check_transcription(name: str, options, transcription: str) -> None:
         )
 
 
+def check_options(name: str, options, key: str = "solver.options") -> None:
+    """Check ``options`` of backend ``name`` against its ``OPTIONS`` (types, finiteness, ranges;
+    unknown names refused), before anything is built.
+
+    Raises
+    ------
+    SolverBuildError
+        One line naming the option by ``key`` (its config key), or the unknown backend.
+    """
+    if name not in SOLVERS:
+        raise SolverBuildError(f"solver {name}: unknown backend, expected one of {sorted(SOLVERS)}")
+    check_against(SOLVERS[name].OPTIONS, plain(options), key)
+
+
+def check_size(name: str, n_vars: int) -> None:
+    """Refuse an NLP of ``n_vars`` variables beyond what backend ``name`` states it can solve
+    (its ``max_variables()``; backends without one are bounded by the horizon's own limits,
+    :data:`mgmpc.config.MAX_HORIZON_STEPS`), before anything is built.
+
+    Raises
+    ------
+    SolverBuildError
+        One line naming the size, the limit and why.
+    """
+    limit = getattr(SOLVERS[name], "max_variables", None) if name in SOLVERS else None
+    if limit is None:
+        return
+    most, why = limit()
+    if n_vars > most:
+        raise SolverBuildError(
+            f"solver {name}: the OCP has {n_vars} variables, more than the {most} this backend "
+            f"takes ({why}); shorten the horizon or choose another backend"
+        )
+
+
 def build_solver(
     name: str, nlp: dict, options: dict, structure: Structure | None = None
 ) -> ca.Function | fatrop_c.CompiledFatrop:
@@ -86,6 +124,6 @@ def build_solver(
     SolverBuildError
         One line naming the backend and what is missing (plugin, compiler, option).
     """
-    if name not in SOLVERS:
-        raise SolverBuildError(f"solver {name}: unknown backend, expected one of {sorted(SOLVERS)}")
+    check_options(name, options)
+    check_size(name, int(nlp["x"].numel()))
     return SOLVERS[name].build(nlp, plain(options), structure)

@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import os
 import signal
 import time
 from dataclasses import dataclass, field
@@ -30,6 +31,7 @@ import numpy as np
 from mgmpc.solvers import ipopt
 from mgmpc.solvers.common import Evaluator, SolverBuildError, Structure
 from mgmpc.solvers.qcqp import QCQP
+from mgmpc.solvers.schema import ITERATIONS, Flag, Integer, Number, Table
 
 BACKEND = "global"
 # Gurobi parameters; conf/solver/global.yaml repeats them for the reader and overrides any.
@@ -47,6 +49,41 @@ DEFAULT_PARAMS = {
     "Seed": 0,
     "DualReductions": 0,  # "infeasible" rather than "infeasible or unbounded"
 }
+# The options of the backend; ``params`` are Gurobi's parameters with Gurobi's ranges (those a
+# parameter may have in Gurobi's reference manual, finite where Gurobi allows infinity)
+OPTIONS = Table(
+    BACKEND,
+    {
+        "use_start": Flag(),
+        "polish": Flag(),
+        "params": Table(
+            "Gurobi",
+            {
+                "NonConvex": Integer(-1, 2),
+                "MIPGap": Number(0.0, 1e10, low_open=False),
+                "MIPGapAbs": Number(0.0, 1e10, low_open=False),
+                "FeasibilityTol": Number(1e-9, 1e-2, low_open=False),
+                "OptimalityTol": Number(1e-9, 1e-2, low_open=False),
+                "IntFeasTol": Number(1e-9, 1e-1, low_open=False),
+                "Threads": Integer(0, 1024),
+                "TimeLimit": Number(0.0, 1e7, low_open=False),
+                "NodeLimit": Number(0.0, 1e15, low_open=False),
+                "IterationLimit": Number(0.0, 1e15, low_open=False),
+                "WorkLimit": Number(0.0, 1e15, low_open=False),
+                "Seed": Integer(0, 2_000_000_000),
+                "DualReductions": Integer(0, 1),
+                "MIPFocus": Integer(0, 3),
+                "NumericFocus": Integer(0, 3),
+                "Presolve": Integer(-1, 2),
+                "Method": Integer(-1, 6),
+                "Cuts": Integer(-1, 3),
+                "Heuristics": Number(0.0, 1.0, low_open=False),
+                "BarConvTol": Number(0.0, 1.0, low_open=False),
+                "SolutionLimit": ITERATIONS,
+            },
+        ),
+    },
+)
 # Gurobi status codes -> (name, CasADi-style unified return status)
 STATUS = {
     2: ("OPTIMAL", "SOLVER_RET_SUCCESS"),
@@ -63,6 +100,23 @@ STATUS = {
     18: ("MEM_LIMIT", "SOLVER_RET_LIMITED"),
 }
 SIZE_LIMIT_ERROR = 10010  # "Model too large for size-limited license"
+# What the backend states it can solve, checked before anything is built (mgmpc.solvers.check_size):
+# the size-limited licence of gurobipy's PyPI package takes 200 variables once a model has
+# quadratic terms (every OCP's objective has), a full licence (GRB_LICENSE_FILE) Gurobi's and
+# this backend's bound: the QCQP's coefficients are extracted per constraint row, and spatial
+# branch and bound beyond a few thousand variables does not end within TimeLimit; 1000 steps of
+# standard_n16 (6000 variables) once ended in std::bad_alloc while being extracted.
+LICENCE_VARIABLES = 200
+MAX_VARIABLES = 2000
+
+
+def max_variables() -> tuple[int, str]:
+    """The most variables this backend takes, and why (the licence, or its own bound)."""
+    if os.environ.get("GRB_LICENSE_FILE"):
+        return MAX_VARIABLES, "this backend's bound for a certified global optimum"
+    return LICENCE_VARIABLES, (
+        "Gurobi's size-limited licence with quadratic terms; GRB_LICENSE_FILE names a full one"
+    )
 
 
 def gurobipy():
@@ -165,10 +219,13 @@ class GlobalQCQP:
         finally:
             model.dispose()
 
-    def model(self, lbx, ubx, lbg, ubg, disjunction: Disjunction | None = None) -> PersistentModel:
+    def model(
+        self, lbx, ubx, lbg, ubg, disjunction: Disjunction | None = None, objective: bool = True
+    ) -> PersistentModel:
         """A Gurobi model of the QCQP within these bounds (and ``disjunction``), kept for
-        repeated solves at different parameter values."""
-        return PersistentModel(self, lbx, ubx, lbg, ubg, disjunction)
+        repeated solves at different parameter values; without ``objective`` a feasibility
+        problem (objective zero: any point satisfying the constraints is optimal)."""
+        return PersistentModel(self, lbx, ubx, lbg, ubg, disjunction, objective)
 
     def constraints(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
         """g(w, p) evaluated by CasADi (the records' constraint values)."""
@@ -186,8 +243,9 @@ class PersistentModel:
     rewrites the objective's linear part and the right-hand sides; otherwise it is rebuilt.
     """
 
-    def __init__(self, backend: GlobalQCQP, lbx, ubx, lbg, ubg, disjunction=None):
+    def __init__(self, backend: GlobalQCQP, lbx, ubx, lbg, ubg, disjunction=None, objective=True):
         self.backend = backend
+        self.objective = objective
         self.lbx, self.ubx, self.lbg, self.ubg = (
             np.asarray(b, float).copy() for b in (lbx, ubx, lbg, ubg)
         )
@@ -199,9 +257,10 @@ class PersistentModel:
         H, A, Q = q.structure(p)
         model = gp.Model(env=self.backend.env)
         x = model.addMVar(q.n, lb=_gurobi_bound(self.lbx), ub=_gurobi_bound(self.ubx))
-        model.setMObjective(
-            0.5 * H, np.zeros(q.n), 0.0, xQ_L=x, xQ_R=x, xc=x, sense=gp.GRB.MINIMIZE
-        )
+        if self.objective:
+            model.setMObjective(
+                0.5 * H, np.zeros(q.n), 0.0, xQ_L=x, xQ_R=x, xc=x, sense=gp.GRB.MINIMIZE
+            )
         lbg, ubg = self.lbg, self.ubg
         linear = np.ones(q.m, bool)
         linear[list(Q)] = False
@@ -239,8 +298,9 @@ class PersistentModel:
             self._built = self._build(p)
         model, x, blocks, quadratic = self._built
         c, f0, b = q.offsets(p)
-        x.Obj = c
-        model.ObjCon = f0
+        if self.objective:
+            x.Obj = c
+            model.ObjCon = f0
         for con, idx, bound in blocks:
             con.RHS = bound - b[idx]
         for qc, i, bound in quadratic:

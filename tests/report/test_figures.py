@@ -279,3 +279,32 @@ def test_two_clusters_of_v_get_a_broken_axis_each_readable(tmp_path):
     assert upper.get_ylim()[0] > 5556 and lower.get_ylim()[1] < 5989  # each cluster its own
     assert np.ptp(lower.get_ylim()) < 60  # not squeezed into a line by the upper cluster
     assert value_bands([5100, 5549, 5990, 6000]) == [(5100.0, 6000.0)]  # init: one
+
+
+@pytest.mark.parametrize("case", ["one-controller", "every-draw-rejected"])
+def test_a_montecarlo_sweep_without_a_pair_is_said_so(tmp_path, case):
+    """A Monte-Carlo sweep of one controller (or whose every draw was rejected) once failed
+    its report with ``KeyError: 'quantity'``: there is no ratio, and sweep.md says why."""
+    from mgmpc.report.sweep.aggregate import INDEX_KEY, MC_STATS, _montecarlo_section, montecarlo
+
+    rejected = case == "every-draw-rejected"
+    runs = pd.DataFrame(
+        {
+            f"ov.{INDEX_KEY}": [0, 1, 2],
+            "controller": ["proposed"] * 3,
+            "status": ["rejected" if rejected else "ok"] * 3,
+            "reason": ["scenario.x0: inside" if rejected else None] * 3,
+            "cost": [800.0, 810.0, 790.0],
+            "solve_ms_mean": [10.0, 11.0, 9.0],
+            "failures": [0, 0, 0],
+            "min_clearance": [1.5, 1.4, 1.6],
+            "reached": [True, True, True],
+            "side": ["above", "below", "above"],
+        }
+    )
+    mc = montecarlo(runs)
+    assert list(mc["stats"].columns) == MC_STATS and mc["stats"].empty
+    text = "\n".join(_montecarlo_section(mc, tmp_path))
+    solved = "0 solved (by no controller)" if rejected else "3 solved (by proposed)"
+    assert solved in text and "this sweep has no such pair" in text
+    assert not (tmp_path / "montecarlo.png").exists()

@@ -32,10 +32,11 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from mgmpc.config import PAPER_SCENARIO
+from mgmpc.config import CANDIDATE_ALTERNATIVES, PAPER_SCENARIO
 from mgmpc.report.stats import bootstrap_ci
 from mgmpc.report.sweep import ground_truth as gt
 from mgmpc.report.sweep.figures import plot_heatmaps, plot_montecarlo, plot_pareto
+from mgmpc.report.sweep.loops import has_exact_feasibility, loop_tables
 from mgmpc.report.sweep.scan import Scan, run_config, run_overrides, sweep_meta_data
 from mgmpc.report.sweep.tables import commit_note
 from mgmpc.store.records import write_parquet
@@ -65,8 +66,15 @@ SCHEMA = [
     ("scenario", "string", "", "scenario name"),
     ("solver", "string", "", "solver backend (`solver.name`)"),
     ("transcription", "string", "", "`multiple_shooting` or `single_shooting` of the OCP"),
-    ("status", "string", "", "`ok`, or `rejected` for a Monte-Carlo draw that was not solved"),
-    ("reason", "string", "", "why a draw was rejected (rejected rows only)"),
+    (
+        "status",
+        "string",
+        "",
+        "`ok`; `failed` (every solve failed, or the cost is not finite: "
+        "not in the tables, `reason` says which); or `rejected` for a Monte-Carlo draw that was "
+        "not solved",
+    ),
+    ("reason", "string", "", "why a draw was rejected or a run failed (those rows only)"),
     ("complete", "bool", "", "the record is complete (always true here)"),
     ("n_vars", "int64", "", "decision variables of the OCP"),
     ("n_constraints", "int64", "", "constraints of the OCP"),
@@ -107,10 +115,41 @@ SCHEMA = [
         "",
         "feasible candidates cheaper than the solve's optimum",
     ),
+    (
+        "certificate_held_{brake_at_boundary,hold_one_step,hold_all}",
+        "int64",
+        "",
+        "steps whose alternative candidate was feasible (mgmpc/closed_loop/certificate.py)",
+    ),
+    (
+        "next_ocp_checked",
+        "int64",
+        "",
+        "steps after a successful solve whose OCP was checked "
+        "exactly (`analysis.exact_feasibility`)",
+    ),
+    ("next_ocp_feasible", "int64", "", "of those, OCPs feasible (a point found by Gurobi)"),
+    ("next_ocp_infeasible", "int64", "", "of those, OCPs certified infeasible"),
+    ("next_ocp_undecided", "int64", "", "of those, OCPs neither (a time limit)"),
+    ("next_ocp_infeasible_steps", "list<int64>", "", "steps whose OCP is certified infeasible"),
+    ("next_ocp_max_violation", "double", "", "largest violation of a feasible point found"),
+    (
+        "commitment_step",
+        "int64",
+        "",
+        "first step from which every plan passes the side obstacle on the loop's side",
+    ),
+    ("detection_step", "int64", "", "first step whose plan is level with another obstacle"),
     ("lanes_visited", "list<int64>", "", "lanes the plant drove in, in order (with `lanes`)"),
     ("gt_loop_cost", "double", "", "V* of the globally optimal MPC (`analysis.global_reference`)"),
     ("gt_loop_side", "string", "", "side the globally optimal MPC passes"),
     ("gt_loop_failures", "int64", "", "steps the globally optimal MPC did not solve to optimality"),
+    (
+        "gt_loop_{reached,iters_mean,certificate_*,next_ocp_*,commitment_step,detection_step}",
+        "as above",
+        "",
+        "the same figures of the globally optimal MPC's loop",
+    ),
     ("gt_max_suboptimality_pct", "double", "%", "largest excess of a local solve over the optimum"),
     ("gt_steps_other_side", "int64", "", "steps whose optimal plan passes the other side"),
     ("gt_steps_not_optimal", "int64", "", "steps whose global solve was not certified"),
@@ -140,7 +179,12 @@ SCHEMA = [
     ("prov.pkg.<package>", "string", "", "version of each pinned package"),
     ("prov.{python,host,machine,timestamp}", "string", "", "interpreter, host, CPU, UTC time"),
     ("prov.cpu_count", "int64", "", "cores of the host"),
-    ("ov.<key>", "as parsed", "", "the run's override `<key>=<value>`, typed as Hydra parses it"),
+    (
+        "ov.<key>",
+        "as parsed",
+        "",
+        "the run's override `<key>=<value>`, as Hydra parses it (a list or dict: JSON text)",
+    ),
     ("cfg.<key>", "as in the config", "", "the whole resolved config, dotted keys; vectors lists"),
     ("job", "string", "", "the run's directory name"),
     ("job_num", "int64", "", "the job number of the sweep (-1: none)"),
@@ -245,8 +289,8 @@ def load_runs(scan: Scan) -> pd.DataFrame:
                     row[f"prov.pkg.{pkg}"] = ver
             else:
                 row[f"prov.{k}"] = v
-        for k, v in _overrides(run_dir, summary).items():
-            row[f"ov.{k}"] = v
+        for k, v in _overrides(run_dir, summary).items():  # a list or dict value as JSON text
+            row[f"ov.{k}"] = json.dumps(v) if isinstance(v, dict | list) else v
         config = run_config(run_dir)
         row["segments"] = _segments(config)
         flat: dict = {}
@@ -394,6 +438,11 @@ def _pair_name(controller: str) -> str:
     return "standard" if name == BASELINE else name.removeprefix("v_")
 
 
+# The columns of a Monte-Carlo sweep's montecarlo.csv: one row per paired quantity
+MC_STATS = ["quantity", "n", "mean", "mean_ci_low", "mean_ci_high", "median", "median_ci_low",
+            "median_ci_high", "p05", "p95"]  # fmt: skip
+
+
 def montecarlo(runs: pd.DataFrame) -> dict:
     """Paired per-scenario ratios and path changes of a Monte-Carlo sweep, with bootstrap CIs."""
     ctrl = "ov.controller" if "ov.controller" in runs else "controller"
@@ -417,6 +466,7 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         if rejected
         else [],
         "controllers": sorted(set(ok["_ctrl"])),
+        "scenarios_solved": int(ok["_index"].nunique()),
     }
     have = set(ok["_ctrl"])
     per: dict[str, pd.Series] = {}
@@ -446,8 +496,9 @@ def montecarlo(runs: pd.DataFrame) -> dict:
         return r[a].astype(float) - r[b].astype(float)
 
     order = list(dict.fromkeys(ok["_ctrl"]))  # sweep order
-    base = BASELINE if BASELINE in have else order[0]
-    order = [base] + [c for c in order if c != base]
+    if order:  # the baseline first; none without a solved run (every draw rejected)
+        base = BASELINE if BASELINE in have else order[0]
+        order = [base] + [c for c in order if c != base]
     # every pair, the later against the earlier: each row against the baseline first
     pairs = [(b, a) for i, a in enumerate(order) for b in order[i + 1 :]]
     names = {}  # quantity -> (controller, the one it is compared with), for the figure
@@ -484,8 +535,11 @@ def montecarlo(runs: pd.DataFrame) -> dict:
     # whether the side obstacle was passed on both sides in some scenario (else the side is no
     # choice here, as with the car ahead on a motorway)
     out["two_sided"] = bool(side.isin(["above"]).any().any() and side.isin(["below"]).any().any())
-    out["stats"] = pd.DataFrame(stats)
+    out["stats"] = pd.DataFrame(stats, columns=MC_STATS)  # the columns also of no pair at all
     out["pairs"] = names
+    if wide.empty:  # every draw rejected: no run to count
+        out["runs_with_failures"], out["collisions"] = {}, {}
+        return out
     fails = wide["failures"].fillna(0)
     out["runs_with_failures"] = {c: int((fails[c] > 0).sum()) for c in fails.columns}
     clear = wide["min_clearance"]
@@ -563,7 +617,7 @@ def _span(runs: pd.DataFrame) -> float | None:
     return span if math.isfinite(span) else None
 
 
-def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
+def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = True) -> dict:
     """Write ``results.parquet``, tables and plots of a sweep's verified records into ``out``.
 
     Parameters
@@ -574,6 +628,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         Report directory (created).
     paper : dict, optional
         The paper's Table I rows (:func:`tables.load_paper`), for the init statement.
+    figures : bool
+        The Pareto plot and heatmaps over the swept keys (a horizon search has its own,
+        :mod:`mgmpc.report.search`: its keys are one design each).
 
     Returns
     -------
@@ -594,11 +651,15 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     table.to_csv(out / "summary.csv", index=False)
     note = "contended cores" if meta["contended"] else ""
     result = {"runs": runs, "keys": keys, "table": table, "meta": meta}
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         plot_pareto(table, group_keys, out / "pareto.png", note)
     # the preset of a directory of several sweeps (make reproduce: table1 and table1_global)
     # partitions the runs; it is no axis of a heatmap
-    heat = plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+    heat = (
+        plot_heatmaps(runs, [k for k in keys if k not in (*REPLICATE_KEYS, "experiment")], out)
+        if figures
+        else []
+    )
     wall = _span(runs)
     commit, dirty = commit_note(runs.get("prov.git_sha", pd.Series(dtype=object)))
     lines = [
@@ -633,7 +694,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
             "loop at a time.**",
             "",
         ]
-    if len(table) >= 2:
+    if figures and len(table) >= 2:
         lines += ["![pareto](pareto.png)", ""]
     for p in heat:
         lines += [f"![{p.stem}]({p.name})", ""]
@@ -646,35 +707,9 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
         result["montecarlo"] = mc
         mc["stats"].to_csv(out / "montecarlo.csv", index=False)
         mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
-        plot_montecarlo(mc, out / "montecarlo.png")
-        lines += [
-            "## Monte-Carlo",
-            "",
-            f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before "
-            "solving (" + ("; ".join(mc["rejected_reasons"][:3]) or "none") + "), "
-            f"{len(mc['per_scenario'])} solved with every controller "
-            f"({', '.join(mc['controllers'])}).",
-            "",
-            "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
-            f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
-            "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
-            "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
-            "different sides, counted over the scenarios where both passed it (`n`), so its mean "
-            "is the share of scenarios where the horizon changes the path choice; "
-            "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
-            "the loop (the other stopped in front of an obstacle), -1 the other way round; "
-            "`lanes_differ_<a>_vs_<b>` (a scenario with lanes) is 1 when the two drove different "
-            "sequences of lanes.",
-            "",
-            _md(mc["stats"], 3),
-            "",
-            f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
-            f"{mc['collisions']}.",
-            "",
-            "![montecarlo](montecarlo.png)",
-            "",
-        ]
+        lines += _montecarlo_section(mc, out)
     lines += _path_claim_sections(runs, out, result)
+    lines += _feasibility_section(runs, out, result)
     lines += [
         "## Which sweep, and when",
         "",
@@ -685,6 +720,49 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None) -> dict:
     ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result
+
+
+def _montecarlo_section(mc: dict, out: Path) -> list[str]:
+    """The Monte-Carlo section of sweep.md (and montecarlo.png): the ratios and path changes of
+    every pair of controllers, or why there is no pair."""
+    drawn = (
+        f"{mc['scenarios_drawn']} scenarios drawn, {mc['rejected']} rejected before solving ("
+        + ("; ".join(mc["rejected_reasons"][:3]) or "none")
+        + "), "
+    )
+    if mc["stats"].empty:  # one controller, or none solved a draw: nothing is paired
+        return ["## Monte-Carlo", "", drawn + f"{mc['scenarios_solved']} solved (by "
+                f"{', '.join(mc['controllers']) or 'no controller'}). A Monte-Carlo comparison "
+                "pairs two controllers on each scenario; this sweep has no such pair, so there is "
+                "no ratio to show (its runs are in results.parquet).", ""]  # fmt: skip
+    drawn += (
+        f"{len(mc['per_scenario'])} solved with every controller ({', '.join(mc['controllers'])})."
+    )
+    plot_montecarlo(mc, out / "montecarlo.png")
+    return [
+        "## Monte-Carlo",
+        "",
+        drawn,
+        "",
+        "Per-scenario ratios (paired by scenario index); 95 % CIs by percentile bootstrap "
+        f"({N_BOOT} resamples); a ratio of V* has a long tail where the second controller's "
+        "V* is small, so read its median. `path_changed_<a>_vs_<b>` is 1 when the two pass "
+        "the scenario's side obstacle (`scenario.side_obstacle`: the circle, or car A) on "
+        "different sides, counted over the scenarios where both passed it (`n`), so its mean "
+        "is the share of scenarios where the horizon changes the path choice; "
+        "`reached_<a>_minus_<b>` is +1 where only the first reached the target by the end of "
+        "the loop (the other stopped in front of an obstacle), -1 the other way round; "
+        "`lanes_differ_<a>_vs_<b>` (a scenario with lanes) is 1 when the two drove different "
+        "sequences of lanes.",
+        "",
+        _md(mc["stats"], 3),
+        "",
+        f"Runs with failed solves: {mc['runs_with_failures']}; runs entering an obstacle: "
+        f"{mc['collisions']}.",
+        "",
+        "![montecarlo](montecarlo.png)",
+        "",
+    ]
 
 
 def _path_claim_sections(runs: pd.DataFrame, out: Path, result: dict) -> list[str]:
@@ -743,3 +821,55 @@ def _path_claim_sections(runs: pd.DataFrame, out: Path, result: dict) -> list[st
                 "",
             ]
     return lines
+
+
+def _counts(loops: pd.DataFrame, held: str, checked: str) -> list[str]:
+    """``held/checked`` per run ("–" where the columns or a figure are missing)."""
+    if held not in loops or checked not in loops:
+        return ["–"] * len(loops)
+    return [
+        "–" if pd.isna(c) or pd.isna(h) else f"{int(h)}/{int(c)}"
+        for h, c in zip(loops[held], loops[checked], strict=True)
+    ]
+
+
+def _feasibility_section(runs: pd.DataFrame, out: Path, result: dict) -> list[str]:
+    """``loops.csv`` and ``loop_steps.csv`` (:mod:`mgmpc.report.sweep.loops`) of a sweep with the
+    exact feasibility check, and its counts beside Theorem 1's candidates per run."""
+    if not has_exact_feasibility(runs):
+        return []
+    loops, steps = loop_tables(runs)
+    result["loops"], result["loop_steps"] = loops, steps
+    loops.to_csv(out / "loops.csv", index=False)
+    steps.to_csv(out / "loop_steps.csv", index=False)
+    view = pd.DataFrame({"controller": loops["controller"], "reading": loops["reading"]})
+    if loops["transcription"].nunique() > 1:
+        view["transcription"] = loops["transcription"]
+    for p, name in (("", "loop"), ("gt_loop_", "global loop")):
+        if f"{p}next_ocp_checked" not in loops:
+            continue
+        view[f"{name}: next OCP feasible"] = _counts(
+            loops, f"{p}next_ocp_feasible", f"{p}next_ocp_checked"
+        )
+        view[f"{name}: infeasible"] = loops[f"{p}next_ocp_infeasible"]
+        for cand, key in (("candidate", ""), *((c, f"_{c}") for c in CANDIDATE_ALTERNATIVES)):
+            view[f"{name}: {cand}"] = _counts(
+                loops, f"{p}certificate_held{key}", f"{p}certificate_checked"
+            )
+    return [
+        "## Recursive feasibility, exactly",
+        "",
+        "After every successful solve: whether the OCP at the next state is feasible at all "
+        "(`next OCP feasible`: steps with a feasible next OCP / steps checked; `infeasible`: "
+        "those certified infeasible; Gurobi on the OCP with a zero objective, its "
+        "FeasibilityTol 1e-6: `mgmpc/closed_loop/feasibility.py`), beside Theorem 1's candidate "
+        "on the same steps (`candidate`: the proof's construction; `brake_at_boundary`: the "
+        "boundary input u_ks braking where it enters the next segment (NUSH) instead of zero; "
+        "`hold_one_step`, `hold_all`: besides, the previous plan's input kept one more node, or "
+        "as long as its horizon covers, before the CI-keeping inputs: "
+        "`mgmpc/closed_loop/certificate.py`). Per run in "
+        "[loops.csv](loops.csv), per step in [loop_steps.csv](loop_steps.csv).",
+        "",
+        _md(view, 0),
+        "",
+    ]

@@ -480,7 +480,12 @@ def heatmaps(runs: pd.DataFrame, keys: list[str]) -> dict[str, Figure]:
             rows, cols = values_of[a], values_of[b]
             _draw_cells(ax, cells, rows, cols, cmap, norm, fmt)
             split = split or any(len(parts) > 1 for parts in cells.values())
-            ax.set_xticks(range(len(cols)), [_cell(v) for v in cols], fontsize=7)
+            ticks = [_cell(v) for v in cols]
+            crowded = sum(len(t) for t in ticks) > 30  # long names (readings) would overlap
+            ax.set_xticks(
+                range(len(cols)), ticks, fontsize=7,
+                rotation=25 if crowded else 0, ha="right" if crowded else "center",
+            )  # fmt: skip
             ax.set_yticks(range(len(rows)), [_cell(v) for v in rows], fontsize=7)
             ax.set_xlabel(labels[b], fontsize=8)
             ax.set_ylabel(labels[a], fontsize=8)
