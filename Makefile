@@ -225,12 +225,8 @@ lint: $(STAMP)
 
 ## The documentation site (docs/, mkdocs.yml) into site/; --strict: a broken link or a missing
 ## API reference fails the build
-DOCS_STAMP := $(VENV)/.docs-installed
-$(DOCS_STAMP): $(STAMP) pyproject.toml
-	$(PY) -m pip install --quiet -e '.[docs]'
-	touch $(DOCS_STAMP)
-
-docs: $(DOCS_STAMP)
+## (MkDocs and its plugins are in the lock: make install installs them)
+docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 clean:

@@ -99,9 +99,9 @@ def run_python(*args: str, env: dict | None = None, timeout: float = 300):
     )
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    """``python -m mgmpc <args>`` in this process (``mgmpc/__main__.py`` run as ``__main__``, as
-    the command runs it), for cases where a subprocess's start-up is all the difference: exit
+def run_cli(*args: str, module: str = "mgmpc") -> subprocess.CompletedProcess:
+    """``python -m <module> <args>`` in this process (the module's ``__main__`` run as the
+    command runs it), for cases where a subprocess's start-up is all the difference: exit
     status and stderr as :func:`run_python` returns them. What the command sets for its
     process (environment, signal handlers, Hydra's log handlers) is restored afterwards."""
     import contextlib
@@ -118,10 +118,10 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     root = logging.getLogger()
     logs = (root.handlers[:], root.level)
     err, out, code = io.StringIO(), io.StringIO(), 0
-    sys.argv = ["mgmpc", *args]
+    sys.argv = [module, *args]
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
-            runpy.run_module("mgmpc", run_name="__main__", alter_sys=True)
+            runpy.run_module(module, run_name="__main__", alter_sys=True)
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else 1
     finally:
@@ -138,7 +138,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
         for noted in (callbacks.EMPTY_SWEEPS, callbacks.FAILED_REPORTS, callbacks.SWEEP):
             noted.clear()
         interrupt.STOP.clear()
-    return subprocess.CompletedProcess(["mgmpc", *args], code, out.getvalue(), err.getvalue())
+    return subprocess.CompletedProcess([module, *args], code, out.getvalue(), err.getvalue())
 
 
 # What the pipeline logs once a run's first closed-loop step is done (mgmpc.__main__): the marker

@@ -18,7 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, resign, run_python
+from conftest import ROOT, resign, run_cli, run_python
 
 from mgmpc.files import DirLock
 
@@ -386,8 +386,6 @@ INPROCESS_CASES = [
     "cid, args, fragment", INPROCESS_CASES, ids=[c[0] for c in INPROCESS_CASES]
 )
 def test_bad_input_in_process(tmp_path, cid, args, fragment):
-    from conftest import run_cli
-
     proc = run_cli(*[a.replace("{tmp}", str(tmp_path)) for a in args], f"hydra.run.dir={tmp_path}")
     assert_one_line(proc, fragment)
     assert proc.stderr.startswith("mgmpc: error: ")
@@ -486,19 +484,30 @@ def _run(args, env=None):
     return run_python(*args, env=env)
 
 
+# RUN_CASES run through the command's own entry point in this process (run_cli), these few
+# through a real `python -m mgmpc` process too: the exit status and stderr of the command itself,
+# for a bad group, a bad value, a malformed override, a sweep, and code a config names
+THROUGH_A_PROCESS = {
+    "unknown-controller", "dt-nan", "malformed-override", "empty-sweep", "callback-target",
+    "compiler-flag-not-allowed",
+}  # fmt: skip
+
+
+def _extra(args: list[str], d: Path) -> list[str]:
+    return [f"hydra.sweep.dir={d}"] if "-m" in args else [f"hydra.run.dir={d}"]
+
+
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory):
-    """All bad runs at once (two at a time per core), keyed by case id."""
+    """The cases of THROUGH_A_PROCESS at once (two at a time per core), keyed by case id."""
     root = tmp_path_factory.mktemp("bad")
 
     def one(case):
         cid, args, _ = case
-        d = root / cid
-        extra = [f"hydra.sweep.dir={d}"] if "-m" in args else [f"hydra.run.dir={d}"]
-        return cid, (_run(["-m", "mgmpc", *args, *extra]), d)
+        return cid, (_run(["-m", "mgmpc", *args, *_extra(args, root / cid)]), root / cid)
 
     with ThreadPoolExecutor(max_workers=4) as pool:
-        return dict(pool.map(one, RUN_CASES))
+        return dict(pool.map(one, [c for c in RUN_CASES if c[0] in THROUGH_A_PROCESS]))
 
 
 @pytest.fixture(scope="module")
@@ -525,8 +534,12 @@ def assert_one_line(proc, fragment):
 
 
 @pytest.mark.parametrize("cid, args, fragment", RUN_CASES, ids=[c[0] for c in RUN_CASES])
-def test_bad_run_input(outcomes, cid, args, fragment):
-    proc, run_dir = outcomes[cid]
+def test_bad_run_input(request, tmp_path, cid, args, fragment):
+    if cid in THROUGH_A_PROCESS:
+        proc, run_dir = request.getfixturevalue("outcomes")[cid]
+    else:
+        run_dir = tmp_path / cid
+        proc = run_cli(*args, *_extra(args, run_dir))
     assert_one_line(proc, fragment)
     assert proc.stderr.startswith("mgmpc: error: ")
     assert not list(Path(run_dir).rglob("summary.json"))
@@ -687,14 +700,12 @@ def small_sweep(tmp_path_factory):
 
 @pytest.mark.parametrize("cid, argv, fragment", REPORT_CASES, ids=[c[0] for c in REPORT_CASES])
 def test_bad_report_input(small_sweep, tmp_path, cid, argv, fragment):
-    proc = _run(
-        [
-            "-m",
-            "mgmpc.report",
-            *argv(small_sweep, tmp_path),
-            *([] if "--out" in argv(small_sweep, tmp_path) else ["--out", str(tmp_path / "o")]),
-        ]
-    )
+    args = argv(small_sweep, tmp_path)
+    args += [] if "--out" in args else ["--out", str(tmp_path / "o")]
+    # in this process (run_cli), one of them through a real `python -m mgmpc.report` too
+    proc = run_cli(*args, module="mgmpc.report")
+    if cid == "report-missing-dir":
+        assert _run(["-m", "mgmpc.report", *args]).stderr == proc.stderr
     assert_one_line(proc, fragment)
     assert proc.stderr.startswith("mgmpc.report: error: ")
 

@@ -25,7 +25,7 @@ MISTAKES = {
         ["controller.segmens.1.dt=0.6"],
         "controller.segmens: unknown key; did you mean controller.segments? controller has "
         "name, label, segments, scale_weights, boundary_stage_cost, scenario_parameters, "
-        "transcription, params",
+        "transcription, boundary_input, params",
     ),
     "third-segment-by-key": (
         ["controller=proposed", "controller.segments.2.dt=0.8"],
@@ -48,7 +48,7 @@ MISTAKES = {
         ["controller=vehicle/proposed"],
         "controller=vehicle/proposed is a controller of scenario=vehicle, not of scenario=paper: "
         "scenario=paper's controllers are gran, h_gran, h_proposed, h_standard, nush, proposed, "
-        "proposed_kf16, standard_n10, standard_n13, standard_n16, standard_n8_dt04",
+        "proposed_6x04, standard_n10, standard_n13, standard_n16, standard_n8_dt04",
     ),
     "new-key-of-a-free-mapping": (
         ["solver.options.max_cpu_time=10"],

@@ -113,12 +113,12 @@ BLOCKS = blocks()
 def copy(tmp_path_factory) -> Path:
     """The repository's tracked and new files in a tmp directory, ``.venv`` linked.
 
-    The environment is brought up to date first, in the repository (``make install`` and the
-    docs extra, as a reader would have): run in the copy, an out-of-date install would install
+    The environment is brought up to date first, in the repository (``make install``, as a
+    reader would have): run in the copy, an out-of-date install would install
     mgmpc editable from the copy into the shared ``.venv``.
     """
-    subprocess.run(["make", "-C", str(ROOT), "--no-print-directory", "install",
-                    ".venv/.docs-installed"], check=True, capture_output=True)  # fmt: skip
+    subprocess.run(["make", "-C", str(ROOT), "--no-print-directory", "install"],
+                   check=True, capture_output=True)  # fmt: skip
     where = tmp_path_factory.mktemp("checkout") / "mgmpc"
     listed = subprocess.run(
         ["git", "ls-files", "-co", "--exclude-standard", "-z"],
@@ -194,6 +194,6 @@ def test_commands_are_read_as_a_reader_sees_them(tmp_path):
 def test_every_page_is_read_and_every_skip_says_why():
     assert {b.page for b in BLOCKS} >= {"README.md", "docs/getting-started.md", "docs/rerun.md"}
     assert any(b.kind == "python" for b in BLOCKS)
-    slurm = [b for b in BLOCKS if "submitit_slurm" in b.text]
+    slurm = [b for b in BLOCKS if "submitit_slurm" in b.text and b.page == "docs/slurm.md"]
     assert slurm and "hydra.sweep.dir=/shared/runs/montecarlo/v1" in slurm[0].text  # joined
     assert all(m.kwargs.get("reason") for b in BLOCKS for m in _marks(b) if m.name == "skip")

@@ -33,6 +33,44 @@ def test_the_import_contracts_hold():
     assert "0 broken" in proc.stdout
 
 
+def _import_cycles(graph) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), sorted."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while not component or component[-1] != v:
+                component.append(stack.pop())
+                on.discard(component[-1])
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycle_in_the_package_function_local_imports_included():
+    """grimp reads every import statement, those inside functions too: none closes a circle."""
+    import grimp
+
+    g = grimp.build_graph("mgmpc")
+    graph = {m: g.find_modules_directly_imported_by(m) for m in g.modules}
+    assert _import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _import_cycles(graph) == []
+
+
 @pytest.mark.parametrize("module", ["mgmpc.report", "mgmpc.store.resume"])
 def test_reading_records_imports_no_optimiser(module):
     code = (

@@ -37,7 +37,8 @@ LAUNCHER_NAME = "ignore:\\s*'hydra/launcher/\\w+' is validated against ConfigSto
 PRESETS = {
     "table1": (28, "BasicLauncher"),
     "table1_global": (7, "BasicLauncher"),
-    "ground_truth": (32, "JoblibLauncher"),
+    "ground_truth": (48, "JoblibLauncher"),
+    "verdicts": (64, "JoblibLauncher"),
     "robustness": (224, "JoblibLauncher"),
     "horizon": (192, "JoblibLauncher"),
     "ci_placement": (16, "JoblibLauncher"),
