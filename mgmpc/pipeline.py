@@ -175,7 +175,8 @@ def _run_locked(
     from mgmpc.closed_loop.certificate import certify_closed_loop
     from mgmpc.closed_loop.feasibility import check_closed_loop
     from mgmpc.closed_loop.loop import Interrupted, run_closed_loop
-    from mgmpc.closed_loop.rerun_log import RunLog
+    from mgmpc.closed_loop.recording import NoRecording
+    from mgmpc.closed_loop.recording import enabled as records
     from mgmpc.closed_loop.summary import predictions_frame, steps_frame, summarize
     from mgmpc.mpc.ocp import build_ocp, shared_ocp
     from mgmpc.store.records import RRD, provenance, write_run
@@ -199,9 +200,14 @@ def _run_locked(
         cfg.controller.transcription,
     ))  # fmt: skip
     build_s = time.perf_counter() - wall0
-    rlog = RunLog(  # no-op if disabled; a Monte-Carlo draw's own config in its properties
-        cfg, scenario, horizon, run_dir, cfg.closed_loop.dt, identity["config_hash"], data
-    )
+    if records(cfg):  # a Monte-Carlo draw's own config in its properties
+        from mgmpc.closed_loop.rerun_log import RunLog  # Rerun only for a run that records
+
+        rlog = RunLog(
+            cfg, scenario, horizon, run_dir, cfg.closed_loop.dt, identity["config_hash"], data
+        )
+    else:
+        rlog = NoRecording()
     steps_bar = bar(
         cfg.closed_loop.steps, cfg.controller.name, enabled=None if progress else False, unit="step"
     )

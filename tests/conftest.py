@@ -119,6 +119,8 @@ def run_cli(*args: str, module: str = "mgmpc") -> subprocess.CompletedProcess:
     logs = (root.handlers[:], root.level)
     err, out, code = io.StringIO(), io.StringIO(), 0
     sys.argv = [module, *args]
+    # runpy runs <module>.__main__ afresh; one imported by another test stays as it was
+    imported = sys.modules.pop(f"{module}.__main__", None)
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
             runpy.run_module(module, run_name="__main__", alter_sys=True)
@@ -126,6 +128,8 @@ def run_cli(*args: str, module: str = "mgmpc") -> subprocess.CompletedProcess:
         code = exc.code if isinstance(exc.code, int) else 1
     finally:
         sys.argv, sys.unraisablehook = argv, hook
+        if imported is not None:
+            sys.modules[f"{module}.__main__"] = imported
         os.environ.clear()
         os.environ.update(env)
         for signum, handler in handlers.items():

@@ -29,7 +29,6 @@ Entity layout (what the tests and the blueprint rely on):
 
 from __future__ import annotations
 
-import os
 import uuid
 import weakref
 from pathlib import Path
@@ -41,6 +40,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mgmpc.closed_loop.loop import StepRecord
 from mgmpc.closed_loop.metrics import stage_costs
+from mgmpc.closed_loop.recording import enabled
 from mgmpc.config import config_hash
 from mgmpc.files import write_owned
 from mgmpc.mpc.horizon import Horizon
@@ -55,7 +55,6 @@ OBSTACLE_COLOR = (200, 40, 40)
 # Drawing only: a car's length and width (m) for the boxes of moving obstacles and of an ego
 # vehicle; the OCP knows only the safety ellipses.
 CAR = (4.5, 1.8)
-_OFF = {"0", "off", "false", "no"}
 # Rerun's 2D views draw y downwards; the map is logged in (p_x, p_y) under this flip of /world,
 # so that p_y points up as in the paper's Fig. 2 while the logged values stay p_x, p_y.
 MAP_UP = rr.Transform3D(scale=[1.0, -1.0, 1.0])
@@ -69,21 +68,6 @@ SERIES = {
 }
 # Buffered per step; the cumulative V* and the objective shares are derived in finish().
 _PER_STEP = ("metrics/stage_cost", "solver/solve_ms", "solver/iterations", "solver/success")
-
-
-def enabled(cfg: DictConfig) -> bool:
-    """Whether a run of ``cfg`` records: ``logging.rerun`` is true and ``RERUN`` is not ``off``.
-
-    Parameters
-    ----------
-    cfg : DictConfig
-        The run's composed config.
-
-    Returns
-    -------
-    bool
-    """
-    return bool(cfg.logging.rerun) and os.environ.get("RERUN", "").strip().lower() not in _OFF
 
 
 def recording_name(cfg: DictConfig, identity: str) -> str:

@@ -56,7 +56,6 @@ import warnings
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
 from mgmpc.solvers.blackbox import (
     FMINCON_OPTIONS,
@@ -171,6 +170,9 @@ class FminconLike:
         return self._trust_constr(box, np.asarray(y0, float), lower, upper, ev)
 
     def _trust_constr(self, box: BlackBox, y0, lower, upper, ev: DenseEvaluator) -> Outcome:
+        # SciPy's optimisers (0.4 s of imports) only where a solve needs them
+        from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
         o = self.options
         hessian = LagrangianBFGS(y0.size)
         zero = np.zeros((y0.size, y0.size))

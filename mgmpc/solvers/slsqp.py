@@ -16,7 +16,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.optimize import Bounds, minimize
 
 from mgmpc.solvers.blackbox import (
     FMINCON_OPTIONS,
@@ -53,6 +52,9 @@ class Slsqp:
     def minimize(self, box: BlackBox, y0, lower, upper, ev: DenseEvaluator) -> Outcome:
         """One solve from ``y0`` within ``lower``/``upper`` and ``ev``'s constraint bounds, as
         SLSQP's equality (g = lbg) and inequality (g - lbg >= 0, ubg - g >= 0) constraints."""
+        # SciPy's optimisers (0.4 s of imports) only where a solve needs them
+        from scipy.optimize import Bounds, minimize
+
         o = self.options
         eq = ev.lbg == ev.ubg
         lo = np.flatnonzero(~eq & np.isfinite(ev.lbg))

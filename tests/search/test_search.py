@@ -605,7 +605,7 @@ def test_slurm_array_tasks_share_one_storage(tmp_path):
 
 
 def test_the_base_config_is_checked_without_its_controller_segments():
-    from hydra_plugins.mgmpc_optuna.optuna_sweeper import validate_base
+    from hydra_plugins.mgmpc_optuna._search import validate_base
 
     cfg = make_cfg()
     cfg.controller.segments[0].model = "fine"  # a model of another scenario
