@@ -228,7 +228,13 @@ def test_sweep_progress_callback_pickles_while_its_bar_runs(tmp_path, monkeypatc
 @pytest.mark.skipif(shutil.which("script") is None, reason="needs script(1) from util-linux")
 @pytest.mark.parametrize(
     "launcher",
-    ["basic", "joblib", "submitit_local", pytest.param("submitit_slurm", marks=pytest.mark.slow)],
+    # the parallel launchers' sweeps are in the fast suite too (test_two_job_sweep_...)
+    [
+        "basic",
+        pytest.param("joblib", marks=pytest.mark.slow),
+        pytest.param("submitit_local", marks=pytest.mark.slow),
+        pytest.param("submitit_slurm", marks=pytest.mark.slow),
+    ],
 )
 def test_sweep_in_a_terminal_through_every_launcher(tmp_path, launcher):
     """What a user types, in a pseudo-terminal (the bar is on): every run completes, its result
@@ -324,6 +330,7 @@ def _records(root):
     return out
 
 
+@pytest.mark.slow  # resuming is in the fast suite: tests/jobs/test_batch.py, test_interrupt.py
 def test_sweep_killed_with_sigkill_resumes_exactly_the_missing_runs(tmp_path):
     root = tmp_path / "sweep"
     proc = _sweep(root, tmp_path / "first.log", start_new_session=True)  # own process group
@@ -359,7 +366,9 @@ def test_sweep_killed_with_sigkill_resumes_exactly_the_missing_runs(tmp_path):
     assert err.count("V*=") == 6 - len(before)  # each missing run solved once, no other
 
 
-@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+@pytest.mark.parametrize(
+    "launcher", ["joblib", pytest.param("submitit_local", marks=pytest.mark.slow)]
+)
 def test_two_job_sweep_through_a_parallel_launcher(tmp_path, launcher):
     root = tmp_path / launcher
     # joblib: an ablation (not Table I-shaped) aggregated by the callback; submitit: two rows
@@ -441,6 +450,7 @@ def _solved(log_text):
     return log_text.count("V*=")
 
 
+@pytest.mark.slow  # a directory in use is refused in the fast suite too (test_bad_inputs.py)
 def test_a_second_sweep_into_a_directory_in_use_refuses_and_leaves_the_first_intact(tmp_path):
     root = tmp_path / "sweep"
     # long enough runs (about a second each) that the first is still running when the second starts

@@ -32,7 +32,13 @@ def start(run_dir: Path, err_file: Path):
         )
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+# SIGTERM in make test-all: the same handler as SIGINT (and SIGTERM of a SLURM task is in the
+# fast suite, tests/jobs/test_slurm.py)
+@pytest.mark.parametrize(
+    "sig",
+    [signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)],
+    ids=["SIGINT", "SIGTERM"],
+)
 def test_signal_leaves_a_record_marked_incomplete(tmp_path, sig):
     err_file = tmp_path.parent / f"{tmp_path.name}.err"
     proc = start(tmp_path, err_file)
@@ -135,7 +141,11 @@ def _parallel_sweep(root: Path, log: Path):
     return proc
 
 
-@pytest.mark.parametrize("how", ["ctrl-c", "sigterm", "sigkill"])
+# ctrl-c in the fast suite; the same hand-over for SIGTERM and SIGKILL in make test-all
+@pytest.mark.parametrize(
+    "how", ["ctrl-c", pytest.param("sigterm", marks=pytest.mark.slow),
+            pytest.param("sigkill", marks=pytest.mark.slow)],
+)  # fmt: skip
 def test_an_interrupted_parallel_sweep_ends_every_worker_and_keeps_resumable_records(tmp_path, how):
     """Ctrl-C (SIGINT to the whole process group, as a terminal sends it), SIGTERM of the sweep
     process alone (a batch system; the sweep hands it to its workers before loky kills them) or
