@@ -168,19 +168,19 @@ def describe(reference: Path, readme: Path | None = None) -> list[str]:
 
 
 def _verdict_lines(readme_text: str) -> list[str]:
-    """The rows of the first table under a heading that names a verdict, as ``a | b | c``."""
-    lines, inside, rows = readme_text.splitlines(), False, []
-    for line in lines:
-        if line.startswith("#"):
+    """``<claim>: <verdict>`` for every row of the report's verdict table (the first table whose
+    header begins ``| claim | verdict |``), bold marks dropped."""
+    rows, inside = [], False
+    for line in readme_text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not line.startswith("|"):
             if rows:
                 break
-            inside = "verdict" in line.lower()
-        elif inside and line.startswith("|"):
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if not all(set(c) <= set(":- ") for c in cells):
-                rows.append(" | ".join(cells))
-        elif rows:
-            break
+            inside = False
+        elif cells[:2] == ["claim", "verdict"]:
+            inside = True
+        elif inside and not all(set(c) <= set(":- ") for c in cells):
+            rows.append(f"{cells[0]}: {cells[1].replace('**', '')}")
     return rows
 
 

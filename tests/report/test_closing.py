@@ -82,12 +82,15 @@ def test_the_headline_is_the_verdicts_then_table1_beside_the_paper():
         "global_side": ["above", None],
     })  # fmt: skip
     readme = (
-        "# r\n\n## Verdicts on the claims\n\n| claim | verdict |\n|:--|:--|\n| (ii) | no |\n\nx"
+        "# r\n\n| a | b |\n|:--|:--|\n| not | this |\n\n## Does the paper hold?\n\n"
+        "| claim | verdict | deciding figure |\n|:--|:--|:--|\n"
+        "| (ii) | **holds** (every cell) | 1 |\n"
+        "| (iii) | **depends**: fails under x | 2 |\n\nx\n\n| claim | verdict |\n| (iv) | no |\n"
     )
     assert headline(t1, "shifted", readme) == [
         "Verdicts:",
-        "  claim | verdict",
-        "  (ii) | no",
+        "  (ii): holds (every cell)",
+        "  (iii): depends: fails under x",
         "Table I (initial guess 'shifted'): V* and side of the circle; the paper's, and the "
         "globally optimal MPC's",
         "  standard_n10    5549 above  paper 5900 above  global 5549 above",
