@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+# timings, and provenance (the commit that ran a record is no result of it)
 TIMING_KEYS = {
     "solve_ms_mean", "solve_ms_median", "solve_ms_p95", "solve_ms_max", "solver_ms_mean",
     "solver_ms_median", "build_s", "wall_s", "analysis_s", "gt_time_s", "provenance", "files",
-    "checksum",
+    "checksum", "code_version",
 }  # fmt: skip
 TIMING_COLUMNS = ["solve_time_s", "t_wall_total_s"]
 
