@@ -417,3 +417,72 @@ def test_nush_candidates_coast_brake_or_hold_the_old_04_s_input():
     xs, us = inputs("hold_all")
     np.testing.assert_allclose(us[9:11], [prev_u[10], prev_u[10]])  # old times 2.0 and 2.2 s
     np.testing.assert_allclose(us[11:13], prev_u[11:13])  # 2.6 and 3.0 s
+
+
+def _checked(cl):
+    return [(p, r) for p, r in zip(cl.records, cl.records[1:], strict=False) if p.result.success]
+
+
+def test_the_loop_checks_each_alternative_as_certify_does_at_every_step():
+    from mgmpc.closed_loop.certificate import ALTERNATIVES
+
+    _, scenario, _, ocp = make_problem("controller=nush")
+    cl = run_closed_loop(ocp, scenario, 5, 0.2)
+    certify_closed_loop(ocp, cl, 0.2, alternatives=True)
+    checked = _checked(cl)
+    assert len(checked) == 4
+    previous = np.array([p.result.w for p, _ in checked])
+    x, t = np.array([r.x for _, r in checked]), np.array([r.t for _, r in checked])
+    for name in ALTERNATIVES:
+        direct = certify(ocp, previous, x, 0.2, DEFAULT_TOL, t=t, alternative=name)
+        assert [r.alternatives[name] for _, r in checked] == direct
+    # NUSH's alternatives are other input sequences: their checks differ from the proof's
+    assert any(r.alternatives["hold_all"] != r.certificate for _, r in checked)
+    certify_closed_loop(ocp, cl, 0.2)  # by default the proof's candidate only
+    assert all(r.alternatives == {} for _, r in checked)
+
+
+def test_no_alternative_is_built_where_a_projection_is_no_matrix():
+    _, scenario, _, ocp = make_problem("scenario=vehicle", "controller=vehicle/proposed")
+    assert not ocp.horizon.linear
+    cl = run_closed_loop(ocp, scenario, 2, 0.2)
+    certify_closed_loop(ocp, cl, 0.2, alternatives=True)
+    assert all(r.alternatives == {} and r.certificate is not None for _, r in _checked(cl))
+
+
+def test_an_unknown_alternative_is_named_with_the_known_ones():
+    *_, ocp = make_problem("controller=nush")
+    w = np.zeros(ocp.n_w)
+    with pytest.raises(ValueError, match=r"^unknown candidate 'nope', expected one of "
+                       r"\['brake_at_boundary', 'hold_one_step', 'hold_all'\]$"):  # fmt: skip
+        certify(ocp, w[None], np.zeros((1, 4)), 0.2, alternative="nope")
+
+
+def test_a_violation_equal_to_the_tolerance_passes_and_names_no_constraint():
+    _, _, _, ocp = make_problem("controller=proposed")
+    centre = np.array([10.0, 0.0, -0.1, 0.0])
+    w = hold(ocp, centre)
+    violation = check(ocp, w, centre, tol=0.0).violation
+    at = check(ocp, w, centre, tol=violation)
+    assert violation > 0 and at.feasible and at.worst == ""
+
+
+def test_a_free_boundary_input_is_the_later_models_ci_input_and_named_v():
+    """With v_ks a variable of its own (controller.boundary_input=free) the candidate's boundary
+    input is (u_ks = 0, v_ks = the coarse model's CI-keeping input at the projected state), and
+    a bound of v_ks is named as v's, not as the detailed input's."""
+    _, scenario, _, ocp = make_problem("controller=proposed", "controller.boundary_input=free")
+    res = ocp.solve(scenario.x0, hold(ocp, scenario.x0))
+    plan = ocp.unpack(res.w)
+    x1 = scenario.plant.step(scenario.x0, plan.inputs[0][0], 0.2)
+    w = candidate(ocp, plan, x1, 0.2)
+    xs, us = ocp.node_values(w)
+    coarse = ocp.horizon.segments[1].model
+    assert us[10].shape == (4,)  # u_ks (2) and v_ks (2)
+    np.testing.assert_allclose(us[10][:2], 0.0)
+    np.testing.assert_allclose(us[10][2:], coarse.ci_input(xs[10][[0, 2]], 0.4), atol=1e-12)
+    cert = check(ocp, w, x1)
+    assert cert.feasible
+    w_out = w.copy()
+    w_out[ocp.u_index[10][2]] = 1e3  # v_ks beyond the coarse input bound
+    assert check(ocp, w_out, x1).worst == "bound v_10[0]"

@@ -357,3 +357,33 @@ def test_the_side_is_judged_at_the_side_obstacle(side_obstacle, side):
     )
     cl = run_closed_loop(ocp, scenario, 50, 0.2)
     assert summarize(cl, scenario, horizon, 0.2)["side"] == side
+
+
+def test_the_exact_check_and_the_alternatives_are_counted_from_their_steps(problem):
+    """The next OCP's exact feasibility (analysis.exact_feasibility) and the alternative
+    candidates, set on a hand-made loop's steps: counted in the summary, one column each in the
+    steps frame; a loop without them has none of their keys."""
+    _, scenario, horizon, ocp = problem
+    cl = hand_loop(ocp, PATH, RESULTS, CERTS)
+    plain = summarize(cl, scenario, horizon, 0.2)
+    assert not [k for k in plain if k.startswith(("next_ocp_", "certificate_held_"))]
+    held, failed = Certificate(True, 0.0, "", 1.0), Certificate(False, 0.5, "obstacle0[k=1]", 1.0)
+    marks = [("feasible", 3e-7), ("infeasible", float("nan")), ("undecided", float("nan"))]
+    alternatives = [{}, {"hold_all": held, "hold_one_step": failed},
+                    {"hold_all": held, "hold_one_step": held}]  # fmt: skip
+    cl.records[:] = [
+        dataclasses.replace(r, feasibility=f, feasibility_violation=v, alternatives=a)
+        for r, (f, v), a in zip(cl.records, marks, alternatives, strict=True)
+    ]
+    cl.records[0] = dataclasses.replace(cl.records[0], feasibility="feasible",
+                                        feasibility_violation=1e-8)  # fmt: skip
+    s = summarize(cl, scenario, horizon, 0.2)
+    assert {k: s[k] for k in s if k.startswith("next_ocp_")} == {
+        "next_ocp_checked": 3, "next_ocp_feasible": 1, "next_ocp_infeasible": 1,
+        "next_ocp_undecided": 1, "next_ocp_infeasible_steps": [1], "next_ocp_max_violation": 1e-8,
+    }  # fmt: skip
+    # over the steps whose candidate was checked (1 and 2), as certificate_held
+    assert (s["certificate_held_hold_all"], s["certificate_held_hold_one_step"]) == (2, 1)
+    frame = steps_frame(cl, scenario)
+    assert frame["ocp_feasibility"].tolist() == ["feasible", "infeasible", "undecided"]
+    np.testing.assert_allclose(frame["ocp_feasibility_violation"], [1e-8, np.nan, np.nan])

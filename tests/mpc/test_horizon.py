@@ -224,3 +224,55 @@ def test_the_variable_count_before_building_is_the_ocps(overrides):
 
     cfg, scenario, _horizon, ocp = make_problem(*overrides)
     assert variable_count(cfg.controller, scenario) == ocp.n_vars
+
+
+DET = {"model": "detailed", "dt": 0.2, "steps": 10, "terminal_set": "ci"}
+COARSE = {"model": "coarse", "dt": 0.4, "steps": 3}
+# A controller as a plain mapping, and the whole line its refusal must be (the key named, the
+# limits and the choices spelt out)
+REFUSALS = [
+    ([], {}, "controller.segments: at least one segment is required"),
+    ([DET, {**COARSE, "steps": 1001}], {},
+     "controller.segments[1].steps: must be >= 1 and <= 1000, got 1001"),
+    ([DET, {**COARSE, "terminal_cost": 3}], {},
+     "controller.segments[1].terminal_cost: must be true or false, got 3"),
+    ([DET, {**COARSE, "terminal_set": "maybe"}], {},
+     "controller.segments[1].terminal_set: unknown 'maybe', expected one of ('none', 'ci')"),
+    ([DET, {**COARSE, "Q": [1.0]}], {}, "controller.segments[1].Q: expected 2 entries, got 1"),
+    ([DET, {**COARSE, "R": [1.0, 1.0, 1.0]}], {},
+     "controller.segments[1].R: expected 2 entries, got 3"),
+    ([DET, COARSE, {**DET, "steps": 2}], {},
+     "controller.segments[2].model: no projection from 'coarse' to 'detailed' in "
+     "scenario.projections"),
+    ([DET], {"transcription": "collocation"},
+     "controller.transcription: unknown 'collocation', expected one of ('multiple_shooting', "
+     "'single_shooting')"),
+    ([DET], {"boundary_input": "fixed"},
+     "controller.boundary_input: unknown 'fixed', expected one of ('projected', 'free')"),
+    ([{**DET, "steps": 1000}, {**COARSE, "steps": 501}], {},
+     "controller.segments: 1501 horizon steps in all, at most 1500"),
+    ([COARSE], {},
+     "controller.segments[0].model: the first segment must use the plant's states and inputs "
+     "(the plant model 'detailed'), got 'coarse'"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("segments, extra, line", REFUSALS)
+def test_each_refusal_of_a_controller_is_its_own_whole_line(segments, extra, line):
+    with pytest.raises(ConfigError) as info:
+        build_horizon({"segments": segments, **extra}, paper_scenario())
+    assert str(info.value) == line
+
+
+def test_a_horizon_of_exactly_the_most_steps_is_taken():
+    segments = [{**DET, "steps": 1000}, {**COARSE, "steps": 500}]
+    assert build_horizon({"segments": segments}, paper_scenario()).n_nodes == 1501
+
+
+def test_the_boundary_input_is_free_only_when_asked_and_only_at_a_boundary():
+    scenario = paper_scenario()
+    projected = build_horizon({"segments": [DET, COARSE]}, scenario)
+    free = build_horizon({"segments": [DET, COARSE], "boundary_input": "free"}, scenario)
+    assert not projected.free_boundary_input and free.free_boundary_input
+    assert [free.free_input_of(k) for k in (9, 10, 11)] == [None, 1, None]
+    assert projected.free_input_of(10) is None
