@@ -387,3 +387,16 @@ def test_the_exact_check_and_the_alternatives_are_counted_from_their_steps(probl
     frame = steps_frame(cl, scenario)
     assert frame["ocp_feasibility"].tolist() == ["feasible", "infeasible", "undecided"]
     np.testing.assert_allclose(frame["ocp_feasibility_violation"], [1e-8, np.nan, np.nan])
+
+
+def test_a_swept_runs_line_names_its_value_of_every_swept_key_but_the_row_and_guess():
+    s = {"controller": "gran", "guess": "hold", "cost": 5530.04, "cost_alt": 5800.0,
+         "side": "above", "reached": True, "solve_ms_median": 4.04, "failures": 0,
+         "overrides": ["controller=gran", "guess.strategy=hold", "controller.scale_weights=false",
+                       "solver.options.tol=1e-6"]}  # fmt: skip
+    swept = ["controller", "guess.strategy", "controller.scale_weights"]
+    assert summary_line(s, "d", swept).startswith("gran [hold] scale_weights=false: V*=5530.0")
+    assert summary_line({**s, "skipped": True}, "d", swept) == (
+        "gran [hold] scale_weights=false: complete record found, skipped -> d"
+    )
+    assert summary_line({**s, "overrides": None}, "d", swept).startswith("gran [hold]: V*=")

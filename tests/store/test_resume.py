@@ -355,3 +355,23 @@ def test_a_hostile_summary_is_one_reason_and_the_record_is_redone(tmp_path, capl
         assert completed(sweep / "0", "h1", V, sweep) is None
     (line,) = [m for m in messages(caplog) if "rerunning" in m]
     assert why in line and not (sweep / "0" / SUMMARY).exists()
+
+
+@pytest.mark.parametrize(
+    "n, listed", [(5, "a0, a1, a2, a3, a4"), (7, "a0, a1, a2, a3, a4 and 2 more")]
+)
+def test_a_foreign_run_directory_is_refused_in_one_whole_line(tmp_path, n, listed):
+    import errno
+
+    from mgmpc.store.resume import check_run_dir
+
+    for i in range(n):
+        (tmp_path / f"a{i}").write_text("mine")
+    with pytest.raises(NotOwnedError) as refused:
+        check_run_dir(tmp_path)
+    assert refused.value.errno == errno.EEXIST and refused.value.filename == str(tmp_path)
+    assert str(refused.value) == (
+        f"[Errno {errno.EEXIST}] not a run directory of mgmpc: it holds {listed}, which mgmpc "
+        "did not write (a run never replaces or removes them); choose an empty directory or one "
+        f"of mgmpc's: '{tmp_path}'"
+    )
