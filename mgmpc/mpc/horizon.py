@@ -208,6 +208,8 @@ def variable_count(c, s: Scenario) -> int:
     steps = [int(seg.steps) for seg in c.segments]
     inputs = sum(n * m.nu for n, m in zip(steps, models, strict=True))
     inputs += models[0].nu - models[-1].nu
+    if c.boundary_input == "free":  # every later segment's first input v_ks: a variable too
+        inputs += sum(m.nu for m in models[1:])
     if c.transcription == "single_shooting":
         return inputs
     return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=True)) + inputs

@@ -213,9 +213,13 @@ def test_explicit_weights_are_float_arrays_from_a_node_without_the_schema():
         ["controller=proposed"],
         ["controller=gran", "controller.transcription=single_shooting"],
         ["scenario=vehicle", "controller=vehicle/proposed"],
+        ["controller=nush", "controller.boundary_input=free"],
+        ["controller=proposed", "controller.boundary_input=free",
+         "controller.transcription=single_shooting"],
     ],
-    ids=["one-segment", "two-models", "single-shooting", "vehicle"],
-)
+    ids=["one-segment", "two-models", "single-shooting", "vehicle", "free-v_ks",
+         "free-v_ks-single-shooting"],
+)  # fmt: skip
 def test_the_variable_count_before_building_is_the_ocps(overrides):
     """What validation checks against a backend's size limit is the OCP's real size."""
     from conftest import make_problem
