@@ -667,3 +667,17 @@ def test_vks_free_plan_takes_v_ks_from_w_and_solves_with_every_transcription():
     np.testing.assert_allclose(plan.states[0][-1][[1, 3]], 0.0, atol=1e-6)  # X_CI at k_s ...
     assert abs(plan.inputs[1][0][0]) > 0.5  # ... yet the first coarse step moves
     assert res_ss.objective == pytest.approx(res.objective, rel=1e-6)
+
+
+def test_a_free_v_ks_that_is_also_a_standstill_segments_last_input_is_bounded_to_zero():
+    """One coarse step with X_CI and Z_CI read as standstill (zci_standstill): its only input is
+    both v_ks and the segment's last, so v_ks = 0; with two steps v_ks keeps V."""
+    common = ("controller=proposed", "controller.boundary_input=free",
+              "scenario.models.coarse.ci_input_zero=true",
+              "controller.segments.1.terminal_set=ci")  # fmt: skip
+    *_, one = make_problem(*common, "controller.segments.1.steps=1")
+    *_, two = make_problem(*common, "controller.segments.1.steps=2")
+    for ocp, lo, hi in ((one, [0, 0], [0, 0]), (two, [-3, -3], [3, 3])):
+        v = ocp.u_index[ocp.horizon.start[1]][2:]
+        np.testing.assert_array_equal(ocp.lbx[v], lo)
+        np.testing.assert_array_equal(ocp.ubx[v], hi)
