@@ -384,6 +384,10 @@ def test_the_exact_check_and_the_alternatives_are_counted_from_their_steps(probl
     }  # fmt: skip
     # over the steps whose candidate was checked (1 and 2), as certificate_held
     assert (s["certificate_held_hold_all"], s["certificate_held_hold_one_step"]) == (2, 1)
+    none_found = dataclasses.replace(cl, records=[
+        dataclasses.replace(r, feasibility="infeasible") for r in cl.records
+    ])  # fmt: skip
+    assert summarize(none_found, scenario, horizon, 0.2)["next_ocp_max_violation"] == 0.0
     frame = steps_frame(cl, scenario)
     assert frame["ocp_feasibility"].tolist() == ["feasible", "infeasible", "undecided"]
     np.testing.assert_allclose(frame["ocp_feasibility_violation"], [1e-8, np.nan, np.nan])

@@ -245,6 +245,9 @@ REFUSALS = [
     ([DET, {**COARSE, "Q": [1.0]}], {}, "controller.segments[1].Q: expected 2 entries, got 1"),
     ([DET, {**COARSE, "R": [1.0, 1.0, 1.0]}], {},
      "controller.segments[1].R: expected 2 entries, got 3"),
+    ([COARSE, DET], {},
+     "controller.segments[1].model: no projection from 'coarse' to 'detailed' in "
+     "scenario.projections"),
     ([DET, COARSE, {**DET, "steps": 2}], {},
      "controller.segments[2].model: no projection from 'coarse' to 'detailed' in "
      "scenario.projections"),
