@@ -3,7 +3,7 @@ intro: >-
   A mutation tester changes the code one small piece at a time (a `<` into `<=`, a `+` into a
   `-`, a number, a string, an argument dropped) and runs the tests against each such mutant: a
   test suite that lets a mutant pass would also let that bug pass. `make mutation` runs mutmut
-  3.8.1 over the eleven core modules in turn, `make mutation MODULE=certificate` over one. mutmut
+  3.8.1 over the twelve core modules in turn, `make mutation MODULE=certificate` over one. mutmut
   copies the code into `mutants/`, learns from one run of the core's test files which tests call
   which function, and then runs every mutant, forked from that warm process, against the tests
   of the module's own test file (`MODULE_TESTS` in tools/mutation.py) that call the mutated
@@ -53,8 +53,22 @@ score_intro: >-
   score with the after rows' "killed %". "not run": mutants mutmut never ran because the run
   was stopped; the score counts only the mutants run.
 
-  Every one of the eleven modules now has every surviving mutant killed by a test or argued
-  equivalent below. The last four (ocp, horizon, projection, models) were finished on
+  On 2026-12-23 (issues 22-27) the six modules whose code changed were run again in full, then
+  their survivors again after new tests (the "after" rows of certificate, horizon, summary,
+  resume, records and ocp; 2 cores, no other jobs): certificate gained the alternative
+  candidates and the free boundary input (72 survivors at first, 15 after the tests of the
+  loop's alternatives, the free v_ks candidate and its bound label, the tolerance margin and the
+  unknown alternative), horizon took validate_controller and variable_count (43 -> 1: each
+  refusal's whole line; the one left, variable_count's sign of the first and last models' input
+  difference, needs models of different input sizes, which no scenario here has), summary is
+  its own module with the exact check's counts (47 -> 5: the decision steps are tested in
+  test_decision.py, not through summarize), resume and records have the ledger and the read
+  limits (18 -> 6 and 16 -> 10: log wording, mkdir's parents flag, the durable flag that only
+  fsyncs). Equivalent mutants of lines the code already had were re-keyed to their new numbers
+  with the same argument; the new arguments are below. Looking for survivors found one bug:
+  variable_count missed the free v_ks (the size check before building counted 76 variables of a
+  78-variable OCP). The other six modules are as of 2026-12-15: every surviving mutant killed or
+  argued equivalent. The last four of those (ocp, horizon, projection, models) were finished on
   2026-12-15 in a second pass, by three runs sharing the machine (load 2-9). Why models had
   survived so often: a scenario's models are built once per process and cached, and mutmut
   forks every mutant from a warm process, so tests that go through a scenario never ran the
@@ -661,6 +675,157 @@ equivalent:
   mgmpc.mpc.ocp.xǁOCPǁsolve__mutmut_75:
     line: "success=bool(stats.get(\"success\", )),"
     why: "bool(None) is False, the default the line gives"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_109:
+    line: "*zip(ocp.x_index, states, strict=None),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_112:
+    line: "*zip(ocp.x_index, states, ),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_113:
+    line: "*zip(ocp.x_index, states, strict=False),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_116:
+    line: "*zip(ocp.u_index, inputs, strict=None),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_119:
+    line: "*zip(ocp.u_index, inputs, ),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_120:
+    line: "*zip(ocp.u_index, inputs, strict=False),"
+    why: "the loop appends exactly one state and one input per node k < n_nodes - 1, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x__variable_labels__mutmut_22:
+    line: "return ocp.derived_value(None, build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.closed_loop.certificate.x__variable_labels__mutmut_26:
+    line: "return ocp.derived_value((\"XXvariable_labelsXX\",), build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.closed_loop.certificate.x__variable_labels__mutmut_27:
+    line: "return ocp.derived_value((\"VARIABLE_LABELS\",), build)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_229:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, strict=None)):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_232:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, )):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_233:
+    line: "for i, (ob, sym) in enumerate(zip(scenario.obstacles, obstacles, strict=False)):"
+    why: "obstacles has one entry (None or the parameters) per scenario obstacle by construction, so strict only changes what a mismatch would do"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_252:
+    line: "level = ob.level(px, py, t_k) if (ob.moving) or True else ob.level(px, py)"
+    why: "a static obstacle has vx = vy = 0 and CasADi simplifies x + 0 * t to x, so ob.level(px, py, t_k) is the expression ob.level(px, py) (ca.is_equal)"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_387:
+    line: "seg_cost[j_out] = quadratic_cost(z, v, seg_out.Q, seg_out.R, *refs[j_out])"
+    why: "seg_cost[j_out] is still 0 at its segment's boundary node (its stages and terminal cost come after), so = and += give the same expression"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_548:
+    line: "cost_terms=ca.Function(\"XXcost_termsXX\", [w_all, p], [ca.vertcat(*seg_cost)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_549:
+    line: "cost_terms=ca.Function(\"COST_TERMS\", [w_all, p], [ca.vertcat(*seg_cost)]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_556:
+    line: "constraints=ca.Function(\"XXconstraintsXX\", [w_all, p], [g_all]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.mpc.ocp.x_build_ocp__mutmut_557:
+    line: "constraints=ca.Function(\"CONSTRAINTS\", [w_all, p], [g_all]),"
+    why: "the name of a CasADi symbol or function only labels it: it is called by position"
+  mgmpc.store.records.x_self_checksum__mutmut_8:
+    line: "return hashlib.sha256(json.dumps(body, sort_keys=True, allow_nan=None).encode()).hexdigest()"
+    why: "json.dumps only tests allow_nan for truth: None refuses NaN as False does"
+  mgmpc.closed_loop.certificate.x__function__mutmut_55:
+    line: "key = (\"XXcertificateXX\", kind, None if delta is None else round(float(delta), 12), how)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.closed_loop.certificate.x__function__mutmut_56:
+    line: "key = (\"CERTIFICATE\", kind, None if delta is None else round(float(delta), 12), how)"
+    why: "a cache key of OCP.derived_value only has to differ from the other keys (hold, shifted, variable_labels, certificate), which the renamed or None key still does"
+  mgmpc.closed_loop.certificate.x__function__mutmut_65:
+    line: "key = (\"certificate\", kind, None if delta is None else round(float(delta), 13), how)"
+    why: "delta is the plant step of a run (0.2 s, or a value given with a few decimals): rounded to 12 or to 13 decimals it gives the same key, and one run passes one delta"
+  mgmpc.closed_loop.certificate.x_certify__mutmut_36:
+    line: "f = _function(ocp, \"XXcertifyXX\", delta, _construction(alternative))"
+    why: "the kind only keys the cache of built functions: 'check' and the renamed kind still key different functions"
+  mgmpc.closed_loop.certificate.x_certify__mutmut_37:
+    line: "f = _function(ocp, \"CERTIFY\", delta, _construction(alternative))"
+    why: "the kind only keys the cache of built functions: 'check' and the renamed kind still key different functions"
+  mgmpc.closed_loop.certificate.x__candidate_expr__mutmut_41:
+    line: "n = int(np.searchsorted(first_times, t_old + TIME_TOL, )) - 1"
+    why: "t_old + TIME_TOL equals no node time (node times are sums of steps of at least 1e-6 s; TIME_TOL is 1e-9 s beyond t_old), so searchsorted's left and right sides give the same index"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_47:
+    line: "for i, ((_, r), c) in enumerate(zip(checked, certs, strict=None)):"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_50:
+    line: "for i, ((_, r), c) in enumerate(zip(checked, certs, )):"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_51:
+    line: "for i, ((_, r), c) in enumerate(zip(checked, certs, strict=False)):"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_56:
+    line: "r.alternatives = {name: alt[i] for name, alt in zip(names, others, strict=None)}"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_59:
+    line: "r.alternatives = {name: alt[i] for name, alt in zip(names, others, )}"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.certificate.x_certify_closed_loop__mutmut_60:
+    line: "r.alternatives = {name: alt[i] for name, alt in zip(names, others, strict=False)}"
+    why: "the lists zipped are built one entry per checked step (certs, the rows of previous) or per alternative name (others), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_build_horizon__mutmut_97:
+    line: "controller_cfg.get(\"boundary_input\", None) == \"free\","
+    why: "a controller mapping without boundary_input reads as projected: any default other than 'free' compares unequal to 'free', as 'projected' does"
+  mgmpc.mpc.horizon.x_build_horizon__mutmut_99:
+    line: "controller_cfg.get(\"boundary_input\", ) == \"free\","
+    why: "a controller mapping without boundary_input reads as projected: any default other than 'free' compares unequal to 'free', as 'projected' does"
+  mgmpc.mpc.horizon.x_build_horizon__mutmut_102:
+    line: "controller_cfg.get(\"boundary_input\", \"XXprojectedXX\") == \"free\","
+    why: "a controller mapping without boundary_input reads as projected: any default other than 'free' compares unequal to 'free', as 'projected' does"
+  mgmpc.mpc.horizon.x_build_horizon__mutmut_103:
+    line: "controller_cfg.get(\"boundary_input\", \"PROJECTED\") == \"free\","
+    why: "a controller mapping without boundary_input reads as projected: any default other than 'free' compares unequal to 'free', as 'projected' does"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_9:
+    line: "inputs = sum(n * m.nu for n, m in zip(steps, models, strict=None))"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_12:
+    line: "inputs = sum(n * m.nu for n, m in zip(steps, models, ))"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_13:
+    line: "inputs = sum(n * m.nu for n, m in zip(steps, models, strict=False))"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_37:
+    line: "return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=None)) + inputs"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_40:
+    line: "return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, )) + inputs"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.mpc.horizon.x_variable_count__mutmut_41:
+    line: "return models[0].nx + sum(n * m.nx for n, m in zip(steps, models, strict=False)) + inputs"
+    why: "steps and models are built from the same list of segments, one entry each, so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_24:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=None)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_27:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, )}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_28:
+    line: "row |= {f\"x_{n}\": v for n, v in zip(plant.state_names, r.x, strict=False)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_33:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=None)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_36:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, )}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_37:
+    line: "row |= {f\"u_{n}\": v for n, v in zip(plant.input_names, r.u, strict=False)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_42:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=None)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_45:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, )}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+  mgmpc.closed_loop.summary.x_steps_frame__mutmut_46:
+    line: "row |= {f\"x_next_{n}\": v for n, v in zip(plant.state_names, r.x_next, strict=False)}"
+    why: "a StepRecord's x, x_next and u have the plant model's nx and nu entries (the loop steps the plant's own model), so the lengths match and strict only changes what a mismatch would do"
+
 not_mutated: >-
   mutmut 3 mutates function bodies only: module-level constants and functions with decorators
   other than `@staticmethod`/`@classmethod` are left alone. In the core these are the cached
