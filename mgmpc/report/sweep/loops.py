@@ -46,22 +46,12 @@ LOOP_FIGURES = [
     "commitment_step",
     "detection_step",
 ]
+# The globally optimal loop's: the same figures but those of the run's OCP (its size, the time
+# it covers) and of the local solver (iterations, evaluations, the feasible point's violation)
 GLOBAL_FIGURES = [
-    "side",
-    "cost",
-    "reached",
-    "failures",
-    "certificate_held",
-    "certificate_checked",
-    *(f"certificate_held_{name}" for name in CANDIDATE_ALTERNATIVES),
-    "next_ocp_checked",
-    "next_ocp_feasible",
-    "next_ocp_infeasible",
-    "next_ocp_undecided",
-    "next_ocp_infeasible_steps",
-    "commitment_step",
-    "detection_step",
-]
+    f for f in LOOP_FIGURES
+    if f not in ("n_vars", "covered_s", "iters_mean", "func_count_mean", "next_ocp_max_violation")
+]  # fmt: skip
 LIMITED = "SOLVER_RET_LIMITED"  # a solve stopped by an iteration, evaluation or time limit
 STEP_COLUMNS = ["step", "iterations", "solver_func_count", "success", "status", "return_code"]
 
