@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from mgmpc.config import SWEPT_ENV, count_jobs, register_resolvers, swept_from_env, swept_keys
 from mgmpc.files import DirLock, os_error_line
@@ -105,7 +105,41 @@ class DirectoryLock(Callback):
 
 
 class SweepCheck(Callback):
-    """Note a multirun that launched no job (e.g. a glob that matches no config)."""
+    """Announce a multirun, check its first job's config before any job is launched, and note
+    a multirun that launched no job (e.g. a glob that matches no config).
+
+    Each job checks its values as it starts (:func:`mgmpc.pipeline.validate`), so a bad value
+    that every job shares (one given on the command line) would be refused once by every job a
+    parallel launcher had already started. The first job of the basic sweeper is composed and
+    validated here as its run will be, so such a value ends the sweep with its one line before
+    any job starts; a bad value of a swept key is refused by its own jobs. (Composing is about
+    0.2 s a job, which the basic sweeper spends on every job already: once more for one job.)
+    The batch sweeper checks the first run of each shape itself; a search asks its trials as
+    it goes.
+    """
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        import sys
+
+        from mgmpc.config import ConfigError
+
+        total = sweep_size(config)
+        launcher = str(config.hydra.launcher._target_).rsplit(".", 1)[-1]
+        jobs = config.hydra.launcher.get("n_jobs")
+        log.info(
+            "sweep of %s runs into %s (%s%s): checking the runs' configs, then launching",
+            total if total is not None else "?",
+            Path(config.hydra.sweep.dir),
+            launcher,
+            f", {jobs} jobs" if jobs is not None else "",
+        )
+        if config.hydra.sweeper.get("_target_") != BASIC_SWEEPER:
+            return
+        try:
+            check_first_job(config)
+        except ConfigError as exc:
+            print(f"mgmpc: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
@@ -120,6 +154,42 @@ def _sweep_arguments(config: DictConfig) -> tuple[dict, list]:
     params = config.hydra.sweeper.get("params")
     params = {} if params is None else OmegaConf.to_container(params, resolve=False)
     return params, OmegaConf.to_container(config.hydra.overrides.task, resolve=False)
+
+
+BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
+
+
+def check_first_job(config: DictConfig) -> None:
+    """Compose the first job of the basic sweeper's multirun ``config`` and validate it as its
+    run will (:func:`mgmpc.config.check_controller_scenario`, :func:`mgmpc.pipeline.validate`).
+
+    A sweep whose jobs do not compose is left to the sweeper, which refuses it with its line.
+
+    Raises
+    ------
+    ConfigError
+        The first bad value of the first job.
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from mgmpc.config import check_controller_scenario
+    from mgmpc.pipeline import validate  # CasADi: once Hydra has composed the sweep
+
+    loader = GlobalHydra.instance().config_loader()
+    params, task = _sweep_arguments(config)
+    args = [f"{k}={v}" for k, v in params.items()] + [str(t) for t in task]
+    try:
+        overrides = OverridesParser.create(config_loader=loader).parse_overrides(args)
+        first = BasicSweeper.split_arguments(overrides, None)[0][0]
+        job = loader.load_sweep_config(master_config=config, sweep_overrides=list(first))
+    except Exception:  # e.g. an empty glob, an unknown group: the sweeper's own line
+        return
+    check_controller_scenario(job.hydra.runtime.choices, loader)
+    with read_write(job), open_dict(job):
+        del job["hydra"]  # what the job's run gets (Hydra's run_job does the same)
+    validate(job)
 
 
 def sweep_size(config: DictConfig) -> int | None:
@@ -160,15 +230,6 @@ class SweepProgress(Callback):
         os.environ[SWEPT_ENV] = json.dumps(swept_keys(*_sweep_arguments(config)))
         total = sweep_size(config)
         sweep_dir = Path(config.hydra.sweep.dir)
-        launcher = str(config.hydra.launcher._target_).rsplit(".", 1)[-1]
-        jobs = config.hydra.launcher.get("n_jobs")
-        log.info(
-            "sweep of %s runs into %s (%s%s): composing the runs' configs, then launching",
-            total if total is not None else "?",
-            sweep_dir,
-            launcher,
-            f", {jobs} jobs" if jobs is not None else "",
-        )
         if not total or not wanted():
             return
         label = config.hydra.runtime.choices.get("experiment") or "sweep"

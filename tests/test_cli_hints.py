@@ -83,10 +83,12 @@ def test_the_api_refuses_a_controller_of_another_scenario_too():
 
 
 def test_a_preset_without_minus_m_runs_as_the_sweep_it_is(tmp_path):
-    # a bad value stops the sweep at its first job: enough to see that it is one
+    # a bad value every job shares is refused once, before any job of the parallel launcher
+    # starts (mgmpc.callbacks.SweepCheck): enough to see that it is a sweep
     proc = run_python(
         "-m", "mgmpc", "experiment=weights", "closed_loop.steps=0", f"hydra.sweep.dir={tmp_path}"
     )
     assert proc.returncode == 2, proc.stderr
     assert f"sweep of 24 runs into {tmp_path}" in proc.stdout + proc.stderr
     assert proc.stderr == "mgmpc: error: closed_loop.steps: must be >= 1 and <= 10000, got 0\n"
+    assert not list(tmp_path.glob("*/.hydra")), "a job was launched"

@@ -220,14 +220,14 @@ def test_ctrl_c_while_a_basic_sweep_composes_its_next_job_exits_130(tmp_path, mo
 
     compose, calls = ConfigLoaderImpl.load_sweep_config, []
 
-    def interrupted_second(self, *args, **kwargs):
-        calls.append(1)
-        if len(calls) == 4:  # the launcher composing job 1 (after the sweeper checked both)
+    def interrupted_second(self, master_config, sweep_overrides):
+        calls.extend(o for o in sweep_overrides if o == "controller=gran")
+        if len(calls) == 2:  # the launcher composing job 1 (after the sweeper checked it)
             interrupt.STOP.set()
             raise ConfigAttributeError(
                 "'NoneType' object has no attribute '_invalidate_flags_cache'"
             )
-        return compose(self, *args, **kwargs)
+        return compose(self, master_config, sweep_overrides)
 
     monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", interrupted_second)
     sweep = tmp_path / "sweep"
