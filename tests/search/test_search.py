@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import optuna
 import pytest
-from conftest import ROOT, local_slurm_env, make_cfg, run_python
+from conftest import ROOT, UNDER_WAY, local_slurm_env, make_cfg, run_python
 from optuna.trial import TrialState
 
 from mgmpc.config import ConfigError
@@ -464,6 +464,17 @@ def test_a_search_is_deterministic_and_resumes_without_repeating_a_trial(tmp_pat
         assert t.user_attrs[st.KEY_ATTR] in front
 
 
+def _closed_loop_under_way(sweep_dir: Path, trial, log: str) -> bool:
+    """``trial`` is RUNNING, its design drawn, and its run logged its first closed-loop step
+    (a RUNNING trial may still be between the sampler's ask and its design)."""
+    key = trial.user_attrs.get(st.KEY_ATTR)
+    if trial.state != TrialState.RUNNING or key is None:
+        return False
+    run = sweep_dir / key  # a design drawn again whose record is complete is not under way
+    logged = any(UNDER_WAY in line and line.endswith(f"-> {run}") for line in log.splitlines())
+    return logged and not (run / "summary.json").exists()
+
+
 @pytest.mark.slow
 def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
     cmd = [sys.executable, *SMALL, f"hydra.sweep.dir={tmp_path}", "hydra.sweeper.n_trials=8"]
@@ -477,9 +488,10 @@ def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
         while True:  # until a trial is complete and another one's closed loop is under way
             assert proc.poll() is None and time.monotonic() < deadline, log_path.read_text()
             # the study is read once the sweeper has made it (its first line), not while it does
-            trials = stored(tmp_path) if "horizon search: study" in log_path.read_text() else []
-            states = [t.state for t in trials]
-            if TrialState.COMPLETE in states and TrialState.RUNNING in states:
+            text = log_path.read_text()
+            trials = stored(tmp_path) if "horizon search: study" in text else []
+            complete = any(t.state == TrialState.COMPLETE for t in trials)
+            if complete and any(_closed_loop_under_way(tmp_path, t, text) for t in trials):
                 break
             time.sleep(0.1)
     finally:
@@ -492,7 +504,7 @@ def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
         if t.state == TrialState.COMPLETE
     }
     cut = [t.number for t in before if t.state == TrialState.RUNNING]
-    assert cut  # killed with a closed loop under way
+    assert any(before[n].params for n in cut)  # killed with a closed loop under way
     search(tmp_path, "hydra.sweeper.n_trials=8")
     after = stored(tmp_path)
     assert st.counted(after) == 8
@@ -502,7 +514,9 @@ def test_sigkill_during_a_search_loses_no_trial_and_runs_none_twice(tmp_path):
     for n in cut:  # ended as interrupted, redone exactly once
         assert st.interrupted(after[n])
         (redo,) = [t for t in after if t.user_attrs.get(st.RETRY_OF) == n]
-        assert redo.state != TrialState.RUNNING and redo.params == after[n].params
+        assert redo.state != TrialState.RUNNING
+        if after[n].params:  # a trial killed before its design was drawn is drawn anew
+            assert redo.params == after[n].params
     assert not any(t.state == TrialState.RUNNING for t in after)
 
 
