@@ -15,6 +15,7 @@ reason. ``python -m pytest tests/test_documented_commands.py --collect-only -q``
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
@@ -64,10 +65,17 @@ def blocks(pages: list[Path] = PAGES, root: Path = ROOT) -> list[Block]:
                 out.append(Block(name, first, "python", body))
             elif lang in ("bash", "sh", "console", "shell"):
                 line = first
+                assigned: set[str] = set()  # shell variables set by the block's earlier lines
                 for command in re.split(r"(?<!\\)\n", body):
                     joined = re.sub(r"\s*\\\n\s*", " ", command).strip()
                     if joined and not joined.startswith("#"):
-                        out.append(Block(name, line, "bash", joined))
+                        used = set(re.findall(r"\$\{?(\w+)", joined))
+                        if used & assigned:  # one shell session: runs as one command
+                            last = out.pop()
+                            out.append(Block(name, last.line, "bash", f"{last.text}\n{joined}"))
+                        else:
+                            out.append(Block(name, line, "bash", joined))
+                        assigned |= set(re.findall(r"(?:^|;\s*)(\w+)=", joined))
                     line += command.count("\n") + 1
     return out
 
@@ -82,6 +90,7 @@ SKIP = [
     (r"pip install", "installs packages from PyPI into the environment: run by hand"),
 ]  # fmt: skip
 NEEDS_CHROMIUM = r"^make screenshot"
+NEEDS_POSTGRES = r"\binitdb\b"  # a throwaway cluster, as the page says: as a non-root user
 # Quick enough for the fast suite (seconds); every other command runs closed loops or suites.
 FAST = [
     r"^make install\b",
@@ -101,6 +110,15 @@ def _marks(block: Block) -> list:
             pytest.mark.slow,
             pytest.mark.skipif(shutil.which("chromium") is None, reason="needs chromium"),
         ]
+    if re.search(NEEDS_POSTGRES, block.text):
+        return [
+            pytest.mark.slow,
+            pytest.mark.skipif(
+                os.geteuid() == 0 or shutil.which("initdb") is None
+                or importlib.util.find_spec("psycopg") is None,
+                reason="needs PostgreSQL's initdb run as a non-root user, and psycopg",
+            ),
+        ]  # fmt: skip
     if block.kind == "bash" and any(re.search(p, block.text) for p in FAST):
         return []
     return [pytest.mark.slow]
@@ -188,6 +206,19 @@ def test_commands_are_read_as_a_reader_sees_them(tmp_path):
         (6, "bash", "python -m x --flag"),
         (9, "bash", "make b"),
         (17, "python", "print(1)\n"),
+    ]
+
+
+def test_lines_that_use_a_variable_an_earlier_line_set_run_as_one_session(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        '```bash\nmake a\nd=$(mktemp -d); touch "$d/x"\nls "$d" \\\n    -l\nmake b $e\n```\n'
+    )
+    found = blocks([page], tmp_path)
+    assert [(b.line, b.text) for b in found] == [
+        (2, "make a"),
+        (3, 'd=$(mktemp -d); touch "$d/x"\nls "$d" -l'),
+        (6, "make b $e"),
     ]
 
 
