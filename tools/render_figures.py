@@ -5,9 +5,11 @@ The records of a committed report are not in the repository, its ``results.parqu
 row per run with every figure the plots are made of. This draws ``pareto.png``,
 ``heatmap_*.png`` and ``montecarlo.png`` from it with the current code of
 :mod:`mgmpc.report.sweep.figures`, as the report's aggregation would, so that a fix of a figure
-reaches the committed reports without running their sweeps again. Text files are left as they
-are (only the figures are drawn from this file alone); a file the report does not already have
-is not added.
+reaches the committed reports without running their sweeps again. Of the text, only what is
+made from this file alone is written again, so that it says what the figures show: a
+Monte-Carlo report's ``montecarlo.csv``, ``montecarlo_per_scenario.csv`` and the Monte-Carlo
+section of its ``sweep.md``. Every other text is left as it is, and a file the report does not
+already have is not added.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from mgmpc.report.sweep.aggregate import (
     REPLICATE_KEYS,
     group_table,
     montecarlo,
+    montecarlo_section,
     swept_keys,
 )
 from mgmpc.report.sweep.figures import heatmaps, plot_montecarlo, plot_pareto
@@ -46,10 +49,28 @@ def render(report: Path) -> list[str]:
             fig.savefig(report / f"heatmap_{metric}.png")
             drawn.append(f"heatmap_{metric}.png")
         plt.close(fig)
-    if (report / "montecarlo.png").is_file():
+    if (report / "montecarlo.csv").is_file():
+        drawn += write_montecarlo(runs, report)
+    elif (report / "montecarlo.png").is_file():
         plot_montecarlo(montecarlo(runs), report / "montecarlo.png")
         drawn.append("montecarlo.png")
     return drawn
+
+
+def write_montecarlo(runs: pd.DataFrame, report: Path) -> list[str]:
+    """A Monte-Carlo report's tables, its sweep.md section and montecarlo.png from ``runs``;
+    the names of the files written."""
+    mc = montecarlo(runs)
+    section = "\n".join(montecarlo_section(mc, report)) + "\n"  # draws montecarlo.png
+    sweep_md = (report / "sweep.md").read_text()
+    head, found, tail = sweep_md.partition("## Monte-Carlo\n")
+    if not found:
+        raise SystemExit(f"{report / 'sweep.md'}: no Monte-Carlo section to write again")
+    rest = tail[tail.index("\n## ") + 1 :] if "\n## " in tail else ""
+    mc["stats"].to_csv(report / "montecarlo.csv", index=False)
+    mc["per_scenario"].to_csv(report / "montecarlo_per_scenario.csv")
+    (report / "sweep.md").write_text(head + section + rest)
+    return ["montecarlo.csv", "montecarlo_per_scenario.csv", "sweep.md", "montecarlo.png"]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,10 +4,12 @@ scientific factor on its ticks, and a Table I row keeps its colour across figure
 from __future__ import annotations
 
 import itertools
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import ROOT, run_python
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_hex
 
@@ -285,7 +287,7 @@ def test_two_clusters_of_v_get_a_broken_axis_each_readable(tmp_path):
 def test_a_montecarlo_sweep_without_a_pair_is_said_so(tmp_path, case):
     """A Monte-Carlo sweep of one controller (or whose every draw was rejected) once failed
     its report with ``KeyError: 'quantity'``: there is no ratio, and sweep.md says why."""
-    from mgmpc.report.sweep.aggregate import INDEX_KEY, MC_STATS, _montecarlo_section, montecarlo
+    from mgmpc.report.sweep.aggregate import INDEX_KEY, MC_STATS, montecarlo, montecarlo_section
 
     rejected = case == "every-draw-rejected"
     runs = pd.DataFrame(
@@ -304,7 +306,28 @@ def test_a_montecarlo_sweep_without_a_pair_is_said_so(tmp_path, case):
     )
     mc = montecarlo(runs)
     assert list(mc["stats"].columns) == MC_STATS and mc["stats"].empty
-    text = "\n".join(_montecarlo_section(mc, tmp_path))
+    text = "\n".join(montecarlo_section(mc, tmp_path))
     solved = "0 solved (by no controller)" if rejected else "3 solved (by proposed)"
     assert solved in text and "this sweep has no such pair" in text
     assert not (tmp_path / "montecarlo.png").exists()
+
+
+def test_render_figures_writes_a_montecarlo_reports_tables_and_section_as_the_report_does(
+    tmp_path,
+):
+    """tools/render_figures.py writes a committed Monte-Carlo report's tables and sweep.md
+    section from its results.parquet: reports/montecarlo, made by the current code, comes out
+    byte for byte; a section from older code is replaced, the text around it kept."""
+    committed = ROOT / "reports" / "montecarlo"
+    report = tmp_path / "montecarlo"
+    shutil.copytree(committed, report)
+    text = (report / "sweep.md").read_text()
+    head, _, tail = text.partition("## Monte-Carlo\n")
+    (report / "sweep.md").write_text(
+        head + "## Monte-Carlo\n\nold words\n\n" + tail[tail.index("\n## ") + 1 :]
+    )
+    (report / "montecarlo.csv").write_text("quantity\n")
+    proc = run_python("tools/render_figures.py", str(report))
+    assert proc.returncode == 0, proc.stderr
+    for name in ("montecarlo.csv", "montecarlo_per_scenario.csv", "sweep.md"):
+        assert (report / name).read_bytes() == (committed / name).read_bytes(), name

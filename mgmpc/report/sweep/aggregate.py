@@ -707,7 +707,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = 
         result["montecarlo"] = mc
         mc["stats"].to_csv(out / "montecarlo.csv", index=False)
         mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
-        lines += _montecarlo_section(mc, out)
+        lines += montecarlo_section(mc, out)
     lines += _path_claim_sections(runs, out, result)
     lines += _feasibility_section(runs, out, result)
     lines += [
@@ -722,7 +722,7 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = 
     return result
 
 
-def _montecarlo_section(mc: dict, out: Path) -> list[str]:
+def montecarlo_section(mc: dict, out: Path) -> list[str]:
     """The Monte-Carlo section of sweep.md (and montecarlo.png): the ratios and path changes of
     every pair of controllers, or why there is no pair."""
     drawn = (
