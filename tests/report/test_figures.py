@@ -331,3 +331,26 @@ def test_render_figures_writes_a_montecarlo_reports_tables_and_section_as_the_re
     assert proc.returncode == 0, proc.stderr
     for name in ("montecarlo.csv", "montecarlo_per_scenario.csv", "sweep.md"):
         assert (report / name).read_bytes() == (committed / name).read_bytes(), name
+
+
+def test_the_front_leaves_out_groups_whose_loops_stopped_short(tmp_path):
+    # vehicle/pareto.png listed proposed on fatrop_c first: the lowest time and a V* of 1404,
+    # from loops that never reached the target (side none), below every loop that did
+    t = _front_table([1404, 269, 261, 38, 1862], [1.0, 1.8, 11, 16.8, 6.0])
+    t["reached_pct"] = [0.0, 100, 100, 100, 0]
+    t["collisions"] = [0, 0, 0, 1, 0]
+    fig = figures.plot_pareto(t, ["controller"], tmp_path / "p.png", "")
+    listing = next(
+        a.get_text() for ax in fig.axes for a in ax.texts if "Pareto front" in a.get_text()
+    )
+    assert "1. r1" in listing and "2. r2" in listing
+    assert "r0" not in listing and "r3" not in listing and "r4" not in listing
+    assert "3 groups off the front (hollow)" in fig.axes[0].get_title()
+    t["reached_pct"], t["collisions"] = 100.0, 0
+    listing = next(
+        a.get_text()
+        for ax in figures.plot_pareto(t, ["controller"], tmp_path / "q.png", "").axes
+        for a in ax.texts
+        if "Pareto front" in a.get_text()
+    )
+    assert "1. r0" in listing and "4. r3" in listing and "r4" not in listing  # all arrived

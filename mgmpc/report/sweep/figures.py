@@ -215,6 +215,11 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
     """V* against mean solve time, one point per group (colour: the controller, marker: the
     other swept keys); Pareto-efficient groups filled, numbered and listed beside the plot.
 
+    The front is taken among the groups whose every loop reached the target without entering
+    an obstacle (``reached_pct``, ``collisions`` where the table has them): the V* of a loop
+    that stopped short is not the cost of the task, however low. The others are drawn hollow
+    and counted in the title.
+
     Parameters
     ----------
     table : DataFrame
@@ -232,7 +237,13 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         The (closed) figure, for inspection.
     """
     x, y = table["solve_ms_mean"].to_numpy(float), table["cost_mean"].to_numpy(float)
-    front = pareto_front(y, x)
+    done = np.ones(len(table), bool)
+    if "reached_pct" in table:
+        done &= table["reached_pct"].to_numpy(float) == 100
+    if "collisions" in table:
+        done &= table["collisions"].to_numpy(float) == 0
+    front = np.zeros(len(table), bool)
+    front[done] = pareto_front(y[done], x[done])
     by_ctrl = bool(keys) and keys[0] == "controller"
     variant_keys = keys[1:] if by_ctrl else list(keys)
     variant, variant_title = _variants(table, variant_keys)
@@ -310,8 +321,14 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         "between runs" + (f"; {note}" if note else "") + ")"
     )
     ax.set_ylabel("V* (closed-loop cost, mean over the group)")
+    short = int((~done).sum())
+    short_note = (
+        f"\n{short} group{'s' if short != 1 else ''} off the front (hollow): a loop missed the "
+        "target or entered an obstacle"
+    )
     axes[0].set_title(
         "Cost against computational effort (filled: Pareto-efficient, dashed: front)"
+        + (short_note if short else "")
         + (above_note if above.any() else "")
         + ("\nV* axis broken: two clusters of values" if len(axes) == 2 else "")
     )
@@ -345,7 +362,7 @@ def plot_pareto(table: pd.DataFrame, keys: list[str], path: Path, note: str) -> 
         "Pareto front (numbers in the plot)"
         + (f"\n({' / '.join(short_labels(variant_keys).values())})" if variant_keys else "")
         + ":\n"
-        + "\n".join(listing[:12]),
+        + ("\n".join(listing[:12]) or "none: no group's loops all reached the target"),
         va="top",
         fontsize=7,
         family="monospace",
