@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -33,6 +34,9 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
         # submitted as the plugin's own launch does (same executor, parameters, job arguments)
         import submitit
 
+        missing = [cmd for cmd in ("sbatch", "srun") if shutil.which(cmd) is None]
+        if missing:  # submitit's own check is a RuntimeError traceback about srun alone
+            raise SubmitError(f"{' and '.join(missing)} not found on PATH")
         params = dict(self.params)
         executor = submitit.AutoExecutor(
             cluster="slurm",

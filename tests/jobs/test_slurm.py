@@ -73,25 +73,44 @@ def test_submitit_task_ends_its_run_on_the_time_limit_signal_and_sigterm(tmp_pat
     assert "handler restored: True" in err and "Traceback" not in err, err
 
 
-def test_a_sweep_submitted_where_sbatch_fails_is_one_line(tmp_path, monkeypatch):
-    """No SLURM here (sbatch cannot reach a controller): once a 16-frame traceback."""
+SBATCH_FAILS = (
+    "#!/bin/sh\necho 'sbatch: error: fetch_config: DNS SRV lookup failed' >&2\n"
+    "echo 'sbatch: fatal: Could not establish a configuration source' >&2\nexit 1\n"
+)
+
+
+@pytest.mark.parametrize(
+    "installed, why",
+    [
+        # SLURM's commands installed, no controller: once a 16-frame traceback
+        ({"sbatch": SBATCH_FAILS, "srun": "#!/bin/sh\nexit 1\n"},
+         "sbatch: fatal: Could not establish a configuration source"),
+        # no SLURM at all: once submitit's RuntimeError traceback about srun
+        ({}, "sbatch and srun not found on PATH"),
+        ({"sbatch": SBATCH_FAILS}, "srun not found on PATH"),
+    ],
+    ids=["no-controller", "not-installed", "no-srun"],
+)  # fmt: skip
+def test_a_sweep_submitted_where_there_is_no_slurm_is_one_line(
+    tmp_path, monkeypatch, installed, why
+):
     from conftest import run_cli
 
-    fake = tmp_path / "bin" / "sbatch"
-    fake.parent.mkdir()
-    fake.write_text(
-        "#!/bin/sh\necho 'sbatch: error: fetch_config: DNS SRV lookup failed' >&2\n"
-        "echo 'sbatch: fatal: Could not establish a configuration source' >&2\nexit 1\n"
-    )
-    fake.chmod(0o755)
-    monkeypatch.setenv("PATH", f"{fake.parent}:{os.environ['PATH']}")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    for name, script in installed.items():
+        (bin_dir / name).write_text(script)
+        (bin_dir / name).chmod(0o755)
+    # this machine's own SLURM commands, if any, hidden: the test is the same everywhere
+    path = [d for d in os.environ["PATH"].split(os.pathsep)
+            if not any((Path(d) / c).exists() for c in ("sbatch", "srun"))]  # fmt: skip
+    monkeypatch.setenv("PATH", os.pathsep.join([str(bin_dir), *path]))
     proc = run_cli("-m", "hydra/launcher=submitit_slurm", "closed_loop.steps=1",
                    f"hydra.sweep.dir={tmp_path / 'sweep'}")  # fmt: skip
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert proc.stderr == (
-        "mgmpc: error: hydra/launcher=submitit_slurm: the sweep could not be submitted (sbatch: "
-        "fatal: Could not establish a configuration source); is there a SLURM cluster here? "
-        "(`make slurm-up` starts a local one, see docs/slurm.md)\n"
+        f"mgmpc: error: hydra/launcher=submitit_slurm: the sweep could not be submitted ({why}); "
+        "is there a SLURM cluster here? (`make slurm-up` starts a local one, see docs/slurm.md)\n"
     )
 
 
