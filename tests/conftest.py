@@ -23,6 +23,8 @@ from mgmpc.report.sweep.tables import TABLE1_ROWS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
+# a git checkout, or the files alone (a release archive, the documented-commands test's copy)
+IN_GIT = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True).returncode == 0
 ROWS = list(TABLE1_ROWS)
 
 register_configs()

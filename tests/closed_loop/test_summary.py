@@ -8,13 +8,14 @@ import dataclasses
 import datetime
 import os
 import platform
+import re
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT, make_problem, solve_result
+from conftest import IN_GIT, ROOT, make_problem, solve_result
 
 from mgmpc.closed_loop.certificate import Certificate
 from mgmpc.closed_loop.loop import ClosedLoop, StepRecord, run_closed_loop
@@ -173,7 +174,10 @@ def test_summary_line_and_provenance():
     p = provenance()
     assert set(p) == {"git_sha", "packages", "python", "host", "machine", "cpu_count", "timestamp"}
     assert p["packages"]["casadi"] == "3.8.2" and p["packages"]["mgmpc"] == "0.1.0"
-    assert len(p["git_sha"].removesuffix("-dirty")) == 40
+    if IN_GIT:
+        assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?", p["git_sha"]), p["git_sha"]
+    else:  # a release archive: no commit to name
+        assert p["git_sha"] == "unknown"
 
 
 def test_summary_of_a_scenario_without_obstacles_and_without_checked_candidates(problem):

@@ -13,12 +13,14 @@ import sys
 
 import pandas as pd
 import pytest
+from conftest import IN_GIT
 
 from mgmpc.files import LEDGER, DirLock, NotOwnedError, write_owned
 from mgmpc.store.records import STEPS, SUMMARY, write_run
 from mgmpc.store.resume import ENV, STATE, build_index, code_version, completed, identity_key, kept
 
 
+@pytest.mark.skipif(not IN_GIT, reason="not a git checkout: the next test is this case")
 def test_code_version_is_the_commit_unless_overridden(monkeypatch):
     monkeypatch.delenv(ENV, raising=False)
     sha = code_version()
