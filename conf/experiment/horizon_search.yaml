@@ -3,8 +3,8 @@
 # each a model of the scenario, a step, a number of steps and where the CI set sits -- is
 # Pareto-optimal in closed-loop cost V* and compute (decision variables x solver iterations per
 # step), among those with no failed solve, no obstacle entered and the target reached. Trials are
-# ordinary runs in <sweep>/trials/<design>; the study in <sweep>/study.db; the front's designs
-# again with solver=global in <sweep>/global/. The report: <sweep>/report/front.csv, pareto.png.
+# ordinary runs in <sweep>/<design>; the study in <sweep>/study.db; the front's designs again
+# with solver=global in <sweep>/global/. The report: <sweep>/report/front.csv, front.png.
 #   python -m mgmpc -m experiment=horizon_search hydra.sweeper.n_trials=40   |   make search
 # Resume: the same command with hydra.sweep.dir=<sweep dir> (same storage and study name).
 # Parallel: hydra.sweeper.n_jobs trials at a time, with as many joblib workers

@@ -251,6 +251,7 @@ def findings(trials, front, ref, info) -> list[str]:
             text += "; it dominates front design(s) " + ", ".join(f"`{d}`" for d in under)
         lines.append(text + ".")
     feasible = trials[(trials["state"] == "complete") & (trials["feasible"] == True)]  # noqa: E712
+    feasible = feasible.drop_duplicates("design")  # a design the sampler drew again counts once
     for side in ("below", "above", "none"):  # the paper's Fig. 2: gran and proposed pass below
         sel = feasible[feasible["side"] == side].sort_values("told_compute")
         if len(sel):

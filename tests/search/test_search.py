@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import optuna
+import pandas as pd
 import pytest
 from conftest import ROOT, UNDER_WAY, local_slurm_env, make_cfg, run_python
 from optuna.trial import TrialState
@@ -656,3 +657,33 @@ def test_the_search_presets_compose(preset, scenario, trials, steps):
     assert str(cfg.hydra.sweep.dir).startswith(f"runs/{preset}/")
     assert sweep_size(cfg) is None  # trials are asked as the search goes: no run count
     st.Settings.from_config(sweeper, Path("/tmp/unused"))  # every value valid
+
+
+def test_the_findings_count_a_design_drawn_twice_once():
+    """The sampler may draw a design again (NSGA-II drew 27 of the paper search's 93 again):
+    'N feasible designs' counts designs, not the trials that asked them."""
+    import json
+
+    from mgmpc.report.search import findings
+
+    def seg(model):
+        return json.dumps([{"model": model, "dt": 0.2, "steps": 10}])
+
+    rows = [  # design, side, cost, compute, model; "d1" asked three times
+        ("d1", "below", 5300.0, 600.0, "coarse"), ("d1", "below", 5300.0, 600.0, "coarse"),
+        ("d1", "below", 5300.0, 600.0, "coarse"), ("d2", "below", 5200.0, 900.0, "detailed"),
+        ("d3", "above", 5500.0, 500.0, "detailed"),
+    ]  # fmt: skip
+    trials = pd.DataFrame(
+        [{"trial": i, "state": "complete", "feasible": True, "design": d, "side": side,
+          "told_cost": cost, "told_compute": compute, "n_vars": 60, "segments": seg(model)}
+         for i, (d, side, cost, compute, model) in enumerate(rows)]
+    )  # fmt: skip
+    front = trials.iloc[[0, 3, 4]].rename(columns={"told_cost": "V*", "told_compute": "compute"})
+    ref = pd.DataFrame(columns=["controller", "cost", "compute", "failures", "min_clearance",
+                                "reached"])  # fmt: skip
+    text = "\n".join(findings(trials, front.reset_index(drop=True), ref,
+                              {"scenario": "paper", "plant_model": "detailed"}))  # fmt: skip
+    assert "2 feasible designs pass below" in text and "1 feasible designs pass above" in text
+    assert "Feasible designs with a coarser segment: 1;" in text
+    assert "Feasible designs with the plant's model only: 2;" in text
