@@ -6,6 +6,9 @@
 defaults:
   - horizon_search
   - override /scenario: vehicle
+  # the base controller of every trial (a design replaces its segments, name and label): one of
+  # the vehicle's, which the check that a controller fits its scenario asks for
+  - override /controller: vehicle/standard_short
 
 closed_loop:
   steps: 60

@@ -641,14 +641,18 @@ def test_the_base_config_is_checked_without_its_controller_segments():
 )
 def test_the_search_presets_compose(preset, scenario, trials, steps):
     from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
     from mgmpc.callbacks import sweep_size
-    from mgmpc.config import check_targets
+    from mgmpc.config import check_controller_scenario, check_targets
     from mgmpc.search import SWEEPER_TARGET
 
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
         cfg = compose("config", overrides=[f"experiment={preset}"], return_hydra_config=True)
+        # every trial keeps the preset's controller choice (a design replaces its segments):
+        # the vehicle search once ran standard_n10, a controller of the paper's scenario
+        check_controller_scenario(cfg.hydra.runtime.choices, GlobalHydra.instance().config_loader())
     check_targets(cfg)  # the sweeper is one mgmpc may instantiate
     sweeper = OmegaConf.to_container(cfg.hydra.sweeper, resolve=True)
     assert sweeper["_target_"] == SWEEPER_TARGET and sweeper["n_trials"] == trials
