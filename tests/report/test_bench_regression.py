@@ -86,3 +86,19 @@ def test_medians_are_of_the_per_round_ratio_and_of_the_rounds(tmp_path):
 
     p = run_file(tmp_path / "r.json", {"a": (ROUNDS, CAL)})
     assert medians(p)["a"] == pytest.approx((np.median(np.divide(ROUNDS, CAL)), np.median(ROUNDS)))
+
+
+def test_baseline_benchmarks_the_gate_does_not_run_need_no_calibration(tmp_path, capsys):
+    # `make bench` records every benchmarks/ file, the uncalibrated ones (fmincon candidates,
+    # peers) too; `make bench-compare` runs only the calibrated gate against it
+    baseline = tmp_path / "latest.json"
+    data = json.loads(base(tmp_path).read_text())
+    data["benchmarks"].append({"fullname": "fmincon", "extra_info": {}})
+    baseline.write_text(json.dumps(data))
+    new = run_file(tmp_path / "new.json", {"a": (ROUNDS, CAL), "b": (ROUNDS, CAL)})
+    assert main([str(new), "--baseline", str(baseline)]) == 0
+    assert "1 benchmarks of the baseline not in this run (not compared)" in capsys.readouterr().out
+    data["benchmarks"][0]["extra_info"] = {}  # one the gate compares: still refused
+    baseline.write_text(json.dumps(data))
+    assert main([str(new), "--baseline", str(baseline)]) == 2
+    assert "benchmark a has no calibrated rounds" in capsys.readouterr().err

@@ -36,9 +36,12 @@ class RegressionInputError(ValueError):
     """A run file is missing or is not a calibrated pytest-benchmark run (one-line message)."""
 
 
-def medians(path: Path) -> dict[str, tuple[float, float]]:
-    """(calibrated, raw) median of every benchmark in the run file ``path``: the median of round
-    time / calibration time, and the median round time (s)."""
+def benchmark_names(path: Path) -> list[str]:
+    """The names of the benchmarks in the run file ``path``."""
+    return [b.get("fullname", "?") for b in _benchmarks(path)]
+
+
+def _benchmarks(path: Path) -> list[dict]:
     try:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
@@ -47,8 +50,18 @@ def medians(path: Path) -> dict[str, tuple[float, float]]:
         raise RegressionInputError(f"{path}: not a JSON file ({exc.msg})") from None
     if not isinstance(data, dict) or "benchmarks" not in data:
         raise RegressionInputError(f"{path}: not a pytest-benchmark run (no 'benchmarks')")
+    return data["benchmarks"]
+
+
+def medians(path: Path, only: set[str] | None = None) -> dict[str, tuple[float, float]]:
+    """(calibrated, raw) median of every benchmark in the run file ``path`` (of those named in
+    ``only``, if given): the median of round time / calibration time, and the median round
+    time (s). ``make bench`` also records benchmarks the gate does not run, without
+    calibration; only those compared must have it."""
     out = {}
-    for b in data["benchmarks"]:
+    for b in _benchmarks(path):
+        if only is not None and b.get("fullname") not in only:
+            continue
         info = b.get("extra_info", {})
         rounds, cal = info.get("round_s"), info.get("calibration_s")
         if not rounds or not cal or len(rounds) != len(cal):
@@ -90,11 +103,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--flagged", type=Path, help="write the regressed benchmarks' node ids here")
     args = ap.parse_args(argv)
     try:
-        base, new = medians(args.baseline), medians(args.new)
+        new = medians(args.new)
+        base = medians(args.baseline, only=set(new))
+        not_run = set(benchmark_names(args.baseline)) - set(new)
     except RegressionInputError as exc:
         print(f"mgmpc.report.bench.regression: error: {exc}", file=sys.stderr)
         return 2
-    table, only_new, only_base = compare(base, new, args.threshold)
+    table, only_new, _ = compare(base, new, args.threshold)
+    only_base = sorted(not_run)
     if table.empty:
         print("mgmpc.report.bench.regression: error: no benchmark in both runs", file=sys.stderr)
         return 2
