@@ -76,7 +76,7 @@ def medians(path: Path, only: set[str] | None = None) -> dict[str, tuple[float, 
 
 def compare(baseline: dict, new: dict, threshold_pct: float):
     """One row per benchmark in both runs: the change (%) of the calibrated and of the raw median,
-    regressed when both exceed ``threshold_pct``; and the names found in only one of them."""
+    regressed when both exceed ``threshold_pct``; and the names found only in ``new``."""
     common = [k for k in new if k in baseline]
 
     def change(i):
@@ -89,8 +89,7 @@ def compare(baseline: dict, new: dict, threshold_pct: float):
         table["raw_change_pct"] > threshold_pct
     )
     only_new = sorted(set(new) - set(baseline))
-    only_baseline = sorted(set(baseline) - set(new))
-    return table.sort_values("change_pct", ascending=False), only_new, only_baseline
+    return table.sort_values("change_pct", ascending=False), only_new
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,12 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         new = medians(args.new)
         base = medians(args.baseline, only=set(new))
-        not_run = set(benchmark_names(args.baseline)) - set(new)
+        only_base = set(benchmark_names(args.baseline)) - set(new)
     except RegressionInputError as exc:
         print(f"mgmpc.report.bench.regression: error: {exc}", file=sys.stderr)
         return 2
-    table, only_new, _ = compare(base, new, args.threshold)
-    only_base = sorted(not_run)
+    table, only_new = compare(base, new, args.threshold)
     if table.empty:
         print("mgmpc.report.bench.regression: error: no benchmark in both runs", file=sys.stderr)
         return 2
