@@ -20,14 +20,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from mgmpc.report.sweep.aggregate import (
-    REPLICATE_KEYS,
-    group_table,
-    montecarlo,
-    montecarlo_section,
-    swept_keys,
-)
-from mgmpc.report.sweep.figures import heatmaps, plot_montecarlo, plot_pareto
+from mgmpc.report.sweep.aggregate import REPLICATE_KEYS, group_table, swept_keys, write_montecarlo
+from mgmpc.report.sweep.figures import heatmaps, plot_pareto
 
 
 def render(report: Path) -> list[str]:
@@ -49,27 +43,21 @@ def render(report: Path) -> list[str]:
             fig.savefig(report / f"heatmap_{metric}.png")
             drawn.append(f"heatmap_{metric}.png")
         plt.close(fig)
-    if (report / "montecarlo.csv").is_file():
-        drawn += write_montecarlo(runs, report)
-    elif (report / "montecarlo.png").is_file():
-        plot_montecarlo(montecarlo(runs), report / "montecarlo.png")
-        drawn.append("montecarlo.png")
+    if (report / "montecarlo.csv").is_file():  # a Monte-Carlo report (montecarlo.png with it)
+        drawn += rewrite_montecarlo(runs, report)
     return drawn
 
 
-def write_montecarlo(runs: pd.DataFrame, report: Path) -> list[str]:
-    """A Monte-Carlo report's tables, its sweep.md section and montecarlo.png from ``runs``;
-    the names of the files written."""
-    mc = montecarlo(runs)
-    section = "\n".join(montecarlo_section(mc, report)) + "\n"  # draws montecarlo.png
+def rewrite_montecarlo(runs: pd.DataFrame, report: Path) -> list[str]:
+    """A Monte-Carlo report's tables, montecarlo.png and sweep.md's section from ``runs``, as
+    the aggregation writes them; the names of the files written."""
     sweep_md = (report / "sweep.md").read_text()
     head, found, tail = sweep_md.partition("## Monte-Carlo\n")
     if not found:
         raise SystemExit(f"{report / 'sweep.md'}: no Monte-Carlo section to write again")
     rest = tail[tail.index("\n## ") + 1 :] if "\n## " in tail else ""
-    mc["stats"].to_csv(report / "montecarlo.csv", index=False)
-    mc["per_scenario"].to_csv(report / "montecarlo_per_scenario.csv")
-    (report / "sweep.md").write_text(head + section + rest)
+    _, section = write_montecarlo(runs, report)
+    (report / "sweep.md").write_text(head + "\n".join(section) + "\n" + rest)
     return ["montecarlo.csv", "montecarlo_per_scenario.csv", "sweep.md", "montecarlo.png"]
 
 

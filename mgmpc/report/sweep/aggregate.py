@@ -703,11 +703,8 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = 
         path_choices(runs, keys, paper).to_csv(out / "path_choices.csv", index=False)
         lines += ["## Path choice against the paper", "", stmt, ""]
     if f"ov.{INDEX_KEY}" in runs:
-        mc = montecarlo(runs)
-        result["montecarlo"] = mc
-        mc["stats"].to_csv(out / "montecarlo.csv", index=False)
-        mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
-        lines += montecarlo_section(mc, out)
+        result["montecarlo"], section = write_montecarlo(runs, out)
+        lines += section
     lines += _path_claim_sections(runs, out, result)
     lines += _feasibility_section(runs, out, result)
     lines += [
@@ -720,6 +717,15 @@ def aggregate(scan: Scan, out: Path, paper: dict | None = None, figures: bool = 
     ]
     (out / "sweep.md").write_text("\n".join(lines))
     return result
+
+
+def write_montecarlo(runs: pd.DataFrame, out: Path) -> tuple[dict, list[str]]:
+    """A Monte-Carlo sweep's ``montecarlo.csv``, ``montecarlo_per_scenario.csv`` and
+    ``montecarlo.png`` in ``out``; the comparison (:func:`montecarlo`) and sweep.md's section."""
+    mc = montecarlo(runs)
+    mc["stats"].to_csv(out / "montecarlo.csv", index=False)
+    mc["per_scenario"].to_csv(out / "montecarlo_per_scenario.csv")
+    return mc, montecarlo_section(mc, out)
 
 
 def montecarlo_section(mc: dict, out: Path) -> list[str]:
